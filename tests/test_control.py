@@ -141,9 +141,19 @@ def test_gain_schedule_switches_selection_at_its_time():
 
 
 def test_fingers_close_with_force_and_stop_on_the_object():
-    err, stopped, forces = finger_force(5.0)
+    err, stopped, forces, touch = finger_force(5.0)
     assert stopped
-    assert all(3.5 < f < 6.5 for f in forces)
+    # The tactile trim brings every finger to the set force (eq. 2 alone is ~0.3 N off).
+    assert err < 0.3, forces
+
+
+    # The pads read what the fingers press with.
+    np.testing.assert_allclose(touch, forces, atol=1e-6)
+
+
+def test_parallel_gripper_has_no_tactile_pads():
+    world = build_world(SceneSpec(bin=None, robot=RobotSpec(hand="parallel", head=False), cameras=[]))
+    assert Simulator(world).finger_touch().shape == (0,)
 
 
 def test_bad_gains_and_targets_are_named(free_world):

@@ -9,13 +9,20 @@ Metrics (issue: control):
 - ``compliance_mm_per_20n``: hand deflection under a 20 N horizontal push while holding
   still (goal >= 10 mm);
 - ``force_rms_error_n``: pressing the closed hand down with 10 N while moving 10 cm along x
-  at 5 cm/s (force in z, position in x/y); contact force from the simulator (goal <= 0.5);
-  ``force_lateral_error_mm``: RMS x/y error against the moving target (goal <= 2);
+  at 5 cm/s (0.1 s ramps; force in z, position in x/y); contact force from the simulator
+  (goal <= 0.5); ``force_lateral_error_mm``: RMS x/y error against the moving target
+  (goal <= 2). ``force_rms_error_n_mu*`` repeat it with the pad/table friction set to
+  that value, and ``force_rms_error_n_pads_alone*`` drag the gripper's pads alone on
+  ideal joints (no rotation) with exactly 10 N, no robot, no controller. Both show
+  MuJoCo's convex soft-contact model lifting a sliding flat contact (the normal force
+  chatters and the pads hop, worse the higher the friction); the controller meets the
+  goal below friction 0.1 and not at the pads' rubber friction (1.2);
 - ``mass_comp_sag_mm``: sag of the hand holding a 1 kg object with eq. 5 on (goal <= 1),
   ``mass_comp_sag_mm_off`` without it;
 - ``finger_force_error_n``: largest steady-state error of the three fingers closing on a
-  6 cm cylinder with 5 N each (goal <= 0.3); ``fingers_stopped_on_object``: 1.0 when every
-  finger ends in contact with the object.
+  6 cm cylinder with 5 N each, read after 5 s (goal <= 0.3); ``fingers_stopped_on_object``:
+  1.0 when every finger ends in contact with the object; ``finger_force_error_n_knuckle_only`` without
+  the tactile trim (eq. 2 on the knuckle torque alone).
 """
 
 from __future__ import annotations
@@ -39,6 +46,7 @@ from autograsp.world.scene import RobotSpec, SceneSpec, TableSpec
 DEFAULT_N = 20
 GOALS = {"joint_tracking_rms_rad": "<= 0.002", "compliance_mm_per_20n": ">= 10", "force_rms_error_n": "<= 0.5",
          "force_lateral_error_mm": "<= 2", "mass_comp_sag_mm": "<= 1", "finger_force_error_n": "<= 0.3"}
+FRICTION_SWEEP = (0.0, 0.1, 0.2, 0.3)
 DOWN = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]])
 
 
@@ -111,8 +119,33 @@ def compliance(seed: int) -> float:
     return 1000 * float(np.linalg.norm(sim.tcp_pose().pos - p0))
 
 
-def force_tracking(hand: str = "parallel") -> tuple[float, float, float]:
+def _slide(t: float, dist: float = 0.1, speed: float = 0.05, ramp: float = 0.1) -> tuple[float, float]:
+    """Trapezoidal profile: position and velocity along the slide at time ``t``."""
+    acc = speed / ramp
+    cruise = dist / speed - ramp  # duration at full speed
+    if t < ramp:
+        return 0.5 * acc * t * t, acc * t
+    if t < ramp + cruise:
+        return 0.5 * speed * ramp + speed * (t - ramp), speed
+    t3 = min(t - ramp - cruise, ramp)
+    return dist - 0.5 * acc * (ramp - t3) ** 2, acc * (ramp - t3)
+
+
+def _set_friction(model: mujoco.MjModel, geoms: list[int], mu: float) -> None:
+    # MuJoCo takes the larger friction of two touching geoms, so both sides are set.
+    for g in geoms:
+        model.geom_friction[g, 0] = mu
+
+
+def _pad_and_table(model: mujoco.MjModel) -> list[int]:
+    return [g for g in range(model.ngeom) if "pad" in model.geom(g).name or model.geom(g).name == "table_top"]
+
+
+def force_tracking(hand: str = "parallel", friction: float | None = None) -> tuple[float, float, float]:
+    """(contact-force RMS error [N], lateral RMS error [mm], sensed-force RMS error [N])."""
     world, sim, picker = _ready(hand)
+    if friction is not None:
+        _set_friction(sim.model, _pad_and_table(sim.model), friction)
     top = world.scene.table.top_z
     # Pads just above the table, hand closed.
     r = picker._solve(Pose.from_pos_mat(np.array([0.4, 0.0, top + 0.025]), DOWN), picker.ready_q())
@@ -131,17 +164,64 @@ def force_tracking(hand: str = "parallel") -> tuple[float, float, float]:
     t0 = sim.t
 
     def on_step(s) -> None:
-        tt = s.t - t0
-        x = X0.pos + np.array([min(0.05 * tt, 0.1), 0.0, 0.0])
-        cc.set_target(Pose(x, X0.quat), twist=np.array([0.05 if tt < 2.0 else 0.0, 0, 0, 0, 0, 0]), force=F)
+        x, v = _slide(s.t - t0)
+        target = X0.pos + np.array([x, 0.0, 0.0])
+        cc.set_target(Pose(target, X0.quat), twist=np.array([v, 0, 0, 0, 0, 0]), force=F)
         forces.append(s.normal_force("table"))
         sensed.append(cc.measured_force()[2])
-        lateral.append(s.tcp_pose().pos[:2] - x[:2])
+        lateral.append(s.tcp_pose().pos[:2] - target[:2])
 
-    sim.run(cc, 2.0, on_step=on_step)
+    sim.run(cc, 2.2, on_step=on_step)
     f = np.array(forces)
     return (float(np.sqrt(np.mean((f - 10.0) ** 2))), 1000 * float(np.sqrt(np.mean(np.sum(np.square(lateral), 1)))),
             float(np.sqrt(np.mean((np.array(sensed) - 10.0) ** 2))))
+
+
+def pads_alone(friction: float | None = None) -> float:
+    """Normal-force RMS error [N] of the gripper's closed pads alone, held upright by ideal
+    joints (slide x, slide z, no rotation), pressed down with exactly 10 N and dragged
+    along the same profile: the error the simulator's contact model has with no robot
+    and no controller in the loop."""
+    world = build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(hand="parallel", head=False), cameras=[]))
+    m = world.model
+    pads = [g for g in range(m.ngeom) if "pad" in m.geom(g).name]
+    table = m.geom("table_top")
+    top = world.scene.table.top_z
+    spec = mujoco.MjSpec()
+    spec.option.timestep = m.opt.timestep
+    spec.option.cone, spec.option.impratio = int(m.opt.cone), float(m.opt.impratio)
+    spec.option.noslip_iterations = int(m.opt.noslip_iterations)
+    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=table.size, pos=[0, 0, top - table.size[2]],
+                            friction=table.friction if friction is None else [friction, *table.friction[1:]])
+    h = float(m.geom_size[pads[0], 2])
+    body = spec.worldbody.add_body(pos=[0, 0, top + h])
+    body.add_joint(name="x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+    body.add_joint(name="z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+    mass = 2.0
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.005], mass=mass, contype=0, conaffinity=0)
+    for g in pads:
+        fr = m.geom_friction[g] if friction is None else [friction, *m.geom_friction[g, 1:]]
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=m.geom_size[g], pos=[0, 0.004 * np.sign(m.geom_pos[g, 1]), 0],
+                      friction=fr, condim=int(m.geom_condim[g]), solref=m.geom_solref[g], solimp=m.geom_solimp[g],
+                      mass=1e-6)
+    model = spec.compile()
+    d = mujoco.MjData(model)
+    kx, dx = 800.0, 2 * np.sqrt(800.0 * mass)
+    forces = []
+    n_settle = int(1.0 / model.opt.timestep)
+    for i in range(n_settle + int(2.2 / model.opt.timestep)):
+        t = max(0.0, d.time - 1.0)
+        x, v = _slide(t) if i >= n_settle else (0.0, 0.0)
+        # Weight cancelled, 10 N down, x dragged by a stiff spring to the profile.
+        d.qfrc_applied[:] = [kx * (x - d.qpos[0]) + dx * (v - d.qvel[0]), mass * 9.81 - 10.0]
+        mujoco.mj_step(model, d)
+        if i >= n_settle:
+            total, f6 = 0.0, np.zeros(6)
+            for c in range(d.ncon):
+                mujoco.mj_contactForce(model, d, c, f6)
+                total += f6[0]
+            forces.append(total)
+    return float(np.sqrt(np.mean((np.array(forces) - 10.0) ** 2)))
 
 
 def mass_comp_sag(compensate: bool) -> float:
@@ -165,20 +245,22 @@ def mass_comp_sag(compensate: bool) -> float:
     return 1000 * float(np.linalg.norm(sim.tcp_pose().pos - target))
 
 
-def finger_force(force: float = 5.0) -> tuple[float, bool, list[float]]:
+def finger_force(force: float = 5.0, ki_touch: float = 3.0) -> tuple[float, bool, list[float], list[float]]:
+    """(largest error [N], every finger on the object, contact normal force per finger [N],
+    what the tactile pads read [N])."""
     cyl = ObjectSpec(kind="cylinder", size=(0.03, 0.12), mass=1.5, name="cyl", place=PlacementHint(x=0.45, y=0.0, yaw=0.0))
     world, sim, picker = _ready("three_finger", [cyl])
     g = top_down_grasp(sim, "cyl")
     plan, _ = picker._plan(g, picker.ready_q())
     picker.move([picker.ready_q(), plan[0]])
     picker.move([plan[1]], max_vel=0.5)
-    fc = FingerController(sim, kp=0.0, kd=0.05, lp=0.3)
+    fc = FingerController(sim, kp=0.0, kd=0.05, lp=0.3, ki_touch=ki_touch)
     fc.set_position(fc.position())
     sim.hand_controller = fc
     fc.set_force(force)
-    picker.wait(3.0)
+    picker.wait(5.0)
     f = [sim.normal_force("cyl", f"hand/{n}") for n in ("f1", "f2", "f3")]
-    return float(max(abs(x - force) for x in f)), all(x > 0.5 for x in f), f
+    return float(max(abs(x - force) for x in f)), all(x > 0.5 for x in f), f, sim.finger_touch().tolist()
 
 
 def run(n: int = 20, seed: int = 0, workers: int = 1, progress: bool = True) -> tuple[dict, dict, list[dict]]:
@@ -196,17 +278,23 @@ def run(n: int = 20, seed: int = 0, workers: int = 1, progress: bool = True) -> 
     m["compliance_mm_per_20n"] = compliance(seed)
     bar.update()
     m["force_rms_error_n"], m["force_lateral_error_mm"], m["force_rms_error_n_sensed"] = force_tracking()
+    m["force_rms_error_n_pads_alone"] = pads_alone()
+    for mu in FRICTION_SWEEP:
+        tag = f"mu{mu:g}".replace(".", "")
+        m[f"force_rms_error_n_{tag}"] = force_tracking(friction=mu)[0]
+        m[f"force_rms_error_n_pads_alone_{tag}"] = pads_alone(mu)
     bar.update()
     m["mass_comp_sag_mm"] = mass_comp_sag(True)
     m["mass_comp_sag_mm_off"] = mass_comp_sag(False)
     bar.update()
-    err, stopped, forces = finger_force()
+    err, stopped, forces, _ = finger_force()
     m["finger_force_error_n"], m["fingers_stopped_on_object"] = err, 1.0 if stopped else 0.0
+    m["finger_force_error_n_knuckle_only"] = finger_force(ki_touch=0.0)[0]
     bar.update()
     bar.close()
     config = {"trajectories": n, "trajectory": "min-jerk, 1.0 s, each joint up to 1 rad", "gains": "rise 0.25 s, zeta 1.1",
               "force_task": "parallel gripper, 10 N down, 10 cm along x at 5 cm/s, table friction 0.8 (pads 1.2)",
-              "model_error": "link masses and inertias x1.1", "finger_task": "6 cm cylinder, 5 N per finger, 3 s",
+              "model_error": "link masses and inertias x1.1", "finger_task": "6 cm cylinder, 5 N per finger, read after 5 s; knuckle-torque loop (eq. 2) with tactile trim ki 3/s",
               "workers": 1}
     rows = [{"case": "fingers", "forces_n": forces}]
     return m, config, rows

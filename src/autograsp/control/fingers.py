@@ -10,6 +10,12 @@ closes with the desired force until it stalls on the object. (The ``tau_des`` fe
 is added to eq. 2 so that the force loop has no steady-state error.) The torque is
 realised through the tendon's position servo: ``ctrl = q + tau / kp_servo``.
 
+A desired fingertip force becomes ``tau_des = F_des * lever`` at the touch point. The
+knuckle torque also carries the moments of friction at the contacts and of the distal
+spring, so ``F_des * lever`` alone leaves the normal force some 10 % off; where the hand
+has tactile pads, a slow integral on their normal force (``ki_touch``) trims ``tau_des``
+until the sensed force matches (an outer loop around eq. 2; 0 turns it off).
+
 Parallel gripper: width control with a force limit (the actuator's force range).
 """
 
@@ -28,9 +34,10 @@ class FingerController:
     Args:
         sim: a simulator with the built-in three-finger hand.
         kp, kd, lp: per-finger gains [N m/rad, N m s/rad, -], scalars or (3,).
+        ki_touch: integral gain [1/s] of the tactile force trim (ignored without pads).
     """
 
-    def __init__(self, sim, kp=0.0, kd=0.02, lp=2.0) -> None:
+    def __init__(self, sim, kp=0.0, kd=0.02, lp=2.0, ki_touch: float = 3.0) -> None:
         hand = sim.world.robot.hand
         if hand.kind != "three_finger":
             raise ConfigError(f"FingerController: the hand is {hand.kind!r}; it drives the three_finger hand "
@@ -38,6 +45,9 @@ class FingerController:
         m = sim.model
         self.sim = sim
         self.kp, self.kd, self.lp = gains("kp", kp, 3), gains("kd", kd, 3), gains("lp", lp, 3)
+        self.ki_touch = float(gains("ki_touch", ki_touch, 1)[0])
+        self.has_touch = len(sim.touch_adr) == 3
+        self._trim = np.zeros(3)
         self.act = sim.hand_act
         self.kp_servo = m.actuator_gainprm[self.act, 0].copy()
         self.torque_limit = m.actuator_forcerange[self.act, 1].copy()
@@ -92,6 +102,7 @@ class FingerController:
         if np.any(f < 0):
             raise CommandError(f"finger force: got {f.tolist()}; expected forces >= 0 N (0 opens compliantly)")
         self.force_des = f.copy()
+        self._trim[:] = 0.0
         self.tau_des = f * self.fingertip_lever()
         if np.any(self.tau_des > self.torque_limit):
             i = int(np.argmax(self.tau_des - self.torque_limit))
@@ -101,7 +112,16 @@ class FingerController:
     def __call__(self, sim) -> None:
         d = sim.data
         if self.force_des.any():  # keep the torque matched to where the finger touches
-            self.tau_des = np.minimum(self.force_des * self.fingertip_lever(), self.torque_limit)
+            lever = self.fingertip_lever()
+            if self.has_touch and self.ki_touch > 0:
+                touch = sim.finger_touch()
+                # Trim only once the finger has stalled on the object (the impact and the
+                # closing transient are not the steady force), bounded to +-30 %.
+                stalled = (touch > 0.05 * self.force_des) & (np.abs(sim.data.ten_velocity[self.tendon]) < 0.1)
+                err = np.where(stalled, self.force_des - touch, 0.0)
+                self._trim = np.clip(self._trim + self.ki_touch * err * lever * sim.dt,
+                                     -0.3 * self.force_des * lever, 0.3 * self.force_des * lever)
+            self.tau_des = np.minimum(self.force_des * lever + self._trim, self.torque_limit)
         q = d.ten_length[self.tendon]
         qd = d.ten_velocity[self.tendon]
         tau = (self.tau_des + self.kp * (self.q_des - q) + self.kd * (self.qd_des - qd)

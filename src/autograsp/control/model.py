@@ -106,14 +106,19 @@ class RobotModel:
         mujoco.mj_inverse(self.model, d)
         return d.qfrc_inverse[self.arm_dof].copy()
 
-    def arm_inertia(self, q: np.ndarray) -> np.ndarray:
-        """Diagonal of the arm's joint-space inertia ``M_ii(q)`` (armature included) [kg m^2]."""
-        self.set_arm(q)
-        self.data.qvel[:] = 0.0
-        mujoco.mj_forward(self.model, self.data)
+    def mass_matrix(self) -> np.ndarray:
+        """(n_arm, n_arm) joint-space inertia ``M(q)`` (armature included) [kg m^2] at the
+        configuration of the last ``kinematics()``."""
+        mujoco.mj_crb(self.model, self.data)
         M = np.zeros((self.model.nv, self.model.nv))
         mujoco.mj_fullM(self.model, self.data, M)
-        return np.diag(M)[self.arm_dof].copy()
+        return M[np.ix_(self.arm_dof, self.arm_dof)]
+
+    def arm_inertia(self, q: np.ndarray) -> np.ndarray:
+        """Diagonal of the arm's joint-space inertia ``M_ii(q)`` [kg m^2]."""
+        self.set_arm(q)
+        self.kinematics()
+        return np.diag(self.mass_matrix()).copy()
 
     def hand_mass(self) -> float:
         """Mass below the wrist F/T sensor (sensor body and hand) [kg]."""

@@ -32,6 +32,7 @@ class HandConfig:
         release_ctrl: commands for letting go (default: ``open_ctrl``).
         release_spread: spread angle while letting go [rad].
         knuckle_sensors: torque sensors at the knuckles (x component = flexion torque).
+        touch_sensors: tactile pads, one tuple of touch sensors per finger (normal force).
         max_opening: largest distance between opposing contact surfaces [m].
         spread_actuator: the three-finger hand's spread actuator.
         camera: the wrist camera's MuJoCo name.
@@ -44,6 +45,7 @@ class HandConfig:
     open_ctrl: tuple[float, ...]
     close_ctrl: tuple[float, ...]
     knuckle_sensors: tuple[str, ...] = ()
+    touch_sensors: tuple[tuple[str, ...], ...] = ()
     max_opening: float = 0.08
     spread_actuator: str | None = None
     camera: str | None = None
@@ -100,6 +102,7 @@ def three_finger_hand(prefix: str = "hand/") -> HandConfig:
         open_ctrl=(-0.3, -0.3, -0.3),
         close_ctrl=(3.0, 3.0, 3.0),
         knuckle_sensors=tuple(f"{prefix}{f}_knuckle" for f in fingers),
+        touch_sensors=tuple((f"{prefix}{f}_prox_touch", f"{prefix}{f}_tip_touch") for f in fingers),
         max_opening=0.12,
         spread_actuator=f"{prefix}spread",
         camera=f"{prefix}wrist",

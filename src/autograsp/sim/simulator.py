@@ -87,6 +87,7 @@ class Simulator:
             fid, tid = _ids(m, S, (r.ft_force, r.ft_torque))
             self._ft = (m.sensor_adr[fid], m.sensor_adr[tid])
         self.knuckle_adr = np.array([m.sensor_adr[i] for i in _ids(m, S, r.hand.knuckle_sensors)], dtype=int)
+        self.touch_adr = [np.array([m.sensor_adr[i] for i in _ids(m, S, names)], dtype=int) for names in r.hand.touch_sensors]
         self.object_names = tuple(o.name for o in world.objects)
         self.object_body = {n: m.body(n).id for n in self.object_names}
         self.hand_body_names = frozenset(m.body(b).name for b in self._subtree_bodies(["hand/hand"]))
@@ -166,6 +167,12 @@ class Simulator:
     def knuckle_torques(self) -> np.ndarray:
         """Flexion torque at each knuckle [N m] (the strain gauges); empty for a parallel gripper."""
         return self.data.sensordata[self.knuckle_adr].copy()
+
+    def finger_touch(self) -> np.ndarray:
+        """Normal force [N] each finger's tactile pads sense (all phalanges summed); empty
+        for a hand without them."""
+        d = self.data.sensordata
+        return np.array([d[a].sum() for a in self.touch_adr])
 
     def hand_contacts(self) -> list[Contact]:
         """Contacts between the hand and anything else."""

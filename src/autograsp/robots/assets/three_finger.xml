@@ -47,11 +47,13 @@
           <site name="f1_knuckle" size="0.004"/>
           <geom name="f1_prox" class="tf_link" fromto="0 0 0 0 0 0.05"/>
           <geom name="f1_prox_pad" class="tf_pad" size="0.009 0.003 0.016" pos="0 -0.009 0.028"/>
+          <site name="f1_prox_touch" type="box" size="0.013 0.009 0.031" pos="0 -0.008 0.025" group="5"/>
           <body name="f1_dist" pos="0 0 0.055">
             <inertial mass="0.02" pos="0 0 0.02" diaginertia="4e-6 4e-6 1e-6"/>
             <joint name="f1_dist" class="tf_dist"/>
             <geom name="f1_dist" class="tf_link" fromto="0 0 0 0 0 0.035" size="0.01"/>
             <geom name="f1_tip_pad" class="tf_pad" size="0.009 0.003 0.012" pos="0 -0.008 0.028"/>
+            <site name="f1_tip_touch" type="box" size="0.013 0.009 0.03" pos="0 -0.008 0.02" group="5"/>
           </body>
         </body>
       </body>
@@ -65,11 +67,13 @@
           <site name="f2_knuckle" size="0.004"/>
           <geom name="f2_prox" class="tf_link" fromto="0 0 0 0 0 0.05"/>
           <geom name="f2_prox_pad" class="tf_pad" size="0.009 0.003 0.016" pos="0 -0.009 0.028"/>
+          <site name="f2_prox_touch" type="box" size="0.013 0.009 0.031" pos="0 -0.008 0.025" group="5"/>
           <body name="f2_dist" pos="0 0 0.055">
             <inertial mass="0.02" pos="0 0 0.02" diaginertia="4e-6 4e-6 1e-6"/>
             <joint name="f2_dist" class="tf_dist"/>
             <geom name="f2_dist" class="tf_link" fromto="0 0 0 0 0 0.035" size="0.01"/>
             <geom name="f2_tip_pad" class="tf_pad" size="0.009 0.003 0.012" pos="0 -0.008 0.028"/>
+            <site name="f2_tip_touch" type="box" size="0.013 0.009 0.03" pos="0 -0.008 0.02" group="5"/>
           </body>
         </body>
       </body>
@@ -82,11 +86,13 @@
           <site name="f3_knuckle" size="0.004"/>
           <geom name="f3_prox" class="tf_link" fromto="0 0 0 0 0 0.05"/>
           <geom name="f3_prox_pad" class="tf_pad" size="0.009 0.003 0.016" pos="0 -0.009 0.028"/>
+          <site name="f3_prox_touch" type="box" size="0.013 0.009 0.031" pos="0 -0.008 0.025" group="5"/>
           <body name="f3_dist" pos="0 0 0.055">
             <inertial mass="0.02" pos="0 0 0.02" diaginertia="4e-6 4e-6 1e-6"/>
             <joint name="f3_dist" class="tf_dist"/>
             <geom name="f3_dist" class="tf_link" fromto="0 0 0 0 0 0.035" size="0.01"/>
             <geom name="f3_tip_pad" class="tf_pad" size="0.009 0.003 0.012" pos="0 -0.008 0.028"/>
+            <site name="f3_tip_touch" type="box" size="0.013 0.009 0.03" pos="0 -0.008 0.02" group="5"/>
           </body>
         </body>
       </body>
@@ -110,5 +116,12 @@
     <torque name="f1_knuckle" site="f1_knuckle"/>
     <torque name="f2_knuckle" site="f2_knuckle"/>
     <torque name="f3_knuckle" site="f3_knuckle"/>
+    <!-- Tactile pads on the inner side of each phalanx: normal force of the contacts there. -->
+    <touch name="f1_prox_touch" site="f1_prox_touch"/>
+    <touch name="f1_tip_touch" site="f1_tip_touch"/>
+    <touch name="f2_prox_touch" site="f2_prox_touch"/>
+    <touch name="f2_tip_touch" site="f2_tip_touch"/>
+    <touch name="f3_prox_touch" site="f3_prox_touch"/>
+    <touch name="f3_tip_touch" site="f3_tip_touch"/>
   </sensor>
 </mujoco>
