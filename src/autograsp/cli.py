@@ -14,7 +14,7 @@ from pathlib import Path
 
 from autograsp.errors import AutograspError
 
-BENCHMARKS = ("sim", "control")
+BENCHMARKS = ("sim", "control", "ik")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:

@@ -16,7 +16,7 @@ import numpy as np
 from autograsp.behaviors.outcome import Outcome
 from autograsp.control.joint import JointPD
 from autograsp.control.trajectory import JointTrajectory
-from autograsp.kinematics.ik import DLSIK
+from autograsp.kinematics.ik import IKSolver
 from autograsp.spatial import Pose
 
 APPROACH_HEIGHT = 0.15  # pre-grasp above the grasp [m]
@@ -71,7 +71,7 @@ class OraclePicker:
         self.sim, self.rng, self.on_step = sim, rng, on_step
         self.ctl = JointPD(sim)
         self.ctl.hold(sim.arm_q())
-        self.ik = DLSIK.for_sim(sim)
+        self.ik = IKSolver.for_sim(sim)
         self.label = ""
 
     def _down(self, pos: np.ndarray, like: Pose | None = None) -> Pose:
@@ -79,7 +79,7 @@ class OraclePicker:
         return Pose.from_pos_mat(pos, R)
 
     def _solve(self, target: Pose, q0: np.ndarray):
-        return self.ik.solve(target, q0, self.rng, restarts=20)
+        return self.ik.solve(target, q0, self.rng, restarts=20, base_qpos=self.sim.data.qpos)
 
     def move(self, waypoints: list[np.ndarray], max_vel: float = MAX_VEL) -> None:
         q = self.sim.arm_q()

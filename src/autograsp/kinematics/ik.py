@@ -1,17 +1,39 @@
-"""Damped-least-squares inverse kinematics on the MuJoCo model, with random restarts.
+"""Inverse kinematics: a fast first-solution solver and seed 001's optimal IK (eq. 6).
 
-This is the plain solver the foundation needs (the demo's oracle pick); the kinematics
-issue adds seed 001's optimal IK (eq. 6) with null-space costs on top of it.
+Fast mode (``IKSolver.solve``): damped Newton (Levenberg-Marquardt, damping from the
+error, Sugihara 2011) on MuJoCo's kinematics of the robot alone, from the given guess and
+then from seeded random configurations until one converges.
+
+Optimal mode (``IKSolver.solve_optimal``): eq. 6 iterated on ``n`` random configurations
+at once (vectorised ``Chain``):
+
+    q <- q + J^+ (x_des - f(q)) - (I - J^+ J) dC/dq
+
+with ``C`` a weighted sum of the seed's features (``IKCosts``): clearance of the arm's
+joints from the table and from obstacles (any signed-distance function), joint-limit
+avoidance, manipulability ``sqrt(det(J J^T))`` (analytic gradient from the kinematic
+Hessian), line of sight from a camera to the tool, and distance to a preferred posture.
+Of the starts that meet every constraint the lowest cost wins. ``free`` drops task rows
+(in the target frame): ``"rz"`` leaves the rotation about the target's z free (a
+cylinder's axis), ``"rx ry rz"`` asks for the position only. ``solve_pair`` solves a pick
+and a place pose jointly with a cost on the configuration distance between them.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from autograsp.spatial import Pose, rotation_error
+from autograsp.errors import ConfigError
+from autograsp.kinematics.chain import FK, Chain
+from autograsp.spatial import Pose
+
+DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
+POS_TOL, ROT_TOL = 1e-5, 1e-4
 
 
 @dataclass(frozen=True)
@@ -22,78 +44,394 @@ class IKResult:
     rotation_error: float  # [rad]
     iterations: int
     reason: str  # "" on success, else why it failed
+    cost: float = 0.0  # null-space cost of the solution (optimal mode)
+    starts: int = 1  # initial configurations tried
 
 
-class DLSIK:
-    """Solve for arm joints that put ``site`` at a target pose.
+@dataclass(frozen=True)
+class IKCosts:
+    """Weights and parameters of the null-space cost ``C(q)`` (seed 001 §3.5.1).
 
-    Args:
-        model: the compiled world (a private ``MjData`` is used; the simulation is untouched).
-        joint_qadr, joint_dadr: the arm's qpos / dof addresses.
-        limits: (n, 2) joint limits [rad].
-        site: the site to place (usually the hand's tcp).
+    Attributes:
+        clearance: weight of keeping the arm's joints ``clearance_m`` above the table top
+            (``table_z``) and away from obstacles (``sdf``: points (P, 3) -> (distance (P,),
+            gradient (P, 3))).
+        joint_limits: weight of the squared normalised distance from the joint centres.
+        manipulability: weight of ``-sqrt(det(J J^T))`` (higher manipulability is cheaper).
+        line_of_sight: weight of keeping the arm's joints ``sight_radius_m`` away from the
+            segment from ``camera`` to the tool.
+        posture: weight of ``||q - preferred||^2``.
     """
 
-    def __init__(self, model: mujoco.MjModel, joint_qadr: np.ndarray, joint_dadr: np.ndarray,
-                 limits: np.ndarray, site: int) -> None:
-        self.model = model
-        self.data = mujoco.MjData(model)
-        self.qadr, self.dadr, self.limits, self.site = joint_qadr, joint_dadr, limits, site
-        self._jp = np.zeros((3, model.nv))
-        self._jr = np.zeros((3, model.nv))
+    clearance: float = 1.0
+    clearance_m: float = 0.05
+    table_z: float | None = None
+    sdf: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
+    joint_limits: float = 0.1
+    manipulability: float = 1.0
+    line_of_sight: float = 0.0
+    camera: tuple[float, float, float] | None = None
+    sight_radius_m: float = 0.08
+    posture: float = 0.0
+    preferred: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("clearance", "joint_limits", "manipulability", "line_of_sight", "posture", "clearance_m", "sight_radius_m"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ConfigError(f"IKCosts.{name}: got {v!r}; expected a finite value >= 0")
+        if self.posture > 0 and self.preferred is None:
+            raise ConfigError("IKCosts.posture: a posture weight needs a preferred configuration")
+        if self.line_of_sight > 0 and self.camera is None:
+            raise ConfigError("IKCosts.line_of_sight: a line-of-sight weight needs the camera position")
+
+
+def _mask(free: str) -> np.ndarray:
+    words = free.replace(",", " ").split()
+    bad = [w for w in words if w not in DIRECTIONS]
+    if bad:
+        raise ConfigError(f"free: unknown direction(s) {bad}; allowed: {' '.join(DIRECTIONS)}")
+    keep = np.array([d not in words for d in DIRECTIONS])
+    if not keep.any():
+        raise ConfigError("free: every direction is free; nothing to solve")
+    return keep
+
+
+def _check_target(target: Pose) -> None:
+    p, q = np.asarray(target.pos, dtype=float), np.asarray(target.quat, dtype=float)
+    if p.shape != (3,) or q.shape != (4,) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
+        raise ConfigError(f"IK target: got pos={p.tolist()}, quat={q.tolist()}; expected 3 + 4 finite numbers")
+    if abs(np.linalg.norm(q) - 1.0) > 1e-6:
+        raise ConfigError(f"IK target: quaternion {q.tolist()} has norm {np.linalg.norm(q):.6f}; expected a unit quaternion (wxyz)")
+
+
+def _check_tol(pos_tol: float, rot_tol: float) -> None:
+    if not (np.isfinite(pos_tol) and pos_tol >= 1e-9) or not (np.isfinite(rot_tol) and rot_tol >= 1e-8):
+        raise ConfigError(f"IK tolerance: got {pos_tol} m, {rot_tol} rad; the solver reaches 1e-9 m and 1e-8 rad at best")
+
+
+class IKSolver:
+    """IK of the arm to the tool site, on a robot-only copy of the model.
+
+    Args:
+        world: the built world (its robot is modelled; the simulation is untouched).
+    """
+
+    def __init__(self, world) -> None:
+        from autograsp.control.model import RobotModel
+
+        self.robot = RobotModel(world)
+        self.model, self.data = self.robot.model, self.robot.data
+        cfg = world.robot
+        self.qadr, self.dadr = self.robot.arm_qadr, self.robot.arm_dof
+        self.site = self.robot.tcp
+        mujoco.mj_kinematics(self.model, self.data)
+        self.chain = Chain(self.model, cfg.arm_joints, cfg.tcp_site, self.data)
+        self.limits = self.chain.limits
+        self._jp = np.zeros((3, self.model.nv))
+        self._jr = np.zeros((3, self.model.nv))
+        self.table_z = world.scene.table.top_z
+        self.lm_damping = 0.03  # Levenberg-Marquardt damping per squared error
+        self.max_step = 1.5  # largest joint change per iteration [rad]
 
     @classmethod
-    def for_sim(cls, sim) -> DLSIK:
-        return cls(sim.model, sim.arm_qadr, sim.arm_dadr, sim.arm_limits, sim.tcp_id)
+    def for_sim(cls, sim) -> IKSolver:
+        ik = cls(sim.world)
+        ik.set_base(sim.data.qpos)
+        return ik
 
-    def fk(self, q: np.ndarray, base_qpos: np.ndarray | None = None) -> Pose:
+    def set_base(self, sim_qpos: np.ndarray) -> None:
+        """Take the base's pose (mobile base joints) from a simulation state vector."""
+        self.robot.set_state(sim_qpos)
+        mujoco.mj_kinematics(self.model, self.data)
+        b = self.chain._base_body
+        self.chain.set_base(Pose.from_pos_mat(self.data.xpos[b], self.data.xmat[b].reshape(3, 3)))
+
+    def fk(self, q: np.ndarray) -> Pose:
         d = self.data
-        if base_qpos is not None:
-            d.qpos[:] = base_qpos
         d.qpos[self.qadr] = q
         mujoco.mj_kinematics(self.model, d)
-        mujoco.mj_comPos(self.model, d)
         return Pose.from_pos_mat(d.site_xpos[self.site], d.site_xmat[self.site].reshape(3, 3))
 
-    def solve(self, target: Pose, q0: np.ndarray, rng: np.random.Generator | None = None,
-              restarts: int = 8, base_qpos: np.ndarray | None = None, pos_tol: float = 1e-4,
-              rot_tol: float = 1e-3, max_iter: int = 150, damping: float = 1e-3) -> IKResult:
-        """Start at ``q0``, then from random configurations, until one converges.
-
-        Args:
-            target: desired pose ``X_WS`` of the site.
-            q0: first initial guess [rad].
-            rng: generator for the restarts (required if ``restarts`` > 0).
-            base_qpos: full qpos for the rest of the model (mobile base, etc.).
-        """
-        lo, hi = self.limits[:, 0], self.limits[:, 1]
-        R_t = target.rotation
-        best = None
-        seeds = [np.clip(q0, lo, hi)]
-        if rng is not None:
-            seeds += [rng.uniform(lo, hi) for _ in range(restarts)]
+    # --- fast mode -------------------------------------------------------------------------
+    def solve(self, target: Pose, q0: np.ndarray | None = None, rng: np.random.Generator | None = None,
+              restarts: int = 20, free: str = "", pos_tol: float = POS_TOL, rot_tol: float = ROT_TOL,
+              max_iter: int = 40, base_qpos: np.ndarray | None = None) -> IKResult:
+        """First solution: from ``q0`` (default: the joint centres), then from up to
+        ``restarts`` random configurations drawn from ``rng``."""
+        _check_target(target)
+        _check_tol(pos_tol, rot_tol)
+        keep = _mask(free)
         if base_qpos is not None:
-            self.data.qpos[:] = base_qpos
-        for q_init in seeds:
-            q = q_init.copy()
+            self.set_base(base_qpos)
+        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        if q0 is None:
+            q0 = 0.5 * (lo + hi)
+        q0 = np.asarray(q0, dtype=float)
+        if q0.shape != (self.chain.n,) or not np.all(np.isfinite(q0)):
+            raise ConfigError(f"IK initial guess: got {q0.tolist()}; expected {self.chain.n} finite joint angles")
+        R_t, p_t = target.rotation, target.pos
+        quat_t = np.asarray(target.quat, dtype=float)
+        d, m = self.data, self.model
+        site, qadr, dadr = self.site, self.qadr, self.dadr
+        n_pos = int(keep[:3].sum())
+        masked = not keep.all()
+        jp, jr = self._jp, self._jr
+        quat, e, r_loc = np.zeros(4), np.zeros(6), np.zeros(3)
+        max_step = self.max_step
+        J = np.zeros((6, len(dadr)))
+        A = np.zeros((int(keep.sum()),) * 2)
+        rhs = np.zeros(len(A))
+        best: tuple[float, np.ndarray, float, float] | None = None
+        n_starts = 1 + (restarts if rng is not None else 0)
+        total_it = 0
+        for k in range(n_starts):
+            q = np.clip(q0, lo, hi) if k == 0 else rng.uniform(lo, hi)
+            prev = np.inf
             for it in range(max_iter):
-                pose = self.fk(q)
-                e_p = target.pos - pose.pos
-                e_r = rotation_error(R_t, pose.rotation)
-                ep, er = float(np.linalg.norm(e_p)), float(np.linalg.norm(e_r))
+                total_it += 1
+                d.qpos[qadr] = q
+                mujoco.mj_kinematics(m, d)
+                xmat = d.site_xmat[site]
+                np.subtract(p_t, d.site_xpos[site], out=e[:3])
+                mujoco.mju_mat2Quat(quat, xmat)
+                mujoco.mju_subQuat(r_loc, quat_t, quat)  # rotation taking quat to quat_t, local frame
+                mujoco.mju_mulMatVec3(e[3:], xmat, r_loc)  # ... in the world
+                if masked:  # drop rows in the target frame
+                    e_k = np.concatenate([R_t.T @ e[:3], R_t.T @ e[3:]])[keep]
+                else:
+                    e_k = e
+                ep = math.sqrt(e_k[:n_pos] @ e_k[:n_pos])
+                er = math.sqrt(e_k[n_pos:] @ e_k[n_pos:])
                 if ep < pos_tol and er < rot_tol:
-                    return IKResult(True, q, ep, er, it, "")
-                mujoco.mj_jacSite(self.model, self.data, self._jp, self._jr, self.site)
-                J = np.vstack([self._jp[:, self.dadr], self._jr[:, self.dadr]])
-                e = np.concatenate([e_p, e_r])
-                dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(6), e)
-                step = np.max(np.abs(dq))
-                if step > 0.4:
-                    dq *= 0.4 / step
-                q = np.clip(q + dq, lo, hi)
-            if best is None or ep + 0.1 * er < best.position_error + 0.1 * best.rotation_error:
-                best = IKResult(False, q, ep, er, max_iter, "did not converge")
+                    return IKResult(True, q, ep, er, total_it, "", starts=k + 1)
+                err = ep * ep + er * er
+                if it >= 8 and err > 0.9 * prev:  # stalled (a joint limit or a local minimum): restart
+                    break
+                if it % 4 == 0:
+                    prev = err
+                mujoco.mj_comPos(m, d)  # the Jacobian needs the com-based dof frames
+                mujoco.mj_jacSite(m, d, jp, jr, site)
+                J[:3] = jp[:, dadr]
+                J[3:] = jr[:, dadr]
+                J_k = np.vstack([R_t.T @ J[:3], R_t.T @ J[3:]])[keep] if masked else J
+                np.matmul(J_k, J_k.T, out=A)
+                A.flat[:: len(A) + 1] += err * self.lm_damping + 1e-9
+                mujoco.mju_cholFactor(A, 0.0)
+                mujoco.mju_cholSolve(rhs, A, e_k)
+                dq = J_k.T @ rhs
+                step = max(dq.max(), -dq.min())
+                if step > max_step:
+                    dq *= max_step / step
+                q += dq
+                np.minimum(np.maximum(q, lo, out=q), hi, out=q)
+            score = ep + 0.1 * er
+            if best is None or score < best[0]:
+                best = (score, q.copy(), ep, er)
         assert best is not None
-        return IKResult(False, best.q, best.position_error, best.rotation_error, best.iterations,
-                        f"unreachable: no solution within tolerance from {len(seeds)} starts "
-                        f"(best {best.position_error * 1000:.1f} mm, {np.rad2deg(best.rotation_error):.1f} deg off)")
+        return IKResult(False, best[1], best[2], best[3], total_it,
+                        f"unreachable: no solution within {pos_tol:g} m / {rot_tol:g} rad from {n_starts} starts "
+                        f"(best {best[2] * 1000:.2f} mm, {np.rad2deg(best[3]):.2f} deg off)", starts=n_starts)
+
+    # --- optimal mode (eq. 6) ----------------------------------------------------------------
+    def cost(self, f: FK, q: np.ndarray, costs: IKCosts) -> tuple[np.ndarray, np.ndarray]:
+        """Null-space cost (B,) and its gradient (B, n) at configurations ``q``."""
+        B, n = q.shape
+        C = np.zeros(B)
+        g = np.zeros((B, n))
+        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        if costs.joint_limits > 0:
+            mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+            u = (q - mid) / half
+            C += costs.joint_limits * np.sum(u**2, 1) / n
+            g += costs.joint_limits * 2 * u / half / n
+        if costs.posture > 0:
+            dq = q - np.asarray(costs.preferred)
+            C += costs.posture * np.sum(dq**2, 1)
+            g += costs.posture * 2 * dq
+        J = f.jacobian()
+        if costs.manipulability > 0:
+            A = J @ J.transpose(0, 2, 1)
+            w = np.sqrt(np.clip(np.linalg.det(A), 0, None))
+            # d log w / dq_i = trace(A^-1 dJ_i J^T) with the kinematic Hessian dJ_i.
+            H = self._hessian(f, J)  # (B, n_i, 6, n_j)
+            Ainv = np.linalg.inv(A + 1e-12 * np.eye(6))
+            M = np.einsum("bij,bjk->bik", J.transpose(0, 2, 1), Ainv)  # (B, n, 6) = J^T A^-1
+            dlogw = np.einsum("bikj,bjk->bi", H, M)
+            C -= costs.manipulability * w
+            g -= costs.manipulability * (w[:, None] * dlogw)
+        pts = f.link_points  # joint origins + tip
+        Jp = self._point_jacobians(f)  # (B, P, 3, n)
+        if costs.clearance > 0:
+            z0 = costs.table_z if costs.table_z is not None else self.table_z
+            pen = np.clip(costs.clearance_m - (pts[..., 2] - z0), 0, None)
+            pen[:, :2] = 0.0  # the base joints sit on the table mount
+            C += costs.clearance * np.sum(pen**2, 1)
+            g += costs.clearance * np.einsum("bp,bpn->bn", -2 * pen, Jp[:, :, 2, :])
+            if costs.sdf is not None:
+                dist, grad = costs.sdf(pts.reshape(-1, 3))
+                pen = np.clip(costs.clearance_m - dist.reshape(B, -1), 0, None)
+                C += costs.clearance * np.sum(pen**2, 1)
+                g += costs.clearance * np.einsum("bp,bpk,bpkn->bn", -2 * pen, grad.reshape(B, -1, 3), Jp)
+        if costs.line_of_sight > 0:
+            c = np.asarray(costs.camera, dtype=float)
+            tool = pts[:, -1]
+            seg = tool - c
+            L2 = np.sum(seg**2, 1, keepdims=True) + 1e-12
+            inner = pts[:, 2:-1]  # the forearm and wrist, not the tool itself
+            t = np.clip(np.sum((inner - c) * seg[:, None], 2) / L2, 0, 1)
+            closest = c + t[..., None] * seg[:, None]
+            v = inner - closest
+            dist = np.linalg.norm(v, axis=2) + 1e-12
+            pen = np.clip(costs.sight_radius_m - dist, 0, None)
+            C += costs.line_of_sight * np.sum(pen**2, 1)
+            # d dist / d point = v / |v|; d dist / d tool = -t v / |v| (the closest point's
+            # own motion along the segment does not change the distance to first order).
+            dd = v / dist[..., None]
+            g += costs.line_of_sight * np.einsum("bp,bpk,bpkn->bn", -2 * pen, dd, Jp[:, 2:-1])
+            g += costs.line_of_sight * np.einsum("bp,bpk,bkn->bn", -2 * pen, -t[..., None] * dd, Jp[:, -1])
+        return C, g
+
+    @staticmethod
+    def _hessian(f: FK, J: np.ndarray) -> np.ndarray:
+        """dJ/dq_i as (B, i, 6, j): for revolute joints, with a_k the axes and J_l the
+        linear columns, d(J_l j)/dq_i = a_i x J_l j (i < j) or a_j x J_l i (i >= j), and
+        d a_j/dq_i = a_i x a_j (i < j)."""
+        a = f.axes  # (B, n, 3)
+        Jl = J[:, :3, :].transpose(0, 2, 1)  # (B, n, 3)
+        n = a.shape[1]
+        i_idx, j_idx = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        first = np.where((i_idx < j_idx)[None, ..., None], _cross(a[:, :, None, :], Jl[:, None, :, :]),
+                         _cross(a[:, None, :, :], Jl[:, :, None, :]))
+        ang = np.where((i_idx < j_idx)[None, ..., None], _cross(a[:, :, None, :], a[:, None, :, :]), 0.0)
+        return np.concatenate([first, ang], axis=3).transpose(0, 1, 3, 2)
+
+    @staticmethod
+    def _point_jacobians(f: FK) -> np.ndarray:
+        """(B, P, 3, n) position Jacobians of the link points: joint i moves point k
+        (origin of joint k, or the tip) by a_i x (p_k - o_i) when i < k."""
+        pts = f.link_points
+        B, P, _ = pts.shape
+        n = f.axes.shape[1]
+        J = _cross(f.axes[:, None, :, :], pts[:, :, None, :] - f.origins[:, None, :, :])  # (B, P, n, 3)
+        k = np.arange(P)[:, None]
+        i = np.arange(n)[None, :]
+        J = J * (i < k)[None, :, :, None]
+        return J.transpose(0, 1, 3, 2)
+
+    def _task_error(self, f: FK, target: Pose, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Errors (B, m) and Jacobians (B, m, n) in the target frame, kept rows only; plus
+        (B, 2) position and rotation error norms."""
+        R_t = target.rotation
+        e_p = target.pos - f.p
+        R_err = R_t[None] @ f.R.transpose(0, 2, 1)
+        e_r = _log_so3(R_err)
+        e = np.concatenate([e_p @ R_t, e_r @ R_t], 1)
+        J = f.jacobian()
+        Jt = np.concatenate([R_t.T @ J[:, :3], R_t.T @ J[:, 3:]], 1)
+        e, Jt = e[:, keep], Jt[:, keep]
+        npos = int(keep[:3].sum())
+        norms = np.stack([np.linalg.norm(e[:, :npos], axis=1), np.linalg.norm(e[:, npos:], axis=1)], 1)
+        return e, Jt, norms
+
+    def solve_optimal(self, target: Pose, rng: np.random.Generator, n: int = 100, costs: IKCosts | None = None,
+                      free: str = "", pos_tol: float = POS_TOL, rot_tol: float = ROT_TOL, max_iter: int = 30,
+                      step: float = 0.05, starts: np.ndarray | None = None) -> IKResult:
+        """Eq. 6 on ``n`` random starts; the lowest-cost start that meets the constraints."""
+        res = self._optimal_batch(target, rng, n, costs or IKCosts(), free, pos_tol, rot_tol, max_iter, step, starts)
+        q, ok, C, norms = res
+        if not ok.any():
+            i = int(np.argmin(norms[:, 0] + 0.1 * norms[:, 1]))
+            return IKResult(False, q[i], float(norms[i, 0]), float(norms[i, 1]), max_iter,
+                            f"unreachable: none of {n} starts met {pos_tol:g} m / {rot_tol:g} rad "
+                            f"(best {norms[i, 0] * 1000:.2f} mm, {np.rad2deg(norms[i, 1]):.2f} deg off)",
+                            float(C[i]), n)
+        i = int(np.flatnonzero(ok)[np.argmin(C[ok])])
+        return IKResult(True, q[i], float(norms[i, 0]), float(norms[i, 1]), max_iter, "", float(C[i]), n)
+
+    def _optimal_batch(self, target, rng, n, costs, free, pos_tol, rot_tol, max_iter, step, starts=None):
+        _check_target(target)
+        _check_tol(pos_tol, rot_tol)
+        if n < 1:
+            raise ConfigError(f"IK restarts: got {n}; expected at least 1")
+        keep = _mask(free)
+        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        q = self.chain.random(rng, n) if starts is None else np.clip(np.atleast_2d(starts), lo, hi)
+        eye = np.eye(self.chain.n)
+        # Phase 1 converges the task (damped Newton); phase 2 descends C in the task's null
+        # space (eq. 6) on the starts that converged; the last iterations polish the task.
+        polish = 4
+        for it in range(max_iter):
+            f = self.chain.fk(q)
+            e, J, norms = self._task_error(f, target, keep)
+            m = e.shape[1]
+            lam = self.lm_damping * np.sum(e**2, 1)[:, None, None] + 1e-9
+            Jpinv = J.transpose(0, 2, 1) @ np.linalg.inv(J @ J.transpose(0, 2, 1) + lam * np.eye(m))  # (B, n, m)
+            dq = np.einsum("bnm,bm->bn", Jpinv, e)
+            near = norms[:, 0] < 1e-3
+            if it == 12 and near.sum() >= 1:  # drop the starts that are not converging
+                q, dq, Jpinv, J, f, norms, near = q[near], dq[near], Jpinv[near], J[near], _take(f, near), norms[near], near[near]
+            if it < max_iter - polish and near.any():
+                _, g = self.cost(f, q, costs)
+                N = eye - Jpinv @ J
+                dq -= near[:, None] * step * np.einsum("bij,bj->bi", N, g)
+            elif it >= max_iter - polish and np.all((norms[:, 0] < pos_tol) | ~near):
+                break
+            big = np.max(np.abs(dq), 1, keepdims=True)
+            dq *= np.minimum(1.0, self.max_step / np.maximum(big, 1e-12))
+            q = np.clip(q + dq, lo, hi)
+        f = self.chain.fk(q)
+        _, _, norms = self._task_error(f, target, keep)
+        C, _ = self.cost(f, q, costs)
+        ok = (norms[:, 0] < pos_tol) & (norms[:, 1] < rot_tol)
+        return q, ok, C, norms
+
+    def solve_pair(self, pick: Pose, place: Pose, rng: np.random.Generator, n: int = 100,
+                   costs: IKCosts | None = None, distance_weight: float = 1.0, free_pick: str = "",
+                   free_place: str = "", pos_tol: float = POS_TOL, rot_tol: float = ROT_TOL) -> tuple[IKResult, IKResult]:
+        """Pick and place configurations solved jointly: the pair of converged starts with
+        the lowest ``C(q_pick) + C(q_place) + w ||q_pick - q_place||^2``."""
+        costs = costs or IKCosts()
+        qa, oka, Ca, na = self._optimal_batch(pick, rng, n, costs, free_pick, pos_tol, rot_tol, 60, 0.05)
+        qb, okb, Cb, nb = self._optimal_batch(place, rng, n, costs, free_place, pos_tol, rot_tol, 60, 0.05)
+        if not oka.any() or not okb.any():
+            which = "pick" if not oka.any() else "place"
+            fail = IKResult(False, np.zeros(self.chain.n), np.inf, np.inf, 60, f"unreachable: no {which} configuration", 0.0, n)
+            return fail, fail
+        ia, ib = np.flatnonzero(oka), np.flatnonzero(okb)
+        D = np.sum((qa[ia, None] - qb[None, ib]) ** 2, 2)
+        total = Ca[ia, None] + Cb[None, ib] + distance_weight * D
+        a, b = np.unravel_index(np.argmin(total), total.shape)
+        i, j = ia[a], ib[b]
+        return (IKResult(True, qa[i], float(na[i, 0]), float(na[i, 1]), 60, "", float(Ca[i]), n),
+                IKResult(True, qb[j], float(nb[j, 0]), float(nb[j, 1]), 60, "", float(Cb[j]), n))
+
+
+def _take(f: FK, idx: np.ndarray) -> FK:
+    return FK(f.R[idx], f.p[idx], f.axes[idx], f.origins[idx], f.link_points[idx])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis (broadcasting), without ``np.cross``'s overhead."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _log_so3(R: np.ndarray) -> np.ndarray:
+    """(B, 3) axis-angle vectors of (B, 3, 3) rotations."""
+    tr = np.clip((np.trace(R, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0)
+    theta = np.arccos(tr)
+    v = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], 1)
+    s = np.sin(theta)
+    small = s < 1e-6
+    out = np.where(small[:, None], 0.5 * v, v * (theta / np.where(small, 1.0, 2 * s))[:, None])
+    # Near pi the vee of the antisymmetric part vanishes: take the axis from R + I.
+    near_pi = (theta > np.pi - 1e-3)
+    if near_pi.any():
+        for b in np.flatnonzero(near_pi):
+            M = R[b] + np.eye(3)
+            k = int(np.argmax(np.linalg.norm(M, axis=0)))
+            axis = M[:, k] / np.linalg.norm(M[:, k])
+            out[b] = axis * theta[b]
+    return out

@@ -1,0 +1,138 @@
+"""Forward kinematics and geometric Jacobians of a serial arm, vectorised in NumPy.
+
+A ``Chain`` is read from a compiled MuJoCo model (the arm's hinge joints, the fixed
+transforms between them and the tool site), so it describes exactly the robot the
+simulator runs; tests check it against MuJoCo. It evaluates many configurations at once
+(restarts of the optimal IK, reachability maps, trajectory costs), where a per-pose call
+into MuJoCo would be dominated by Python overhead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from autograsp.errors import ConfigError
+from autograsp.spatial import Pose
+
+
+def _quat_mat(q: np.ndarray) -> np.ndarray:
+    m = np.zeros(9)
+    mujoco.mju_quat2Mat(m, np.asarray(q, dtype=float))
+    return m.reshape(3, 3)
+
+
+def _body_chain(model: mujoco.MjModel, child: int, ancestor: int) -> tuple[np.ndarray, np.ndarray]:
+    """Fixed transform (R, p) of ``child`` in ``ancestor``'s frame; no joints in between."""
+    R, p = np.eye(3), np.zeros(3)
+    b = child
+    path = []
+    while b != ancestor:
+        if b == 0:
+            raise ConfigError(f"body {model.body(child).name!r} is not below {model.body(ancestor).name!r}")
+        path.append(b)
+        b = int(model.body_parentid[b])
+    for b in reversed(path):
+        if b != child and model.body_jntnum[b] > 0:
+            raise ConfigError(f"body {model.body(b).name!r} between two arm joints has its own joint")
+        Rb = _quat_mat(model.body_quat[b])
+        p = p + R @ model.body_pos[b]
+        R = R @ Rb
+    return R, p
+
+
+@dataclass
+class FK:
+    """Batched kinematics result for B configurations."""
+
+    R: np.ndarray  # (B, 3, 3) tip orientation
+    p: np.ndarray  # (B, 3) tip position
+    axes: np.ndarray  # (B, n, 3) joint axes in the world
+    origins: np.ndarray  # (B, n, 3) points on the joint axes
+    link_points: np.ndarray  # (B, n + 1, 3) joint origins and the tip (for clearance costs)
+
+    def jacobian(self) -> np.ndarray:
+        """(B, 6, n) geometric Jacobian of the tip (linear; angular), world frame."""
+        lin = np.cross(self.axes, self.p[:, None, :] - self.origins)
+        return np.concatenate([lin, self.axes], axis=2).transpose(0, 2, 1)
+
+
+class Chain:
+    """A serial chain of hinge joints from a base frame to a tool site.
+
+    Args:
+        model: compiled MuJoCo model holding the arm.
+        joints: the arm's hinge joint names, base to tip.
+        site: the tool site (the tcp).
+        data: optional data whose current state fixes the base's world pose (mobile base);
+            default: the model's reference configuration.
+    """
+
+    def __init__(self, model: mujoco.MjModel, joints: tuple[str, ...], site: str, data: mujoco.MjData | None = None) -> None:
+        ids = [model.joint(j).id for j in joints]
+        for j, name in zip(ids, joints):
+            if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
+                raise ConfigError(f"joint {name!r} is not a hinge; the chain handles revolute arms")
+        bodies = [int(model.jnt_bodyid[j]) for j in ids]
+        self.n = len(ids)
+        self.names = tuple(joints)
+        self.limits = model.jnt_range[ids].copy()
+        self.axis = model.jnt_axis[ids].copy()
+        self.jpos = model.jnt_pos[ids].copy()
+        self.R_fix, self.p_fix = [], []
+        self._base_body = int(model.body_parentid[bodies[0]])
+        R, p = _body_chain(model, bodies[0], self._base_body)
+        self.R_fix.append(R)
+        self.p_fix.append(p)
+        for a, b in zip(bodies[:-1], bodies[1:]):
+            R, p = _body_chain(model, b, a)
+            self.R_fix.append(R)
+            self.p_fix.append(p)
+        sid = model.site(site).id
+        R, p = _body_chain(model, int(model.site_bodyid[sid]), bodies[-1]) if model.site_bodyid[sid] != bodies[-1] else (np.eye(3), np.zeros(3))
+        self.R_tip = R @ _quat_mat(model.site_quat[sid])
+        self.p_tip = p + R @ model.site_pos[sid]
+        # Skew matrices of the axes for Rodrigues' formula.
+        self._K = np.array([[[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]] for a in self.axis])
+        self._K2 = np.einsum("nij,njk->nik", self._K, self._K)
+        d = data if data is not None else mujoco.MjData(model)
+        if data is None:
+            mujoco.mj_kinematics(model, d)
+        self.set_base(Pose.from_pos_mat(d.xpos[self._base_body], d.xmat[self._base_body].reshape(3, 3)))
+
+    def set_base(self, X_WB: Pose) -> None:
+        """World pose of the frame the first joint's body hangs from (e.g. after the base moved)."""
+        self.base_R, self.base_p = X_WB.rotation.copy(), X_WB.pos.copy()
+
+    def fk(self, q: np.ndarray) -> FK:
+        """Kinematics of (B, n) or (n,) configurations."""
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        B = q.shape[0]
+        R = np.broadcast_to(self.base_R, (B, 3, 3))
+        p = np.broadcast_to(self.base_p, (B, 3))
+        s, c = np.sin(q), np.cos(q)
+        axes = np.empty((B, self.n, 3))
+        origins = np.empty((B, self.n, 3))
+        eye = np.eye(3)
+        for i in range(self.n):
+            p = p + R @ self.p_fix[i]
+            R = R @ self.R_fix[i]
+            origins[:, i] = p + R @ self.jpos[i]
+            axes[:, i] = R @ self.axis[i]
+            Rj = eye + s[:, i, None, None] * self._K[i] + (1 - c[:, i])[:, None, None] * self._K2[i]
+            if self.jpos[i].any():  # rotation about an axis through jpos
+                p = p + R @ (self.jpos[i] - np.einsum("bij,j->bi", Rj, self.jpos[i]))
+            R = R @ Rj
+        p_tip = p + R @ self.p_tip
+        R_tip = R @ self.R_tip
+        return FK(R_tip, p_tip, axes, origins, np.concatenate([origins, p_tip[:, None]], axis=1))
+
+    def pose(self, q: np.ndarray) -> Pose:
+        f = self.fk(q)
+        return Pose.from_pos_mat(f.p[0], f.R[0])
+
+    def random(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` configurations uniform within the joint limits."""
+        return rng.uniform(self.limits[:, 0], self.limits[:, 1], size=(n, self.n))
