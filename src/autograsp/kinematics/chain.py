@@ -97,6 +97,7 @@ class Chain:
         # Skew matrices of the axes for Rodrigues' formula.
         self._K = np.array([[[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]] for a in self.axis])
         self._K2 = np.einsum("nij,njk->nik", self._K, self._K)
+        self._z_axis = [bool(np.allclose(a, (0, 0, 1)) and not jp.any()) for a, jp in zip(self.axis, self.jpos)]
         d = data if data is not None else mujoco.MjData(model)
         if data is None:
             mujoco.mj_kinematics(model, d)
@@ -116,17 +117,30 @@ class Chain:
         axes = np.empty((B, self.n, 3))
         origins = np.empty((B, self.n, 3))
         eye = np.eye(3)
+        R = np.ascontiguousarray(R)
+
+        def rot(R: np.ndarray, M: np.ndarray) -> np.ndarray:  # R @ M for every b, as one 2-D product
+            return (R.reshape(-1, 3) @ M).reshape(B, 3, 3)
+
+        def vec(R: np.ndarray, v: np.ndarray) -> np.ndarray:  # R @ v for every b
+            return (R.reshape(-1, 3) @ v).reshape(B, 3)
+
         for i in range(self.n):
-            p = p + R @ self.p_fix[i]
-            R = R @ self.R_fix[i]
-            origins[:, i] = p + R @ self.jpos[i]
-            axes[:, i] = R @ self.axis[i]
+            p = p + vec(R, self.p_fix[i])
+            R = rot(R, self.R_fix[i])
+            origins[:, i] = p + vec(R, self.jpos[i]) if self.jpos[i].any() else p
+            axes[:, i] = vec(R, self.axis[i])
+            if self._z_axis[i]:  # rotation about the body's z through its origin: mix two columns
+                si, ci = s[:, i, None], c[:, i, None]
+                x, y = R[:, :, 0], R[:, :, 1]
+                R = np.stack([x * ci + y * si, y * ci - x * si, R[:, :, 2]], axis=2)
+                continue
             Rj = eye + s[:, i, None, None] * self._K[i] + (1 - c[:, i])[:, None, None] * self._K2[i]
             if self.jpos[i].any():  # rotation about an axis through jpos
                 p = p + R @ (self.jpos[i] - np.einsum("bij,j->bi", Rj, self.jpos[i]))
             R = R @ Rj
-        p_tip = p + R @ self.p_tip
-        R_tip = R @ self.R_tip
+        p_tip = p + vec(R, self.p_tip)
+        R_tip = rot(R, self.R_tip)
         return FK(R_tip, p_tip, axes, origins, np.concatenate([origins, p_tip[:, None]], axis=1))
 
     def pose(self, q: np.ndarray) -> Pose:

@@ -34,6 +34,7 @@ from autograsp.spatial import Pose
 
 DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
 POS_TOL, ROT_TOL = 1e-5, 1e-4
+DROP_SCHEDULE = ((4, 0.1), (8, 1e-3))  # (iteration, position error [m] a start must be under to go on)
 
 
 @dataclass(frozen=True)
@@ -132,7 +133,7 @@ class IKSolver:
         self._jr = np.zeros((3, self.model.nv))
         self.table_z = world.scene.table.top_z
         self.lm_damping = 0.03  # Levenberg-Marquardt damping per squared error
-        self.max_step = 1.5  # largest joint change per iteration [rad]
+        self.max_step = 2.5  # largest joint change per iteration [rad]
 
     @classmethod
     def for_sim(cls, sim) -> IKSolver:
@@ -173,15 +174,17 @@ class IKSolver:
         R_t, p_t = target.rotation, target.pos
         quat_t = np.asarray(target.quat, dtype=float)
         d, m = self.data, self.model
-        site, qadr, dadr = self.site, self.qadr, self.dadr
+        site, qadr, dadr = self.site, _as_slice(self.qadr), _as_slice(self.dadr)
         n_pos = int(keep[:3].sum())
         masked = not keep.all()
         jp, jr = self._jp, self._jr
         quat, e, r_loc = np.zeros(4), np.zeros(6), np.zeros(3)
         max_step = self.max_step
-        J = np.zeros((6, len(dadr)))
+        J = np.zeros((6, self.chain.n))
         A = np.zeros((int(keep.sum()),) * 2)
         rhs = np.zeros(len(A))
+        diag = A.reshape(-1)[:: len(A) + 1]  # a view on A's diagonal
+        lm = self.lm_damping
         best: tuple[float, np.ndarray, float, float] | None = None
         n_starts = 1 + (restarts if rng is not None else 0)
         total_it = 0
@@ -201,8 +204,9 @@ class IKSolver:
                     e_k = np.concatenate([R_t.T @ e[:3], R_t.T @ e[3:]])[keep]
                 else:
                     e_k = e
-                ep = math.sqrt(e_k[:n_pos] @ e_k[:n_pos])
-                er = math.sqrt(e_k[n_pos:] @ e_k[n_pos:])
+                e_pos, e_rot = e_k[:n_pos], e_k[n_pos:]
+                ep = math.sqrt(e_pos @ e_pos)
+                er = math.sqrt(e_rot @ e_rot)
                 if ep < pos_tol and er < rot_tol:
                     return IKResult(True, q, ep, er, total_it, "", starts=k + 1)
                 err = ep * ep + er * er
@@ -216,13 +220,13 @@ class IKSolver:
                 J[3:] = jr[:, dadr]
                 J_k = np.vstack([R_t.T @ J[:3], R_t.T @ J[3:]])[keep] if masked else J
                 np.matmul(J_k, J_k.T, out=A)
-                A.flat[:: len(A) + 1] += err * self.lm_damping + 1e-9
+                diag += err * lm + 1e-9
                 mujoco.mju_cholFactor(A, 0.0)
                 mujoco.mju_cholSolve(rhs, A, e_k)
                 dq = J_k.T @ rhs
-                step = max(dq.max(), -dq.min())
-                if step > max_step:
-                    dq *= max_step / step
+                step2 = dq @ dq  # limit the step's norm
+                if step2 > max_step * max_step:
+                    dq *= max_step / math.sqrt(step2)
                 q += dq
                 np.minimum(np.maximum(q, lo, out=q), hi, out=q)
             score = ep + 0.1 * er
@@ -253,13 +257,8 @@ class IKSolver:
         if costs.manipulability > 0:
             A = J @ J.transpose(0, 2, 1)
             w = np.sqrt(np.clip(np.linalg.det(A), 0, None))
-            # d log w / dq_i = trace(A^-1 dJ_i J^T) with the kinematic Hessian dJ_i.
-            H = self._hessian(f, J)  # (B, n_i, 6, n_j)
-            Ainv = np.linalg.inv(A + 1e-12 * np.eye(6))
-            M = np.einsum("bij,bjk->bik", J.transpose(0, 2, 1), Ainv)  # (B, n, 6) = J^T A^-1
-            dlogw = np.einsum("bikj,bjk->bi", H, M)
             C -= costs.manipulability * w
-            g -= costs.manipulability * (w[:, None] * dlogw)
+            g -= costs.manipulability * (w[:, None] * self._dlog_manipulability(f, J, A))
         pts = f.link_points  # joint origins + tip
         Jp = self._point_jacobians(f)  # (B, P, 3, n)
         if costs.clearance > 0:
@@ -293,18 +292,22 @@ class IKSolver:
         return C, g
 
     @staticmethod
-    def _hessian(f: FK, J: np.ndarray) -> np.ndarray:
-        """dJ/dq_i as (B, i, 6, j): for revolute joints, with a_k the axes and J_l the
-        linear columns, d(J_l j)/dq_i = a_i x J_l j (i < j) or a_j x J_l i (i >= j), and
-        d a_j/dq_i = a_i x a_j (i < j)."""
+    def _dlog_manipulability(f: FK, J: np.ndarray, A: np.ndarray) -> np.ndarray:
+        """(B, n) gradient of log sqrt(det(J J^T)): trace(A^-1 dJ/dq_i J^T) = sum_j dJ_i[:, j] . W[:, j]
+        with W = A^-1 J. For revolute joints (a_k axes, Jl_k linear columns) the kinematic
+        Hessian is d(Jl_j)/dq_i = a_i x Jl_j (i < j) or a_j x Jl_i (i >= j) and
+        d(a_j)/dq_i = a_i x a_j (i < j), so by the triple product the sum is
+            a_i . sum_{j > i} (Jl_j x Wl_j + a_j x Wa_j) + Jl_i . sum_{j <= i} (Wl_j x a_j),
+        a suffix and a prefix sum: O(n) cross products instead of O(n^2)."""
+        W = np.linalg.solve(A + 1e-12 * np.eye(6), J)  # (B, 6, n)
         a = f.axes  # (B, n, 3)
-        Jl = J[:, :3, :].transpose(0, 2, 1)  # (B, n, 3)
-        n = a.shape[1]
-        i_idx, j_idx = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-        first = np.where((i_idx < j_idx)[None, ..., None], _cross(a[:, :, None, :], Jl[:, None, :, :]),
-                         _cross(a[:, None, :, :], Jl[:, :, None, :]))
-        ang = np.where((i_idx < j_idx)[None, ..., None], _cross(a[:, :, None, :], a[:, None, :, :]), 0.0)
-        return np.concatenate([first, ang], axis=3).transpose(0, 1, 3, 2)
+        Jl = J[:, :3, :].transpose(0, 2, 1)
+        Wl, Wa = W[:, :3, :].transpose(0, 2, 1), W[:, 3:, :].transpose(0, 2, 1)
+        u = _cross(Jl, Wl) + _cross(a, Wa)  # (B, n, 3)
+        suffix = np.cumsum(u[:, ::-1], axis=1)[:, ::-1]  # sum_{j >= i}
+        suffix = np.concatenate([suffix[:, 1:], np.zeros_like(suffix[:, :1])], axis=1)  # sum_{j > i}
+        prefix = np.cumsum(_cross(Wl, a), axis=1)  # sum_{j <= i}
+        return np.sum(a * suffix, 2) + np.sum(Jl * prefix, 2)
 
     @staticmethod
     def _point_jacobians(f: FK) -> np.ndarray:
@@ -335,8 +338,8 @@ class IKSolver:
         return e, Jt, norms
 
     def solve_optimal(self, target: Pose, rng: np.random.Generator, n: int = 100, costs: IKCosts | None = None,
-                      free: str = "", pos_tol: float = POS_TOL, rot_tol: float = ROT_TOL, max_iter: int = 30,
-                      step: float = 0.05, starts: np.ndarray | None = None) -> IKResult:
+                      free: str = "", pos_tol: float = POS_TOL, rot_tol: float = ROT_TOL, max_iter: int = 24,
+                      step: float = 2.0, starts: np.ndarray | None = None) -> IKResult:
         """Eq. 6 on ``n`` random starts; the lowest-cost start that meets the constraints."""
         res = self._optimal_batch(target, rng, n, costs or IKCosts(), free, pos_tol, rot_tol, max_iter, step, starts)
         q, ok, C, norms = res
@@ -368,13 +371,17 @@ class IKSolver:
             lam = self.lm_damping * np.sum(e**2, 1)[:, None, None] + 1e-9
             Jpinv = J.transpose(0, 2, 1) @ np.linalg.inv(J @ J.transpose(0, 2, 1) + lam * np.eye(m))  # (B, n, m)
             dq = np.einsum("bnm,bm->bn", Jpinv, e)
+            # Drop the starts that are not converging (a joint limit, a far local minimum).
+            for at, radius in DROP_SCHEDULE:
+                alive = norms[:, 0] < radius
+                if it == at and alive.any() and not alive.all():
+                    q, dq, Jpinv, J, f, norms = q[alive], dq[alive], Jpinv[alive], J[alive], _take(f, alive), norms[alive]
             near = norms[:, 0] < 1e-3
-            if it == 12 and near.sum() >= 1:  # drop the starts that are not converging
-                q, dq, Jpinv, J, f, norms, near = q[near], dq[near], Jpinv[near], J[near], _take(f, near), norms[near], near[near]
             if it < max_iter - polish and near.any():
-                _, g = self.cost(f, q, costs)
-                N = eye - Jpinv @ J
-                dq -= near[:, None] * step * np.einsum("bij,bj->bi", N, g)
+                idx = np.flatnonzero(near)
+                _, g = self.cost(_take(f, idx), q[idx], costs)
+                N = eye - Jpinv[idx] @ J[idx]
+                dq[idx] -= step * np.einsum("bij,bj->bi", N, g)
             elif it >= max_iter - polish and np.all((norms[:, 0] < pos_tol) | ~near):
                 break
             big = np.max(np.abs(dq), 1, keepdims=True)
@@ -392,8 +399,8 @@ class IKSolver:
         """Pick and place configurations solved jointly: the pair of converged starts with
         the lowest ``C(q_pick) + C(q_place) + w ||q_pick - q_place||^2``."""
         costs = costs or IKCosts()
-        qa, oka, Ca, na = self._optimal_batch(pick, rng, n, costs, free_pick, pos_tol, rot_tol, 60, 0.05)
-        qb, okb, Cb, nb = self._optimal_batch(place, rng, n, costs, free_place, pos_tol, rot_tol, 60, 0.05)
+        qa, oka, Ca, na = self._optimal_batch(pick, rng, n, costs, free_pick, pos_tol, rot_tol, 24, 2.0)
+        qb, okb, Cb, nb = self._optimal_batch(place, rng, n, costs, free_place, pos_tol, rot_tol, 24, 2.0)
         if not oka.any() or not okb.any():
             which = "pick" if not oka.any() else "place"
             fail = IKResult(False, np.zeros(self.chain.n), np.inf, np.inf, 60, f"unreachable: no {which} configuration", 0.0, n)
@@ -405,6 +412,13 @@ class IKSolver:
         i, j = ia[a], ib[b]
         return (IKResult(True, qa[i], float(na[i, 0]), float(na[i, 1]), 60, "", float(Ca[i]), n),
                 IKResult(True, qb[j], float(nb[j, 0]), float(nb[j, 1]), 60, "", float(Cb[j]), n))
+
+
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """A contiguous index array as a slice (views, not copies, in the solver loop)."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
 
 
 def _take(f: FK, idx: np.ndarray) -> FK:
