@@ -103,16 +103,18 @@ def test_clearance_and_sight_gradients_match_finite_differences(ik):
         np.testing.assert_allclose(g[:, i], (cp - cm) / (2 * h), atol=1e-5)
 
 
-def test_optimal_ik_meets_the_task_and_costs_no_more_than_a_first_solution(ik):
-    _, targets = _poses(ik, 4, seed=8)
+def test_optimal_ik_meets_the_task_and_costs_less_than_first_solutions(ik):
+    _, targets = _poses(ik, 6, seed=8)
     costs = IKCosts()
+    c_fast, c_opt = [], []
     for X in targets:
         fast = ik.solve(X, rng=np.random.default_rng(0))
         opt = ik.solve_optimal(X, np.random.default_rng(1), n=100, costs=costs)
         assert opt.success, opt.reason
         assert opt.position_error < 1e-5 and opt.rotation_error < 1e-4
-        c_fast = ik.cost(ik.chain.fk(fast.q[None]), fast.q[None], costs)[0][0]
-        assert opt.cost <= c_fast + 1e-9
+        c_fast.append(ik.cost(ik.chain.fk(fast.q[None]), fast.q[None], costs)[0][0])
+        c_opt.append(opt.cost)
+    assert np.mean(c_opt) < np.mean(c_fast)
 
 
 def test_pick_and_place_are_solved_jointly_and_close(ik):

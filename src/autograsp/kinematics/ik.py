@@ -359,7 +359,10 @@ class IKSolver:
             raise ConfigError(f"IK restarts: got {n}; expected at least 1")
         keep = _mask(free)
         lo, hi = self.limits[:, 0], self.limits[:, 1]
-        q = self.chain.random(rng, n) if starts is None else np.clip(np.atleast_2d(starts), lo, hi)
+        if starts is None:  # the joint centres and n - 1 random configurations
+            q = np.vstack([0.5 * (lo + hi), self.chain.random(rng, n - 1)])
+        else:
+            q = np.clip(np.atleast_2d(np.asarray(starts, dtype=float)), lo, hi)
         eye = np.eye(self.chain.n)
         # Phase 1 converges the task (damped Newton); phase 2 descends C in the task's null
         # space (eq. 6) on the starts that converged; the last iterations polish the task.
