@@ -21,6 +21,7 @@ and a place pose jointly with a cost on the configuration distance between them.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -87,7 +88,9 @@ class IKCosts:
             raise ConfigError("IKCosts.line_of_sight: a line-of-sight weight needs the camera position")
 
 
+@functools.lru_cache(maxsize=64)
 def _mask(free: str) -> np.ndarray:
+    """Kept task rows (x y z rx ry rz) for a string of free directions (read-only)."""
     words = free.replace(",", " ").split()
     bad = [w for w in words if w not in DIRECTIONS]
     if bad:
@@ -95,14 +98,21 @@ def _mask(free: str) -> np.ndarray:
     keep = np.array([d not in words for d in DIRECTIONS])
     if not keep.any():
         raise ConfigError("free: every direction is free; nothing to solve")
+    keep.flags.writeable = False
     return keep
+
+
+@functools.lru_cache(maxsize=64)
+def _mask_info(free: str) -> tuple[np.ndarray, int, bool, int]:
+    keep = _mask(free)
+    return keep, int(keep[:3].sum()), not bool(keep.all()), int(keep.sum())
 
 
 def _check_target(target: Pose) -> None:
     p, q = np.asarray(target.pos, dtype=float), np.asarray(target.quat, dtype=float)
-    if p.shape != (3,) or q.shape != (4,) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
+    if p.shape != (3,) or q.shape != (4,) or not math.isfinite(p @ p + q @ q):
         raise ConfigError(f"IK target: got pos={p.tolist()}, quat={q.tolist()}; expected 3 + 4 finite numbers")
-    if abs(np.linalg.norm(q) - 1.0) > 1e-6:
+    if abs(math.sqrt(q @ q) - 1.0) > 1e-6:
         raise ConfigError(f"IK target: quaternion {q.tolist()} has norm {np.linalg.norm(q):.6f}; expected a unit quaternion (wxyz)")
 
 
@@ -125,10 +135,15 @@ class IKSolver:
         self.model, self.data = self.robot.model, self.robot.data
         cfg = world.robot
         self.qadr, self.dadr = self.robot.arm_qadr, self.robot.arm_dof
+        self._qslice, self._dslice = _as_slice(self.qadr), _as_slice(self.dadr)
+        # Scratch arrays of the fast loop (an IKSolver is not for concurrent use).
+        self._work = (np.zeros(4), np.zeros(6), np.zeros(3), np.zeros((6, len(self.qadr))))
         self.site = self.robot.tcp
         mujoco.mj_kinematics(self.model, self.data)
         self.chain = Chain(self.model, cfg.arm_joints, cfg.tcp_site, self.data)
         self.limits = self.chain.limits
+        self._lo, self._hi = self.limits[:, 0].copy(), self.limits[:, 1].copy()
+        self._centre = 0.5 * (self._lo + self._hi)
         self._jp = np.zeros((3, self.model.nv))
         self._jr = np.zeros((3, self.model.nv))
         self.table_z = world.scene.table.top_z
@@ -162,28 +177,26 @@ class IKSolver:
         ``restarts`` random configurations drawn from ``rng``."""
         _check_target(target)
         _check_tol(pos_tol, rot_tol)
-        keep = _mask(free)
+        keep, n_pos, masked, n_rows = _mask_info(free)
         if base_qpos is not None:
             self.set_base(base_qpos)
-        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        lo, hi = self._lo, self._hi
         if q0 is None:
-            q0 = 0.5 * (lo + hi)
+            q0 = self._centre
         q0 = np.asarray(q0, dtype=float)
         if q0.shape != (self.chain.n,) or not np.all(np.isfinite(q0)):
             raise ConfigError(f"IK initial guess: got {q0.tolist()}; expected {self.chain.n} finite joint angles")
-        R_t, p_t = target.rotation, target.pos
+        p_t = target.pos
+        R_t = target.rotation if masked else None
         quat_t = np.asarray(target.quat, dtype=float)
         d, m = self.data, self.model
-        site, qadr, dadr = self.site, _as_slice(self.qadr), _as_slice(self.dadr)
-        n_pos = int(keep[:3].sum())
-        masked = not keep.all()
+        site, qadr, dadr = self.site, self._qslice, self._dslice
         jp, jr = self._jp, self._jr
-        quat, e, r_loc = np.zeros(4), np.zeros(6), np.zeros(3)
+        quat, e, r_loc, J = self._work
         max_step = self.max_step
-        J = np.zeros((6, self.chain.n))
-        A = np.zeros((int(keep.sum()),) * 2)
-        rhs = np.zeros(len(A))
-        diag = A.reshape(-1)[:: len(A) + 1]  # a view on A's diagonal
+        A = np.zeros((n_rows, n_rows))
+        rhs = np.zeros(n_rows)
+        diag = A.reshape(-1)[:: n_rows + 1]  # a view on A's diagonal
         lm = self.lm_damping
         best: tuple[float, np.ndarray, float, float] | None = None
         n_starts = 1 + (restarts if rng is not None else 0)
