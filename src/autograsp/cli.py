@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
 
 from autograsp.errors import AutograspError
 
-BENCHMARKS = ("sim", "control", "ik")
+BENCHMARKS = ("sim", "control", "ik", "plan")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -170,5 +171,17 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
 
+def entry() -> None:
+    """Console entry point. OMPL's nanobind bindings report their module objects as leaked
+    when the interpreter shuts down (noise on stderr, nothing is lost); after a command that
+    used OMPL the process ends without that teardown, output flushed."""
+    rc = main()
+    if "ompl" in sys.modules:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(rc)
+    sys.exit(rc)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

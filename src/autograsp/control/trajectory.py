@@ -51,3 +51,64 @@ class JointTrajectory:
         dp = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
         ddp = (60 * s - 180 * s**2 + 120 * s**3) / T**2
         return a + d * p, d * dp, d * ddp
+
+
+@dataclass(frozen=True)
+class SplineTrajectory:
+    """A clamped cubic spline through ``waypoints`` (zero velocity at both ends only),
+    timed so that no joint exceeds its velocity or acceleration limit.
+
+    Knot times follow the joint-space distance between waypoints (chord length); the
+    whole trajectory is then slowed uniformly until the fastest sample of velocity and
+    acceleration is within the limits (uniform scaling by k divides velocities by k and
+    accelerations by k^2, so one rescale is exact).
+    """
+
+    times: np.ndarray
+    waypoints: np.ndarray
+
+    @classmethod
+    def fit(cls, waypoints: np.ndarray, max_vel: np.ndarray | float, max_acc: np.ndarray | float,
+            samples: int = 400) -> SplineTrajectory:
+        from autograsp.errors import ConfigError
+
+        w = np.atleast_2d(np.asarray(waypoints, dtype=float))
+        vmax = np.broadcast_to(np.asarray(max_vel, dtype=float), (w.shape[1],))
+        amax = np.broadcast_to(np.asarray(max_acc, dtype=float), (w.shape[1],))
+        if np.any(vmax <= 0) or np.any(amax <= 0) or not np.all(np.isfinite(w)):
+            raise ConfigError("spline: needs finite waypoints and velocity and acceleration limits > 0")
+        keep = np.concatenate([[True], np.linalg.norm(np.diff(w, axis=0), axis=1) > 1e-9])
+        w = w[keep]
+        if len(w) < 2:
+            return cls(np.array([0.0, 1e-3]), np.stack([w[0], w[0]]))
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(w, axis=0), axis=1))])
+        times = s / s[-1]  # duration 1 s to start with
+        sp = _spline(times, w)
+        t = np.linspace(0, 1, samples)
+        v = np.max(np.abs(sp(t, 1)) / vmax)
+        a = np.max(np.abs(sp(t, 2)) / amax)
+        k = max(v, np.sqrt(a), 1e-3) * 1.001
+        return cls(times * k, w)
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        sp = self._sp
+        t = min(max(t, 0.0), self.duration)
+        return sp(t), sp(t, 1), sp(t, 2)
+
+    @property
+    def _sp(self):
+        sp = self.__dict__.get("_cached")
+        if sp is None:
+            sp = _spline(self.times, self.waypoints)
+            object.__setattr__(self, "_cached", sp)
+        return sp
+
+
+def _spline(times: np.ndarray, waypoints: np.ndarray):
+    from scipy.interpolate import CubicSpline
+
+    return CubicSpline(times, waypoints, axis=0, bc_type="clamped")

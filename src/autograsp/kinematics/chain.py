@@ -24,8 +24,9 @@ def _quat_mat(q: np.ndarray) -> np.ndarray:
     return m.reshape(3, 3)
 
 
-def _body_chain(model: mujoco.MjModel, child: int, ancestor: int) -> tuple[np.ndarray, np.ndarray]:
-    """Fixed transform (R, p) of ``child`` in ``ancestor``'s frame; no joints in between."""
+def _body_chain(model: mujoco.MjModel, child: int, ancestor: int, joints_at_zero: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Fixed transform (R, p) of ``child`` in ``ancestor``'s frame; no joints in between
+    (or, with ``joints_at_zero``, those joints at their reference position)."""
     R, p = np.eye(3), np.zeros(3)
     b = child
     path = []
@@ -35,7 +36,7 @@ def _body_chain(model: mujoco.MjModel, child: int, ancestor: int) -> tuple[np.nd
         path.append(b)
         b = int(model.body_parentid[b])
     for b in reversed(path):
-        if b != child and model.body_jntnum[b] > 0:
+        if b != child and model.body_jntnum[b] > 0 and not joints_at_zero:
             raise ConfigError(f"body {model.body(b).name!r} between two arm joints has its own joint")
         Rb = _quat_mat(model.body_quat[b])
         p = p + R @ model.body_pos[b]
@@ -52,6 +53,8 @@ class FK:
     axes: np.ndarray  # (B, n, 3) joint axes in the world
     origins: np.ndarray  # (B, n, 3) points on the joint axes
     link_points: np.ndarray  # (B, n + 1, 3) joint origins and the tip (for clearance costs)
+    frames_R: np.ndarray | None = None  # (B, n, 3, 3) each joint's body frame, after the joint
+    frames_p: np.ndarray | None = None  # (B, n, 3)
 
     def jacobian(self) -> np.ndarray:
         """(B, 6, n) geometric Jacobian of the tip (linear; angular), world frame."""
@@ -72,6 +75,7 @@ class Chain:
 
     def __init__(self, model: mujoco.MjModel, joints: tuple[str, ...], site: str, data: mujoco.MjData | None = None) -> None:
         ids = [model.joint(j).id for j in joints]
+        self.bodies = [int(model.jnt_bodyid[j]) for j in ids]
         for j, name in zip(ids, joints):
             if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
                 raise ConfigError(f"joint {name!r} is not a hinge; the chain handles revolute arms")
@@ -107,8 +111,8 @@ class Chain:
         """World pose of the frame the first joint's body hangs from (e.g. after the base moved)."""
         self.base_R, self.base_p = X_WB.rotation.copy(), X_WB.pos.copy()
 
-    def fk(self, q: np.ndarray) -> FK:
-        """Kinematics of (B, n) or (n,) configurations."""
+    def fk(self, q: np.ndarray, frames: bool = False) -> FK:
+        """Kinematics of (B, n) or (n,) configurations (``frames``: also every link's frame)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
         B = q.shape[0]
         R = np.broadcast_to(self.base_R, (B, 3, 3))
@@ -116,6 +120,8 @@ class Chain:
         s, c = np.sin(q), np.cos(q)
         axes = np.empty((B, self.n, 3))
         origins = np.empty((B, self.n, 3))
+        fR = np.empty((B, self.n, 3, 3)) if frames else None
+        fp = np.empty((B, self.n, 3)) if frames else None
         eye = np.eye(3)
         R = np.ascontiguousarray(R)
 
@@ -134,14 +140,18 @@ class Chain:
                 si, ci = s[:, i, None], c[:, i, None]
                 x, y = R[:, :, 0], R[:, :, 1]
                 R = np.stack([x * ci + y * si, y * ci - x * si, R[:, :, 2]], axis=2)
+                if frames:
+                    fR[:, i], fp[:, i] = R, p
                 continue
             Rj = eye + s[:, i, None, None] * self._K[i] + (1 - c[:, i])[:, None, None] * self._K2[i]
             if self.jpos[i].any():  # rotation about an axis through jpos
                 p = p + R @ (self.jpos[i] - np.einsum("bij,j->bi", Rj, self.jpos[i]))
             R = R @ Rj
+            if frames:
+                fR[:, i], fp[:, i] = R, p
         p_tip = p + vec(R, self.p_tip)
         R_tip = rot(R, self.R_tip)
-        return FK(R_tip, p_tip, axes, origins, np.concatenate([origins, p_tip[:, None]], axis=1))
+        return FK(R_tip, p_tip, axes, origins, np.concatenate([origins, p_tip[:, None]], axis=1), fR, fp)
 
     def pose(self, q: np.ndarray) -> Pose:
         f = self.fk(q)

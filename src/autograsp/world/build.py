@@ -129,6 +129,9 @@ def _add_static(spec: mujoco.MjSpec, scene: SceneSpec) -> None:
         pos = [0.0, 0.0, w.height / 2]
         pos[axis] = sign * (t.size[axis] / 2 - w.thickness / 2)
         _add_box(table, f"wall{w.edge}", half, pos, (0.8, 0.72, 0.55, 1))
+    for o in scene.obstacles:
+        body = wb.add_body(name=f"obstacle_{o.name}", pos=list(o.pos), quat=[np.cos(o.yaw / 2), 0, 0, np.sin(o.yaw / 2)])
+        _add_box(body, f"obstacle_{o.name}", tuple(v / 2 for v in o.size), (0, 0, 0), (0.55, 0.6, 0.5, 1))
     if scene.bin is not None:
         b = scene.bin
         sx, sy, sz = (s / 2 for s in b.size)

@@ -84,6 +84,32 @@ class WallSpec:
 
 
 @dataclass(frozen=True)
+class ObstacleSpec:
+    """A fixed box in the world (a shelf board, a block, a partition) that planning must avoid.
+
+    Attributes:
+        size: full extents (x, y, z) [m] before the yaw.
+        pos: centre in the world [m].
+        yaw: rotation about z [rad].
+    """
+
+    name: str
+    size: tuple[float, float, float]
+    pos: tuple[float, float, float]
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.name or not all(c.isalnum() or c in "_-" for c in self.name):
+            raise ConfigError(f"obstacles.name: got {self.name!r}; expected letters, digits, '_' or '-'")
+        if len(self.size) != 3 or not all(np.isfinite(v) and v > 0 for v in self.size):
+            raise ConfigError(f"obstacles.size: got {self.size!r}; expected three extents > 0 m")
+        if len(self.pos) != 3 or not all(np.isfinite(v) for v in self.pos):
+            raise ConfigError(f"obstacles.pos: got {self.pos!r}; expected three finite coordinates [m]")
+        if not np.isfinite(self.yaw):
+            raise ConfigError(f"obstacles.yaw: got {self.yaw!r}; expected a finite angle [rad]")
+
+
+@dataclass(frozen=True)
 class BinSpec:
     """An open box on the table that picked objects are dropped into.
 
@@ -293,6 +319,7 @@ class SceneSpec:
 
     table: TableSpec = field(default_factory=TableSpec)
     walls: list[WallSpec] = field(default_factory=list)
+    obstacles: list[ObstacleSpec] = field(default_factory=list)
     bin: BinSpec | None = field(default_factory=BinSpec)
     objects: list[ObjectSpec] = field(default_factory=list)
     random_objects: RandomObjects | None = None
@@ -309,6 +336,9 @@ class SceneSpec:
         edges = [w.edge for w in self.walls]
         if len(set(edges)) != len(edges):
             raise ConfigError(f"walls: at most one wall per edge; got {edges}")
+        obs = [o.name for o in self.obstacles]
+        if len(set(obs)) != len(obs):
+            raise ConfigError(f"obstacles: names must be unique; got {obs}")
         obj_names = [o.name for o in self.objects if o.name]
         if len(set(obj_names)) != len(obj_names):
             raise ConfigError(f"objects: names must be unique; got {obj_names}")

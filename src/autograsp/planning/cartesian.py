@@ -1,0 +1,59 @@
+"""Straight-line Cartesian paths (approach, retreat): the tool moves on a line with the
+orientation slerped, IK solved along the way from the previous solution so the joints
+move continuously; an unreachable waypoint or a jump fails the path cleanly."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from autograsp.kinematics.ik import IKSolver
+from autograsp.planning.stomp import PlanResult
+from autograsp.spatial import Pose, rotation_error
+
+
+def _slerp(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:
+    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+    d = float(q0 @ q1)
+    if d < 0:
+        q1, d = -q1, -d
+    if d > 0.9995:
+        q = q0 + u * (q1 - q0)
+        return q / np.linalg.norm(q)
+    th = math.acos(d)
+    return (math.sin((1 - u) * th) * q0 + math.sin(u * th) * q1) / math.sin(th)
+
+
+def cartesian_path(ik: IKSolver, q_start: np.ndarray, goal: Pose, step_m: float = 0.005,
+                   step_rad: float = math.radians(2.0), max_jump: float = 0.25, checker=None) -> PlanResult:
+    """Joint waypoints that move the tool from ``fk(q_start)`` to ``goal`` on a straight
+    line. Fails with the waypoint that could not be reached, a joint jump over
+    ``max_jump`` rad between waypoints (a branch switch), or a collision."""
+    t0 = time.perf_counter()
+    q = np.asarray(q_start, dtype=float).copy()
+    X0 = ik.fk(q)
+    dist = float(np.linalg.norm(goal.pos - X0.pos))
+    ang = float(np.linalg.norm(rotation_error(goal.rotation, X0.rotation)))
+    n = max(1, math.ceil(dist / step_m), math.ceil(ang / step_rad))
+    path = [q.copy()]
+    for k in range(1, n + 1):
+        u = k / n
+        X = Pose(X0.pos + u * (goal.pos - X0.pos), _slerp(X0.quat, goal.quat, u))
+        r = ik.solve(X, q0=q, rng=None, restarts=0)
+        if not r.success:
+            return PlanResult(False, np.array(path), f"unreachable: waypoint {k} of {n} at "
+                              f"{np.round(X.pos, 3).tolist()} ({r.reason})", 1000 * (time.perf_counter() - t0))
+        jump = float(np.max(np.abs(r.q - q)))
+        if jump > max_jump:
+            return PlanResult(False, np.array(path), f"discontinuous: joints jump {jump:.2f} rad at waypoint {k} of {n}",
+                              1000 * (time.perf_counter() - t0))
+        if checker is not None:
+            hit = checker.segment(q, r.q)
+            if hit:
+                return PlanResult(False, np.array(path), f"collision at waypoint {k} of {n}: {hit}",
+                                  1000 * (time.perf_counter() - t0))
+        q = r.q
+        path.append(q.copy())
+    return PlanResult(True, np.array(path), "", 1000 * (time.perf_counter() - t0))

@@ -1,0 +1,137 @@
+"""Collision checking of arm configurations and swept segments, with MuJoCo's collision
+detection on a private copy of the world model.
+
+The copy also lets the robot collide with itself (the simulation leaves that off): link
+pairs that always touch by construction (neighbours along the chain, the hand's own parts
+and the wrist they hang from) are ignored. A configuration is in collision when any
+robot geom penetrates, or comes closer than ``margin`` to, the table, a wall, an
+obstacle, an object that is not allowed, or a non-adjacent robot link.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import mujoco
+import numpy as np
+
+from autograsp.world.build import World
+
+ADJACENT = 2  # links this close along the chain may touch (joint housings overlap)
+
+
+class CollisionChecker:
+    """Args:
+        world: the built world.
+        margin: clearance [m] below which robot geoms count as colliding.
+        allow: body names the robot may touch (e.g. the object being grasped).
+        hand_q: finger joint positions to check with (default: the model's reference).
+    """
+
+    def __init__(self, world: World, margin: float = 0.0, allow: tuple[str, ...] = (), hand_q: np.ndarray | None = None) -> None:
+        m = copy.deepcopy(world.model)
+        self.model, self.data = m, mujoco.MjData(m)
+        cfg = world.robot
+        self.qadr = np.array([m.joint(j).qposadr[0] for j in cfg.arm_joints])
+        self.limits = np.array([m.joint(j).range for j in cfg.arm_joints])
+        arm_bodies = [int(m.joint(j).bodyid[0]) for j in cfg.arm_joints]
+        root = int(m.body_parentid[arm_bodies[0]])
+        robot = self._subtree(m, root)
+        self.robot_bodies = robot
+        # Chain index of every robot body: the arm link it rides on (hand parts ride on the last).
+        self._chain = {}
+        for b in robot:
+            c = b
+            while c not in arm_bodies and c != root:
+                c = int(m.body_parentid[c])
+            self._chain[b] = arm_bodies.index(c) + 1 if c in arm_bodies else 0
+        self.hand_bodies = self._subtree(m, int(m.site(cfg.tcp_site).bodyid[0]))
+        for b in self.hand_bodies:  # the hand counts as one more link past the wrist
+            self._chain[b] = len(arm_bodies) + 1
+        self.margin = float(margin)
+        self.allowed = {int(m.body(n).id) for n in allow}
+        # Collision bits of the copy: the environment is bit 0 and collides with the robot
+        # only; robot link i is bit 8 + i and collides with the environment and with the
+        # links more than ADJACENT away along the chain (the hand is one link past the
+        # wrist, so its own parts never pair). MuJoCo then reports exactly the contacts
+        # that count, and a check is one collision pass.
+        env_bit = 1
+        m.body_contype[:] = 0
+        m.body_conaffinity[:] = 0
+        for g in range(m.ngeom):
+            b = int(m.geom_bodyid[g])
+            if not (m.geom_contype[g] or m.geom_conaffinity[g]) or b in self.allowed:
+                m.geom_contype[g] = m.geom_conaffinity[g] = 0
+            elif b in robot:
+                c = self._chain[b]
+                m.geom_contype[g] = 1 << (8 + c)
+                m.geom_conaffinity[g] = env_bit | sum(1 << (8 + k) for k in range(len(arm_bodies) + 2) if abs(k - c) > ADJACENT)
+                m.geom_margin[g] = max(m.geom_margin[g], self.margin)
+            else:
+                m.geom_contype[g], m.geom_conaffinity[g] = env_bit, 0
+            m.body_contype[b] |= m.geom_contype[g]
+            m.body_conaffinity[b] |= m.geom_conaffinity[g]
+        if hand_q is not None:
+            self.data.qpos[[m.joint(j).qposadr[0] for j in cfg.hand.joints]] = hand_q
+        self.checks = 0
+
+    @staticmethod
+    def _subtree(m: mujoco.MjModel, root: int) -> set[int]:
+        out = {root}
+        for b in range(m.nbody):
+            c = b
+            while c > 0 and c not in out:
+                c = int(m.body_parentid[c])
+            if c in out:
+                out.add(b)
+        return out
+
+    def set_state(self, sim_qpos: np.ndarray) -> None:
+        """Take the rest of the world (base, fingers, objects) from a simulation state."""
+        self.data.qpos[:] = sim_qpos
+
+    def collision(self, q: np.ndarray) -> str | None:
+        """The first colliding pair at arm configuration ``q`` ("link - thing"), or None."""
+        m, d = self.model, self.data
+        d.qpos[self.qadr] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        self.checks += 1
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.dist < self.margin:
+                b1, b2 = int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])
+                return f"{m.body(b1).name} - {m.body(b2).name} ({1000 * c.dist:.1f} mm)"
+        return None
+
+    def in_collision(self, q: np.ndarray) -> bool:
+        return self.collision(q) is not None
+
+    def segment(self, qa: np.ndarray, qb: np.ndarray, step_rad: float = math.radians(1.0)) -> str | None:
+        """Dense check of the straight joint-space segment: every joint moves at most
+        ``step_rad`` between checks. Returns the first collision found, or None."""
+        n = max(1, math.ceil(float(np.max(np.abs(qb - qa))) / step_rad))
+        for k in range(1, n + 1):
+            hit = self.collision(qa + (qb - qa) * (k / n))
+            if hit:
+                return hit
+        return None
+
+    def path(self, qs: np.ndarray, step_rad: float = math.radians(1.0), chain=None, step_m: float = 0.01) -> str | None:
+        """Dense check of a path of waypoints: 1 degree per joint and, with ``chain``, at
+        most ``step_m`` of motion of any link point between checks."""
+        qs = np.atleast_2d(qs)
+        hit = self.collision(qs[0])
+        if hit:
+            return f"waypoint 0: {hit}"
+        for i, (qa, qb) in enumerate(zip(qs[:-1], qs[1:])):
+            n = max(1, math.ceil(float(np.max(np.abs(qb - qa))) / step_rad))
+            if chain is not None:
+                pa, pb = chain.fk(np.stack([qa, qb])).link_points
+                n = max(n, math.ceil(float(np.max(np.linalg.norm(pb - pa, axis=1))) / step_m))
+            for k in range(1, n + 1):
+                hit = self.collision(qa + (qb - qa) * (k / n))
+                if hit:
+                    return f"segment {i}: {hit}"
+        return None

@@ -1,0 +1,94 @@
+"""``MotionPlanner``: everything planning needs for one world, built once.
+
+    planner = MotionPlanner(world)
+    result = planner.plan(q_start, q_goal)             # STOMP, RRT-Connect as the fallback
+    traj = planner.timed(result.path)                  # SplineTrajectory within the limits
+
+The obstacle field comes from the world's geometry (``occupancy_from_world``) or from a
+given ``SignedDistanceField`` (perception's voxels minus the target object).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from autograsp.control.trajectory import SplineTrajectory
+from autograsp.errors import ConfigError
+from autograsp.kinematics.ik import IKSolver
+from autograsp.planning.collision import CollisionChecker
+from autograsp.planning.rrt import RRTConnect
+from autograsp.planning.sdf import ArmSpheres, SignedDistanceField, occupancy_from_world
+from autograsp.planning.stomp import PlanResult, Stomp, StompConfig
+
+# Panda joint speed limits [rad/s] (datasheet) and a conservative acceleration limit.
+PANDA_MAX_VEL = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
+PANDA_MAX_ACC = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
+METHODS = ("stomp", "rrt", "auto")
+
+
+class MotionPlanner:
+    """Args:
+        world: the built world.
+        sdf: obstacle field (default: rasterised from the world at ``resolution``).
+        allow: bodies the arm may touch (the object being grasped).
+        margin: clearance the exact checker demands [m].
+        stomp: STOMP settings.
+    """
+
+    def __init__(self, world, sdf: SignedDistanceField | None = None, allow: tuple[str, ...] = (),
+                 margin: float = 0.0, resolution: float = 0.02, stomp: StompConfig | None = None,
+                 bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None) -> None:
+        self.world = world
+        self.ik = IKSolver(world)
+        self.chain = self.ik.chain
+        self.checker = CollisionChecker(world, margin=margin, allow=allow)
+        rm = self.ik.model
+        robot = {b for b in range(rm.nbody) if rm.body(b).name.startswith(("arm/", "hand/"))}
+        self.spheres = ArmSpheres.from_model(rm, self.chain, robot)
+        if sdf is None:
+            d = mujoco.MjData(world.model)
+            mujoco.mj_kinematics(world.model, d)
+            base = self.chain.base_p
+            lo, hi = bounds or ((base[0] - 0.6, base[1] - 0.95, base[2] - 0.45), (base[0] + 1.05, base[1] + 0.95, base[2] + 1.15))
+            skip = self.checker.robot_bodies | {int(world.model.body(n).id) for n in allow}
+            occ, origin = occupancy_from_world(world.model, d, lo, hi, resolution, skip)
+            sdf = SignedDistanceField.from_occupancy(occ, origin, resolution)
+        self.sdf = sdf
+        self.stomp = Stomp(self.chain, self.spheres, sdf, self.checker, stomp)
+        self._rrt: RRTConnect | None = None
+        self.max_vel, self.max_acc = PANDA_MAX_VEL, PANDA_MAX_ACC
+
+    @property
+    def rrt(self) -> RRTConnect:
+        if self._rrt is None:
+            self._rrt = RRTConnect(self.checker, self.chain.limits)
+        return self._rrt
+
+    def plan(self, start: np.ndarray, goal: np.ndarray, method: str = "auto", timeout: float = 2.0) -> PlanResult:
+        """A collision-free joint path; ``auto`` runs STOMP and falls back to RRT-Connect."""
+        if method not in METHODS:
+            raise ConfigError(f"plan method: got {method!r}; allowed: {', '.join(METHODS)}")
+        if method == "rrt":
+            return self.rrt.plan(start, goal, timeout)
+        r = self.stomp.plan(start, goal, timeout)
+        if r.success or method == "stomp" or r.reason.startswith(("start", "goal")):
+            return r
+        fallback = self.rrt.plan(start, goal, timeout)
+        fallback.info["stomp_failure"] = r.reason
+        fallback.planning_ms += r.planning_ms
+        return fallback
+
+    def timed(self, path: np.ndarray, speed: float = 1.0) -> SplineTrajectory:
+        """A trajectory through ``path`` within ``speed`` x the joint limits."""
+        if not 0 < speed <= 1:
+            raise ConfigError(f"speed: got {speed!r}; expected a fraction in (0, 1] of the joint limits")
+        return SplineTrajectory.fit(path, speed * self.max_vel, speed * self.max_acc)
+
+    def check_trajectory(self, traj, step_rad: float = math.radians(1.0)) -> str | None:
+        """Dense collision check of a timed trajectory (sampled at ``step_rad``)."""
+        n = max(2, math.ceil(float(np.max(np.abs(np.diff(traj.waypoints, axis=0)).sum(0))) / step_rad) * 2)
+        qs = np.array([traj.sample(t)[0] for t in np.linspace(0, traj.duration, n)])
+        return self.checker.path(qs, step_rad, chain=self.chain)

@@ -1,0 +1,82 @@
+"""RRT-Connect through OMPL's Python bindings, with OMPL's shortcutting and smoothing: the
+sampling baseline and a fallback for STOMP."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from autograsp.errors import ConfigError
+from autograsp.planning.collision import CollisionChecker
+from autograsp.planning.stomp import PlanResult
+
+
+class RRTConnect:
+    """Args:
+        checker: the collision checker (states and, at ``resolution`` rad, motions).
+        limits: (n, 2) joint limits.
+        resolution: joint-space step [rad] of OMPL's motion checks (default 1 degree).
+        seed: OMPL's random seed (set once per process: OMPL has one generator).
+    """
+
+    def __init__(self, checker: CollisionChecker, limits: np.ndarray, resolution: float = math.radians(1.0),
+                 seed: int | None = 0) -> None:
+        from ompl import base as ob
+        from ompl import util as ou
+
+        ou.setLogLevel(ou.LOG_WARN)
+        if seed is not None and hasattr(ou, "RNG") and hasattr(ou.RNG, "setSeed"):
+            ou.RNG.setSeed(int(seed))
+        self.checker, self.limits = checker, np.asarray(limits, dtype=float)
+        n = len(self.limits)
+        self.n = n
+        self.space = ob.RealVectorStateSpace(n)
+        b = ob.RealVectorBounds(n)
+        for i, (lo, hi) in enumerate(self.limits):
+            b.setLow(i, float(lo))
+            b.setHigh(i, float(hi))
+        self.space.setBounds(b)
+        # OMPL's resolution is a fraction of the space's extent (its longest diagonal).
+        self.resolution = resolution / self.space.getMaximumExtent()
+
+    def _valid(self, state) -> bool:
+        q = np.fromiter((state[i] for i in range(self.n)), float, self.n)
+        return not self.checker.in_collision(q)
+
+    def plan(self, start: np.ndarray, goal: np.ndarray, timeout: float = 1.0, simplify: float = 0.03) -> PlanResult:
+        """Plan, then shortcut and smooth for ``simplify`` seconds (0: not at all)."""
+        from ompl import geometric as og
+
+        t0 = time.perf_counter()
+        start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        for name, q in (("start", start), ("goal", goal)):
+            if q.shape != (self.n,) or not np.all(np.isfinite(q)):
+                raise ConfigError(f"RRT {name}: got {q.tolist()}; expected {self.n} finite joint angles")
+            if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
+                i = int(np.argmax((q < lo) | (q > hi)))
+                return PlanResult(False, np.stack([start, goal]), f"{name} outside joint limits: joint {i + 1} at "
+                                  f"{q[i]:.3f} rad, range [{lo[i]:.3f}, {hi[i]:.3f}]", 0.0)
+            hit = self.checker.collision(q)
+            if hit:
+                return PlanResult(False, np.stack([start, goal]), f"{name} in collision: {hit}",
+                                  1000 * (time.perf_counter() - t0))
+        ss = og.SimpleSetup(self.space)
+        ss.setStateValidityChecker(self._valid)
+        ss.getSpaceInformation().setStateValidityCheckingResolution(self.resolution)
+        s, g = self.space.allocState(), self.space.allocState()
+        for i in range(self.n):
+            s[i], g[i] = float(start[i]), float(goal[i])
+        ss.setStartAndGoalStates(s, g)
+        ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
+        solved = ss.solve(float(timeout))
+        if not solved or not ss.haveExactSolutionPath():
+            return PlanResult(False, np.stack([start, goal]), f"no path found in {timeout:.1f} s",
+                              1000 * (time.perf_counter() - t0))
+        if simplify > 0:
+            ss.simplifySolution(float(simplify))
+        p = ss.getSolutionPath()
+        path = np.array([[p.getState(k)[i] for i in range(self.n)] for k in range(p.getStateCount())])
+        return PlanResult(True, path, "", 1000 * (time.perf_counter() - t0), 0, 0.0)

@@ -1,0 +1,142 @@
+"""Planning: collision checking, the distance field, STOMP, RRT-Connect, Cartesian paths,
+time parametrisation, and their failures."""
+
+import math
+
+import numpy as np
+import pytest
+
+from autograsp.control.trajectory import SplineTrajectory
+from autograsp.errors import ConfigError
+from autograsp.planning.cartesian import cartesian_path
+from autograsp.planning.planner import MotionPlanner
+from autograsp.planning.sdf import SignedDistanceField
+from autograsp.planning.stomp import jerk_rms
+from autograsp.spatial import Pose
+from autograsp.world.build import build_world
+from autograsp.world.scene import ObstacleSpec, RobotSpec, SceneSpec
+
+DOWN = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]])
+
+
+@pytest.fixture(scope="module")
+def blocked():
+    """A partition across the table between two top-down hand poses."""
+    scene = SceneSpec(objects=[], bin=None, robot=RobotSpec(head=False), cameras=[],
+                      obstacles=[ObstacleSpec("block", (0.3, 0.06, 0.35), (0.5, 0.0, 0.925))])
+    planner = MotionPlanner(build_world(scene))
+    rng = np.random.default_rng(0)
+    a = planner.ik.solve(Pose.from_pos_mat(np.array([0.5, 0.2, 0.85]), DOWN), rng=rng)
+    b = planner.ik.solve(Pose.from_pos_mat(np.array([0.5, -0.2, 0.85]), DOWN), rng=rng)
+    assert a.success and b.success
+    return planner, a.q, b.q
+
+
+def test_checker_finds_obstacle_table_and_self_collisions(blocked):
+    planner, a, b = blocked
+    cc = planner.checker
+    assert cc.collision(a) is None and cc.collision(b) is None
+    hit = cc.segment(a, b)
+    assert hit is not None and "obstacle_block" in hit
+    # Elbow folded into the base: a self-collision the simulation itself would ignore.
+    rng = np.random.default_rng(0)
+    kinds = set()
+    for _ in range(400):
+        h = cc.collision(rng.uniform(cc.limits[:, 0], cc.limits[:, 1]))
+        if h:
+            b1, b2 = h.split(" (")[0].split(" - ")
+            kinds.add("self" if b1.startswith(("arm/", "hand/")) and b2.startswith(("arm/", "hand/")) else "world")
+    assert kinds == {"self", "world"}
+
+
+def test_distance_field_is_signed_and_matches_a_box():
+    occ = np.zeros((40, 40, 40), dtype=bool)
+    occ[15:25, 15:25, 15:25] = True  # a 20 cm cube at 1 cm voxels
+    sdf = SignedDistanceField.from_occupancy(occ, (0.0, 0.0, 0.0), 0.01)
+    centre = np.array([0.195, 0.195, 0.195])
+    d, g = sdf.query(np.array([centre, centre + [0.2, 0, 0], [0.195, 0.195, 0.5]]))
+    assert d[0] < -0.04  # deep inside
+    assert abs(d[1] - (0.2 - 0.05)) < 0.011  # 15 cm from the face
+    assert d[2] > 0.25  # beyond the grid: still free, and farther
+    assert g[1, 0] > 0.9  # the gradient points away from the cube
+
+
+def test_stomp_clears_an_obstacle_the_straight_line_hits(blocked):
+    planner, a, b = blocked
+    r = planner.plan(a, b, method="stomp", timeout=5.0)
+    assert r.success, r.reason
+    np.testing.assert_allclose(r.path[0], a)
+    np.testing.assert_allclose(r.path[-1], b)
+    assert planner.checker.path(r.path, chain=planner.chain) is None
+    assert np.all(r.path >= planner.chain.limits[:, 0]) and np.all(r.path <= planner.chain.limits[:, 1])
+
+
+def test_stomp_is_reproducible(blocked):
+    planner, a, b = blocked
+    p1 = planner.plan(a, b, method="stomp", timeout=5.0).path
+    p2 = planner.plan(a, b, method="stomp", timeout=5.0).path
+    np.testing.assert_array_equal(p1, p2)
+
+
+def test_rrt_connect_finds_a_collision_free_path(blocked):
+    planner, a, b = blocked
+    r = planner.plan(a, b, method="rrt", timeout=5.0)
+    assert r.success, r.reason
+    assert planner.checker.path(r.path, chain=planner.chain) is None
+    # STOMP's trajectory is the smoother of the two.
+    s = planner.plan(a, b, method="stomp", timeout=5.0)
+    assert jerk_rms(s.path) < jerk_rms(r.path)
+
+
+def test_start_or_goal_in_collision_or_out_of_limits_is_explained(blocked):
+    planner, a, b = blocked
+    inside = planner.ik.solve(Pose.from_pos_mat(np.array([0.5, 0.0, 0.95]), DOWN), rng=np.random.default_rng(0))
+    assert inside.success
+    for method in ("stomp", "rrt"):
+        r = planner.plan(a, inside.q, method=method)
+        assert not r.success and r.reason.startswith("goal in collision") and "obstacle_block" in r.reason
+        bad = a.copy()
+        bad[3] = 0.5
+        r = planner.plan(bad, b, method=method)
+        assert not r.success and r.reason.startswith("start outside joint limits: joint 4")
+    with pytest.raises(ConfigError, match="finite joint angles"):
+        planner.plan(np.full(7, np.nan), b)
+    with pytest.raises(ConfigError, match="plan method"):
+        planner.plan(a, b, method="chomp")
+
+
+def test_timed_trajectory_respects_velocity_and_acceleration_limits(blocked):
+    planner, a, b = blocked
+    path = planner.plan(a, b, method="stomp", timeout=5.0).path
+    traj = planner.timed(path, speed=0.5)
+    t = np.linspace(0, traj.duration, 2000)
+    qd = np.array([traj.sample(x)[1] for x in t])
+    qdd = np.array([traj.sample(x)[2] for x in t])
+    assert np.all(np.abs(qd) <= 0.5 * planner.max_vel * 1.01)
+    assert np.all(np.abs(qdd) <= 0.5 * planner.max_acc * 1.01)
+    np.testing.assert_allclose(traj.sample(0.0)[0], a, atol=1e-9)
+    np.testing.assert_allclose(traj.sample(traj.duration)[0], b, atol=1e-9)
+    np.testing.assert_allclose(traj.sample(traj.duration)[1], 0.0, atol=1e-9)
+    assert planner.check_trajectory(traj) is None
+    with pytest.raises(ConfigError, match="speed"):
+        planner.timed(path, speed=2.0)
+    with pytest.raises(ConfigError, match="limits > 0"):
+        SplineTrajectory.fit(path, 0.0, 1.0)
+
+
+def test_cartesian_line_and_its_unreachable_end(blocked):
+    planner, a, _ = blocked
+    X = planner.ik.fk(a)
+    up = Pose(X.pos + np.array([0.0, 0.0, 0.1]), X.quat)
+    r = cartesian_path(planner.ik, a, up, checker=planner.checker)
+    assert r.success, r.reason
+    tips = np.array([planner.ik.fk(q).pos for q in r.path])
+    # Every waypoint on the vertical line through the start, 5 mm apart at most.
+    assert np.max(np.linalg.norm(tips[:, :2] - X.pos[:2], axis=1)) < 1e-4
+    assert np.max(np.linalg.norm(np.diff(tips, axis=0), axis=1)) <= 0.0051
+    far = Pose(X.pos + np.array([1.5, 0.0, 0.0]), X.quat)
+    r = cartesian_path(planner.ik, a, far)
+    assert not r.success and r.reason.startswith("unreachable: waypoint")
+    into = Pose(X.pos + np.array([0.0, -0.2, 0.0]), X.quat)  # through the partition
+    r = cartesian_path(planner.ik, a, into, checker=planner.checker)
+    assert not r.success and "collision" in r.reason and math.isfinite(r.planning_ms)
