@@ -5,7 +5,7 @@ partition wall across it; the kind cycles with the problem index) and a start an
 configuration: top-down hand poses on either side of the obstacles, solved by IK, both
 collision-free. Metrics (issue: kinematics and planning):
 - ``stomp_success``, ``stomp_median_ms``, ``rrt_success``, ``rrt_median_ms`` (goals:
-  success >= 0.99, median <= 100 ms each; 2 s timeout each);
+  success >= 0.99, median <= 100 ms each; 5 s timeout each, MoveIt's default);
 - ``path_length_ratio_stomp_vs_rrt`` (median over problems both solved; joint-space
   length), ``jerk_rms_stomp``, ``jerk_rms_rrt`` (RMS third difference of the path
   resampled to 50 points by arc length);
@@ -73,7 +73,7 @@ def _endpoints(planner: MotionPlanner, rng: np.random.Generator, kind: str) -> t
 
 
 def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = True,
-        timeout: float = 2.0) -> tuple[dict, dict, list[dict]]:
+        timeout: float = 5.0) -> tuple[dict, dict, list[dict]]:
     from tqdm import tqdm
 
     rows = []

@@ -59,7 +59,8 @@ class SignedDistanceField:
         u = (np.asarray(points, dtype=float) - self.origin) / self.resolution
         shape = np.array(self.distance.shape)
         uc = np.clip(u, 0, shape - 1 - 1e-9)
-        beyond = np.linalg.norm(u - uc, axis=1) * self.resolution
+        off = u - uc
+        beyond = np.sqrt(np.einsum("ij,ij->i", off, off)) * self.resolution
         i0 = np.minimum(uc.astype(np.int64), shape - 2)
         t = uc - i0
         sx, sy = shape[1] * shape[2], shape[2]

@@ -33,7 +33,9 @@ from autograsp.planning.sdf import ArmSpheres, SignedDistanceField
 class StompConfig:
     waypoints: int = 40  # including start and goal
     rollouts: int = 8
-    iterations: int = 200
+    iterations: int = 100  # per start
+    restarts: int = 8  # further starts through a via configuration when one fails
+    via_spread: float = 0.8  # [rad] spread of the via candidates about the middle
     noise: float = 2.0  # initial noise [rad], the standard deviation at the middle waypoint
     noise_decay: float = 0.9
     noise_min: float = 0.05  # floor of the decay [rad]
@@ -44,7 +46,7 @@ class StompConfig:
     w_angular: float = 0.05
     w_control: float = 1e-3
     valid_cost: float = 1e-6  # penetration [m] under which a trajectory is checked exactly
-    exact_check_below: float = 0.005  # ... and every 5 iterations under this
+    exact_check_below: float = 0.03  # ... and, once it stops shrinking, under this
     extra_iterations: int = 3  # keep smoothing this long after the first valid trajectory
     seed: int = 0
 
@@ -105,7 +107,8 @@ class Stomp:
         d, _ = self.sdf.query(x.reshape(-1, 3), gradient=False)
         pen = np.clip(c.clearance + self.spheres.radius - d.reshape(B, W, -1), 0, None)
         v = np.zeros(x.shape[:3])
-        v[:, 1:] = np.linalg.norm(np.diff(x, axis=1), axis=3)
+        dx = np.diff(x, axis=1)
+        v[:, 1:] = np.sqrt(np.einsum("bwsk,bwsk->bws", dx, dx))
         obstacle = np.sum(pen * (1.0 + v / 0.02), axis=2)
         depth = np.sum(np.clip(pen - c.clearance, 0, None), axis=2)
         tip = f.p.reshape(B, W, 3)
@@ -140,10 +143,54 @@ class Stomp:
         # A straight line that is already free needs no optimisation.
         if self.checker.segment(start, goal) is None:
             return PlanResult(True, theta, "", 1000 * (time.perf_counter() - t0), 0, 0.0, {"straight": True})
+        total_it, pen = 0, np.inf
+        for attempt in range(1 + c.restarts):
+            if attempt > 0:  # through a via configuration near the middle, the least penetrating
+                theta = self._via_start(start, goal, rng)
+            left = timeout - (time.perf_counter() - t0)
+            if left <= 0:
+                break
+            found, it, pen, total = self._optimize(theta, rng, left)
+            total_it += it
+            if found is not None:
+                return PlanResult(True, found, "", 1000 * (time.perf_counter() - t0), total_it, total,
+                                  {"attempts": attempt + 1})
+        ms = 1000 * (time.perf_counter() - t0)
+        why = "timed out" if ms > 1000 * timeout else "no collision-free trajectory"
+        return PlanResult(False, theta, f"{why} after {total_it} iterations from {attempt + 1} starts "
+                          f"(penetration {pen:.3g} m)", ms, total_it)
+
+    def _via_start(self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator, candidates: int = 24) -> np.ndarray:
+        c = self.config
+        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        mid = 0.5 * (start + goal)
+        vias = np.clip(mid + rng.normal(0.0, c.via_spread, (candidates, len(mid))), lo, hi)
+        W = c.waypoints
+        u = np.linspace(0, 1, W)[:, None]
+        # Piecewise-linear start -> via -> goal, waypoints spread by joint-space length.
+        paths = []
+        for v in vias:
+            l1, l2 = np.linalg.norm(v - start), np.linalg.norm(goal - v)
+            k = l1 / max(l1 + l2, 1e-12)
+            first = np.clip(u / max(k, 1e-12), 0, 1)
+            second = np.clip((u - k) / max(1 - k, 1e-12), 0, 1)
+            paths.append(np.where(u <= k, start + first * (v - start), v + second * (goal - v)))
+        paths = np.array(paths)
+        _, depth = self._costs(paths)
+        return paths[int(np.argmin(depth.sum(1)))].copy()
+
+    def _optimize(self, theta: np.ndarray, rng: np.random.Generator, timeout: float):
+        """STOMP iterations from ``theta``; (exactly checked trajectory or None, iterations,
+        penetration, total cost)."""
+        t0 = time.perf_counter()
+        c = self.config
+        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        W = c.waypoints
         noise = c.noise
         valid_at, valid_theta, valid_total = None, None, np.inf
         candidate, cand_total = None, np.inf
         it, total, pen = 0, np.inf, np.inf
+        best_pen, stalled = np.inf, 0
         for it in range(1, c.iterations + 1):
             if time.perf_counter() - t0 > timeout:
                 break
@@ -161,22 +208,25 @@ class Stomp:
             total = float(state.sum()) + 0.5 * c.w_control * float(np.sum(theta[1:-1] * (self._R @ theta[1:-1]))) * W**3
             pen = float(depth.sum())
             if valid_at is None:
-                # The sphere model is conservative (a start or goal pose may overlap an
-                # obstacle by a millimetre), so a shallow penetration goes to the exact check.
-                if pen <= c.valid_cost or (pen <= c.exact_check_below and it % 5 == 0):
+                # The sphere model is conservative (a start or goal pose near an obstacle may
+                # overlap it by a centimetre), so a shallow penetration that has stopped
+                # shrinking goes to the exact check, which decides.
+                stalled = stalled + 1 if pen >= best_pen - 1e-4 else 0
+                best_pen = min(best_pen, pen)
+                shallow = pen <= c.exact_check_below and stalled >= 10
+                if pen <= c.valid_cost or shallow:
+                    stalled = 0
                     if self.checker.path(theta, chain=self.chain) is None:
                         valid_at, valid_theta, valid_total = it, theta.copy(), total
             elif pen <= c.valid_cost and total < min(valid_total, cand_total):
                 candidate, cand_total = theta.copy(), total  # smoother; checked at the end
             if valid_at is not None and it >= valid_at + c.extra_iterations:
                 break
-        ms = 1000 * (time.perf_counter() - t0)
         if valid_at is None:
-            why = "timed out" if time.perf_counter() - t0 > timeout else "no collision-free trajectory"
-            return PlanResult(False, theta, f"{why} after {it} iterations (penetration {pen:.3g} m)", ms, it, total)
+            return None, it, pen, total
         if candidate is not None and self.checker.path(candidate, chain=self.chain) is None:
             valid_theta, valid_total = candidate, cand_total
-        return PlanResult(True, valid_theta, "", 1000 * (time.perf_counter() - t0), it, valid_total)
+        return valid_theta, it, pen, valid_total
 
 
 def path_length(path: np.ndarray) -> float:
