@@ -58,7 +58,7 @@ def _endpoints(planner: MotionPlanner, rng: np.random.Generator, kind: str) -> t
     """Start and goal hand poses on either side (y < 0, y > 0), solved and collision-free."""
     qs = []
     for side in (-1.0, 1.0):
-        for _ in range(30):
+        for _ in range(100):
             z = 0.75 + (rng.uniform(0.12, 0.22) if kind == "shelf" else rng.uniform(0.1, 0.3))
             p = np.array([rng.uniform(0.35, 0.6), side * rng.uniform(0.15, 0.3), z])
             yaw = rng.uniform(-np.pi / 2, np.pi / 2)
@@ -111,7 +111,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
     m["collisions_in_returned_paths"] = float(sum(r.get("stomp_collides", False) + r.get("rrt_collides", False) for r in done))
     m["straight_line_blocked"] = float(np.mean([not r["straight_free"] for r in done]))
     m["problems_skipped"] = float(len(rows) - len(done))
-    config = {"problems": n, "kinds": list(KINDS), "timeout_s": timeout, "stomp": "40 waypoints, 16 rollouts",
-              "rrt": "OMPL 2.0.1 RRTConnect, 1 degree motion checks, 30 ms simplification", "workers": 1,
+    config = {"problems": n, "kinds": list(KINDS), "timeout_s": timeout, "stomp": "40 waypoints, 8 rollouts, 100 iterations per start, up to 9 starts",
+              "rrt": "OMPL 2.0.1 RRTConnect, 1 degree motion checks, 30 ms simplification, dense re-check", "workers": 1,
               "dense_check": "1 degree per joint, 1 cm of link motion"}
     return m, config, rows

@@ -64,7 +64,7 @@ class MotionPlanner:
     @property
     def rrt(self) -> RRTConnect:
         if self._rrt is None:
-            self._rrt = RRTConnect(self.checker, self.chain.limits)
+            self._rrt = RRTConnect(self.checker, self.chain.limits, chain=self.chain)
         return self._rrt
 
     def plan(self, start: np.ndarray, goal: np.ndarray, method: str = "auto", timeout: float = 2.0) -> PlanResult:

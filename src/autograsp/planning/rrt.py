@@ -13,23 +13,30 @@ from autograsp.planning.collision import CollisionChecker
 from autograsp.planning.stomp import PlanResult
 
 
+_SEEDED = False
+
+
 class RRTConnect:
     """Args:
         checker: the collision checker (states and, at ``resolution`` rad, motions).
         limits: (n, 2) joint limits.
-        resolution: joint-space step [rad] of OMPL's motion checks (default 1 degree).
+        resolution: joint-space step [rad] of OMPL's motion checks (default 1 degree); the
+            returned path is then checked densely (1 degree per joint, 1 cm of link motion)
+            and planned again while time is left if that check fails.
         seed: OMPL's random seed (set once per process: OMPL has one generator).
     """
 
     def __init__(self, checker: CollisionChecker, limits: np.ndarray, resolution: float = math.radians(1.0),
-                 seed: int | None = 0) -> None:
+                 seed: int | None = 0, chain=None) -> None:
         from ompl import base as ob
         from ompl import util as ou
 
+        global _SEEDED
         ou.setLogLevel(ou.LOG_WARN)
-        if seed is not None and hasattr(ou, "RNG") and hasattr(ou.RNG, "setSeed"):
-            ou.RNG.setSeed(int(seed))
-        self.checker, self.limits = checker, np.asarray(limits, dtype=float)
+        if seed is not None and not _SEEDED:
+            ou.RNG.setSeed(int(seed) + 1)  # OMPL takes one seed per process, and not 0
+            _SEEDED = True
+        self.checker, self.limits, self.chain = checker, np.asarray(limits, dtype=float), chain
         n = len(self.limits)
         self.n = n
         self.space = ob.RealVectorStateSpace(n)
@@ -63,6 +70,23 @@ class RRTConnect:
             if hit:
                 return PlanResult(False, np.stack([start, goal]), f"{name} in collision: {hit}",
                                   1000 * (time.perf_counter() - t0))
+        reason = ""
+        while True:
+            left = timeout - (time.perf_counter() - t0)
+            if left <= 0:
+                break
+            path = self._solve(og, start, goal, left, simplify)
+            if path is None:
+                reason = f"no path found in {timeout:.1f} s"
+                break
+            hit = self.checker.path(path, chain=self.chain)
+            if hit is None:
+                return PlanResult(True, path, "", 1000 * (time.perf_counter() - t0), 0, 0.0)
+            reason = f"returned path failed the dense check ({hit})"
+        return PlanResult(False, np.stack([start, goal]), reason or f"timed out after {timeout:.1f} s",
+                          1000 * (time.perf_counter() - t0))
+
+    def _solve(self, og, start: np.ndarray, goal: np.ndarray, timeout: float, simplify: float) -> np.ndarray | None:
         ss = og.SimpleSetup(self.space)
         ss.setStateValidityChecker(self._valid)
         ss.getSpaceInformation().setStateValidityCheckingResolution(self.resolution)
@@ -73,10 +97,8 @@ class RRTConnect:
         ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
         solved = ss.solve(float(timeout))
         if not solved or not ss.haveExactSolutionPath():
-            return PlanResult(False, np.stack([start, goal]), f"no path found in {timeout:.1f} s",
-                              1000 * (time.perf_counter() - t0))
+            return None
         if simplify > 0:
             ss.simplifySolution(float(simplify))
         p = ss.getSolutionPath()
-        path = np.array([[p.getState(k)[i] for i in range(self.n)] for k in range(p.getStateCount())])
-        return PlanResult(True, path, "", 1000 * (time.perf_counter() - t0), 0, 0.0)
+        return np.array([[p.getState(k)[i] for i in range(self.n)] for k in range(p.getStateCount())])
