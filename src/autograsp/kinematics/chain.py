@@ -55,11 +55,16 @@ class FK:
     link_points: np.ndarray  # (B, n + 1, 3) joint origins and the tip (for clearance costs)
     frames_R: np.ndarray | None = None  # (B, n, 3, 3) each joint's body frame, after the joint
     frames_p: np.ndarray | None = None  # (B, n, 3)
+    _J: np.ndarray | None = None  # cached Jacobian
 
     def jacobian(self) -> np.ndarray:
         """(B, 6, n) geometric Jacobian of the tip (linear; angular), world frame."""
-        lin = np.cross(self.axes, self.p[:, None, :] - self.origins)
-        return np.concatenate([lin, self.axes], axis=2).transpose(0, 2, 1)
+        if self._J is None:
+            a, r = self.axes, self.p[:, None, :] - self.origins
+            lin = np.stack([a[..., 1] * r[..., 2] - a[..., 2] * r[..., 1], a[..., 2] * r[..., 0] - a[..., 0] * r[..., 2],
+                            a[..., 0] * r[..., 1] - a[..., 1] * r[..., 0]], axis=-1)
+            self._J = np.concatenate([lin, a], axis=2).transpose(0, 2, 1)
+        return self._J
 
 
 class Chain:

@@ -35,7 +35,7 @@ from autograsp.spatial import Pose
 
 DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
 POS_TOL, ROT_TOL = 1e-5, 1e-4
-DROP_SCHEDULE = ((4, 0.1), (8, 1e-3))  # (iteration, position error [m] a start must be under to go on)
+DROP_SCHEDULE = ((3, 0.15), (6, 1e-3))  # (iteration, position error [m] a start must be under to go on)
 
 
 @dataclass(frozen=True)
@@ -351,7 +351,7 @@ class IKSolver:
         return e, Jt, norms
 
     def solve_optimal(self, target: Pose, rng: np.random.Generator, n: int = 100, costs: IKCosts | None = None,
-                      free: str = "", pos_tol: float = POS_TOL, rot_tol: float = ROT_TOL, max_iter: int = 24,
+                      free: str = "", pos_tol: float = POS_TOL, rot_tol: float = ROT_TOL, max_iter: int = 16,
                       step: float = 2.0, starts: np.ndarray | None = None) -> IKResult:
         """Eq. 6 on ``n`` random starts; the lowest-cost start that meets the constraints."""
         res = self._optimal_batch(target, rng, n, costs or IKCosts(), free, pos_tol, rot_tol, max_iter, step, starts)
@@ -415,8 +415,8 @@ class IKSolver:
         """Pick and place configurations solved jointly: the pair of converged starts with
         the lowest ``C(q_pick) + C(q_place) + w ||q_pick - q_place||^2``."""
         costs = costs or IKCosts()
-        qa, oka, Ca, na = self._optimal_batch(pick, rng, n, costs, free_pick, pos_tol, rot_tol, 24, 2.0)
-        qb, okb, Cb, nb = self._optimal_batch(place, rng, n, costs, free_place, pos_tol, rot_tol, 24, 2.0)
+        qa, oka, Ca, na = self._optimal_batch(pick, rng, n, costs, free_pick, pos_tol, rot_tol, 16, 2.0)
+        qb, okb, Cb, nb = self._optimal_batch(place, rng, n, costs, free_place, pos_tol, rot_tol, 16, 2.0)
         if not oka.any() or not okb.any():
             which = "pick" if not oka.any() else "place"
             fail = IKResult(False, np.zeros(self.chain.n), np.inf, np.inf, 60, f"unreachable: no {which} configuration", 0.0, n)
