@@ -12,7 +12,6 @@ from autograsp.errors import ConfigError
 from autograsp.planning.collision import CollisionChecker
 from autograsp.planning.stomp import PlanResult
 
-
 _SEEDED = False
 
 
