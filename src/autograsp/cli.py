@@ -15,7 +15,7 @@ from pathlib import Path
 
 from autograsp.errors import AutograspError
 
-BENCHMARKS = ("sim", "control", "ik", "plan")
+BENCHMARKS = ("sim", "control", "ik", "plan", "perception")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:

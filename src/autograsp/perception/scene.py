@@ -1,0 +1,490 @@
+"""Scene parsing (seed 002 §III.A): from an RGB-D view to the table plane and the objects on
+it as shape primitives.
+
+The dominant plane is found by RANSAC inside the working volume; the points above
+it and inside its contour are clustered (connected voxels at the pre-cluster distance);
+each cluster is fitted with every allowed shape (sphere, upright cylinder, box resting on
+the plane) and the best fit that meets the shape's constraints and rests on the plane
+wins. Clusters no primitive explains stay as obstacles. A ``SceneDescription`` (YAML, like
+the seed's Listing 1) sets the plane, the volume and the shapes with their constraints.
+
+Only sensor data enter: the depth image, the camera's calibrated pose, and the robot's own
+joint positions (to drop the points on the robot itself).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import ConvexHull, QhullError
+
+from autograsp.config import from_dict
+from autograsp.errors import ConfigError
+from autograsp.spatial import Pose
+
+SHAPES = ("sphere", "cylinder", "box")
+
+
+@dataclass(frozen=True)
+class ShapeSpec:
+    """A shape the parser may fit, with its constraints [m]: ``max_diameter`` bounds the
+    bounding-sphere diameter, ``min_extent``/``max_extent`` every dimension."""
+
+    kind: str
+    max_diameter: float = 0.4
+    min_extent: float = 0.01
+    max_extent: float = 0.35
+    max_rms: float = 0.004  # largest RMS point-to-surface distance of an accepted fit
+
+    def __post_init__(self) -> None:
+        if self.kind not in SHAPES:
+            raise ConfigError(f"shapes.kind: got {self.kind!r}; allowed: {', '.join(SHAPES)}")
+        if not (0 < self.min_extent < self.max_extent):
+            raise ConfigError(f"shapes.{self.kind}: min_extent {self.min_extent} must be > 0 and below "
+                              f"max_extent {self.max_extent}")
+        if not (self.max_diameter > self.min_extent and self.max_rms > 0):
+            raise ConfigError(f"shapes.{self.kind}: max_diameter must exceed min_extent and max_rms be > 0")
+
+
+@dataclass(frozen=True)
+class SceneDescription:
+    """What to look for (seed 002 Listing 1).
+
+    Attributes:
+        volume_lo, volume_hi: working volume in the world [m]; points outside are ignored.
+        plane_distance: RANSAC inlier distance [m]; plane_up: expected plane normal.
+        min_height, max_height: the tabletop volume above the plane [m].
+        cluster_distance: pre-cluster distance [m]; min_points: smallest cluster.
+        voxel: clusters are averaged over voxels of this size before fitting [m] (depth
+            noise drops by the square root of the points per voxel).
+        plane_samples: points the plane RANSAC draws from.
+        shapes: the shapes to fit, in order of preference for ties.
+    """
+
+    volume_lo: tuple[float, float, float] = (0.0, -0.9, 0.3)
+    volume_hi: tuple[float, float, float] = (1.3, 0.9, 1.7)
+    plane_distance: float = 0.006
+    plane_up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    plane_max_tilt_deg: float = 20.0
+    min_height: float = 0.008
+    max_height: float = 0.45
+    cluster_distance: float = 0.01
+    min_points: int = 20
+    voxel: float = 0.005
+    plane_samples: int = 4000
+    flat_slope: float = 0.6  # height-map slope [m/m] under which a cell is part of a top
+    min_top_cells: int = 4  # smallest top (in voxel cells) that seeds an object
+    shapes: list[ShapeSpec] = field(default_factory=lambda: [ShapeSpec("sphere"), ShapeSpec("cylinder"), ShapeSpec("box")])
+
+    def __post_init__(self) -> None:
+        if any(h <= lo for lo, h in zip(self.volume_lo, self.volume_hi)):
+            raise ConfigError(f"volume: volume_lo {self.volume_lo} must be below volume_hi {self.volume_hi} on every axis")
+        if not (0 < self.min_height < self.max_height):
+            raise ConfigError(f"min_height {self.min_height} must be > 0 and below max_height {self.max_height}")
+        for name in ("plane_distance", "cluster_distance", "voxel"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{name}: got {getattr(self, name)!r}; expected > 0 m")
+        if self.min_points < 4:
+            raise ConfigError(f"min_points: got {self.min_points}; a shape needs at least 4 points")
+        if not self.shapes:
+            raise ConfigError("shapes: empty; list at least one of sphere, cylinder, box")
+
+
+def load_description(data: dict | None) -> SceneDescription:
+    return from_dict(SceneDescription, data or {})
+
+
+@dataclass(frozen=True)
+class Plane:
+    normal: np.ndarray  # unit, pointing up
+    offset: float  # normal . x + offset = 0 on the plane
+    inliers: int
+    hull: np.ndarray  # (K, 2) contour in plane coordinates
+
+    def height(self, p: np.ndarray) -> np.ndarray:
+        return p @ self.normal + self.offset
+
+
+@dataclass
+class ObjectEstimate:
+    """One object found in the view.
+
+    Attributes:
+        shape: "sphere", "cylinder", "box", or "unknown" (no primitive fits: an obstacle).
+        params: radius / radius, height / size (x, y, z), in metres.
+        pose: ``X_WO`` at the shape's centre (z along the plane normal; x along a box's
+            first side).
+        extents: full extents along the pose axes [m].
+        points: the cluster's points (world) [m]; pixels: their flat indices in the image.
+        fit_rms: RMS distance of the points to the fitted surface [m].
+    """
+
+    shape: str
+    params: dict
+    pose: Pose
+    extents: np.ndarray
+    points: np.ndarray
+    pixels: np.ndarray
+    fit_rms: float
+    fits: dict = field(default_factory=dict)  # every tried shape's RMS
+
+
+@dataclass
+class ParseResult:
+    plane: Plane | None
+    objects: list[ObjectEstimate]
+    obstacles: np.ndarray  # points above the plane no shape explains [m]
+    reason: str = ""  # why nothing was found, if so
+    timings_ms: dict = field(default_factory=dict)
+
+    def mask(self, index: int, shape: tuple[int, int]) -> np.ndarray:
+        m = np.zeros(shape[0] * shape[1], dtype=bool)
+        m[self.objects[index].pixels] = True
+        return m.reshape(shape)
+
+
+def find_plane(points: np.ndarray, desc: SceneDescription, rng_seed: int = 0,
+               hypotheses: int = 128) -> tuple[np.ndarray, float] | None:
+    """RANSAC plane near ``plane_up``: (unit normal pointing up, offset) or None.
+
+    Deterministic (a seeded sample and seeded hypotheses, all scored at once); Open3D's
+    ``segment_plane`` runs its iterations on several threads and is not repeatable.
+    """
+    rng = np.random.default_rng(rng_seed)
+    if len(points) > desc.plane_samples:
+        points = points[rng.choice(len(points), desc.plane_samples, replace=False)]
+    if len(points) < 50:
+        return None
+    up = np.asarray(desc.plane_up, dtype=float)
+    up /= np.linalg.norm(up)
+    cos_tilt = np.cos(np.radians(desc.plane_max_tilt_deg))
+    tri = points[rng.integers(0, len(points), (hypotheses, 3))]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norm = np.linalg.norm(n, axis=1)
+    ok = norm > 1e-9
+    n = n[ok] / norm[ok, None]
+    n *= np.where(n @ up < 0, -1.0, 1.0)[:, None]
+    d = -np.einsum("ij,ij->i", n, tri[ok, 0])
+    near_up = n @ up >= cos_tilt  # only planes the description allows
+    if not near_up.any():
+        return None
+    n, d = n[near_up], d[near_up]
+    counts = (np.abs(points @ n.T + d) < desc.plane_distance).sum(0)
+    k = int(np.argmax(counts))
+    if counts[k] < 50:
+        return None
+    return n[k], float(d[k])
+
+
+def _plane_frame(n: np.ndarray) -> np.ndarray:
+    """Rotation whose z is ``n`` (columns x, y, z)."""
+    x = np.cross([0.0, 1.0, 0.0], n)
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross([1.0, 0.0, 0.0], n)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(n, x), n], axis=1)
+
+
+def _circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
+    """Circle fit: algebraic (Kasa) start, then Gauss-Newton on the geometric distances
+    (the algebraic fit shrinks the radius on a partial arc)."""
+    A = np.column_stack([2 * xy, np.ones(len(xy))])
+    b = np.sum(xy**2, 1)
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    c = sol[:2]
+    r = float(np.sqrt(max(sol[2] + c @ c, 0.0)))
+    for _ in range(6):
+        d = xy - c
+        dist = np.sqrt(np.einsum("ij,ij->i", d, d)) + 1e-12
+        J = np.column_stack([-d / dist[:, None], -np.ones(len(xy))])
+        try:
+            step = np.linalg.solve(J.T @ J + 1e-12 * np.eye(3), -J.T @ (dist - r))
+        except np.linalg.LinAlgError:
+            break
+        c, r = c + step[:2], r + step[2]
+        if np.abs(step).max() < 1e-5:
+            break
+    return c, abs(float(r))
+
+
+def _min_area_rect(xy: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Yaw, centre and full size of the smallest rectangle holding ``xy``."""
+    try:
+        hull = xy[ConvexHull(xy).vertices]
+    except (QhullError, ValueError):
+        hull = xy
+    edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
+    angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
+    best = None
+    for a in angles:
+        c, s = np.cos(a), np.sin(a)
+        R = np.array([[c, s], [-s, c]])
+        p = hull @ R.T
+        lo, hi = p.min(0), p.max(0)
+        area = np.prod(hi - lo)
+        if best is None or area < best[0]:
+            best = (area, a, R.T @ ((lo + hi) / 2), hi - lo)
+    _, a, centre, size = best
+    return float(a), centre, size
+
+
+def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, dict, np.ndarray, float, np.ndarray]]:
+    """Fit every allowed shape to points ``P`` in the plane frame (z = height above the
+    plane). Returns (shape, rms, params, centre (plane frame), yaw, extents) per shape that
+    meets its constraints, best first."""
+    out = []
+    h = P[:, 2]
+    # The top: the median of the highest layer (a high percentile would carry the noise).
+    p99 = float(np.percentile(h, 99))
+    hmax = float(np.median(h[h > p99 - 0.006]))
+    specs = {s.kind: s for s in desc.shapes}
+    if "sphere" in specs:
+        s = specs["sphere"]
+        A = np.column_stack([2 * P, np.ones(len(P))])
+        sol, *_ = np.linalg.lstsq(A, np.sum(P**2, 1), rcond=None)
+        c = sol[:3]
+        r = float(np.sqrt(max(sol[3] + c @ c, 0.0)))
+        rms = float(np.sqrt(np.mean((np.linalg.norm(P - c, axis=1) - r) ** 2)))
+        # Physically plausible: it rests on the plane (its bottom at height 0).
+        if s.min_extent <= 2 * r <= min(s.max_extent, s.max_diameter) and abs(c[2] - r) < 0.2 * r + 0.005:
+            out.append(("sphere", rms, {"radius": r}, c, 0.0, np.full(3, 2 * r)))
+    side = (h < hmax - 0.006) & (h > 0.2 * hmax)
+    try:
+        outline = P[ConvexHull(P[:, :2]).vertices, :2]
+    except (QhullError, ValueError):
+        outline = P[:, :2]
+    if "cylinder" in specs and len(P) >= 10:
+        s = specs["cylinder"]
+        # The side wall's points when the wall is in view, else the footprint's outline.
+        c, r = _circle(P[side, :2] if side.sum() >= max(10, 0.2 * len(P)) else outline)
+        radial = np.linalg.norm(P[:, :2] - c, axis=1)
+        # Distance to the nearest surface: the wall, or the top disc for points over it.
+        d = np.minimum(np.abs(radial - r), np.where(radial <= r, np.abs(h - hmax), np.inf))
+        rms = float(np.sqrt(np.mean(d**2)))
+        dims = (2 * r, hmax)
+        if all(s.min_extent <= v <= s.max_extent for v in dims) and np.hypot(2 * r, hmax) <= s.max_diameter:
+            out.append(("cylinder", rms, {"radius": r, "height": hmax}, np.array([c[0], c[1], hmax / 2]), 0.0,
+                        np.array([2 * r, 2 * r, hmax])))
+    if "box" in specs:
+        s = specs["box"]
+        yaw, c2, size = _min_area_rect(P[:, :2])
+        cy, sy = np.cos(yaw), np.sin(yaw)
+        Rb = np.array([[cy, -sy], [sy, cy]])
+        local = (P[:, :2] - c2) @ Rb
+        # Robust sides: the extreme points carry the depth noise, so take near-extreme quantiles.
+        lo_q, hi_q = np.percentile(local, 0.5, axis=0), np.percentile(local, 99.5, axis=0)
+        c2 = c2 + Rb @ ((lo_q + hi_q) / 2)
+        size = hi_q - lo_q
+        local = (P[:, :2] - c2) @ Rb
+        half = size / 2
+        # Distance to the nearest face: a side, or the top (every point lies in the footprint).
+        d = np.minimum(np.min(np.abs(np.abs(local) - half), axis=1), np.abs(h - hmax))
+        rms = float(np.sqrt(np.mean(d**2)))
+        dims = (size[0], size[1], hmax)
+        if all(s.min_extent <= v <= s.max_extent for v in dims) and np.linalg.norm(dims) <= s.max_diameter:
+            out.append(("box", rms, {"size": (float(size[0]), float(size[1]), hmax)}, np.array([c2[0], c2[1], hmax / 2]),
+                        yaw, np.array(dims)))
+    order = {k: i for i, k in enumerate(specs)}
+    out = [o for o in out if o[1] <= specs[o[0]].max_rms]
+    return sorted(out, key=lambda o: (o[1], order[o[0]]))
+
+
+def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None = None) -> ParseResult:
+    """Plane, objects and obstacles from world points (N, 3) with their pixel indices (N,)."""
+    desc = desc or SceneDescription()
+    t0 = time.perf_counter()
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise ConfigError(f"points: shape {pts.shape}; expected (N, 3)")
+    ok = np.all(np.isfinite(pts), 1)
+    lo, hi = np.asarray(desc.volume_lo), np.asarray(desc.volume_hi)
+    ok &= np.all((pts >= lo) & (pts <= hi), 1)
+    pts, pixels = pts[ok], np.asarray(pixels)[ok]
+    if len(pts) < 50:
+        return ParseResult(None, [], np.zeros((0, 3)), "no valid depth in the working volume")
+    found = find_plane(pts, desc)
+    t_plane = time.perf_counter()
+    if found is None:
+        return ParseResult(None, [], np.zeros((0, 3)), "no plane within "
+                           f"{desc.plane_max_tilt_deg:g} deg of {desc.plane_up} in the view")
+    n, d = found
+    height = pts @ n + d
+    inlier = np.abs(height) < desc.plane_distance
+    # Least-squares refinement on every inlier (RANSAC's plane is from three points).
+    Q = pts[inlier]
+    centroid = Q.mean(0)
+    w, V = np.linalg.eigh(np.cov((Q - centroid).T))
+    n_ls = V[:, 0] if V[:, 0] @ n > 0 else -V[:, 0]
+    n, d = n_ls, float(-n_ls @ centroid)
+    R = _plane_frame(n)
+    height = pts @ n + d
+    inlier = np.abs(height) < desc.plane_distance
+    uv = pts @ R[:, :2]
+    try:
+        hull = ConvexHull(uv[inlier][:: max(1, inlier.sum() // 5000)])
+    except (QhullError, ValueError):
+        return ParseResult(None, [], np.zeros((0, 3)), "the plane has no area (too few inliers)")
+    eq = hull.equations
+    above = (height > desc.min_height) & (height < desc.max_height)
+    inside = np.all(uv[above] @ eq[:, :2].T + eq[:, 2] <= 0.0, 1)
+    idx = np.flatnonzero(above)[inside]
+    plane = Plane(n, d, int(inlier.sum()), hull.points[hull.vertices])
+    P_all = np.column_stack([uv[idx], height[idx]])  # plane frame: (u, v, height)
+    # Pre-cluster: connected voxels of the pre-cluster size (26-neighbourhood).
+    res = desc.cluster_distance
+    keys = np.floor((P_all - P_all.min(0)) / res).astype(np.int64) if len(P_all) else np.zeros((0, 3), np.int64)
+    objects, obstacles = [], []
+    if len(keys):
+        grid = np.zeros(keys.max(0) + 1, dtype=bool)
+        grid[tuple(keys.T)] = True
+        labels, count = ndimage.label(grid, structure=np.ones((3, 3, 3)))
+        lab = labels[tuple(keys.T)]
+        segments, cache = [], {}
+        for k in range(1, count + 1):
+            sel = np.flatnonzero(lab == k)
+            if len(sel) < desc.min_points:
+                continue
+            parts = [sel[part] for part in split_touching(P_all[sel], desc) if len(part) >= 4]
+            segments += [m for m in _merge_parts(P_all, parts, desc, cache) if len(m) >= desc.min_points]
+        for sel in segments:
+            P = _voxel_mean(P_all[sel], desc.voxel)
+            fits = _fits(P_all, sel, desc, cache)
+            world = pts[idx[sel]]
+            if not fits:
+                obstacles.append(world)
+                objects.append(_unknown(P, R, n, d, world, pixels[idx[sel]]))
+                continue
+            shape, rms, params, c, yaw, ext = fits[0]
+            objects.append(_estimate(shape, params, c, yaw, ext, R, n, d, world, pixels[idx[sel]], rms,
+                                     {f[0]: f[1] for f in fits}))
+    t_end = time.perf_counter()
+    return ParseResult(plane, objects, np.concatenate(obstacles) if obstacles else np.zeros((0, 3)), "",
+                       {"plane": 1000 * (t_plane - t0), "total": 1000 * (t_end - t0)})
+
+
+def split_touching(P: np.ndarray, desc: SceneDescription) -> list[np.ndarray]:
+    """Split a cluster of touching objects at the foot of their tops.
+
+    On a height map of the cluster (plane frame, cell = ``voxel``), the flat regions (the
+    tops of boxes, cylinders, books, the crown of a ball) are the markers, and a
+    marker-based watershed of the height gradient assigns the slopes between them. Objects
+    of different heights that touch come apart; two of the same height remain one.
+    Returns index arrays into ``P``.
+    """
+    cell = desc.voxel
+    ij = np.floor((P[:, :2] - P[:, :2].min(0)) / cell).astype(np.int64)
+    shape = tuple(ij.max(0) + 1)
+    if min(shape) < 3:
+        return [np.arange(len(P))]
+    hmap = np.full(shape, -1.0)
+    np.maximum.at(hmap, (ij[:, 0], ij[:, 1]), P[:, 2])
+    filled = hmap >= 0
+    # Fill holes of the map for the filters, then smooth the sensor noise.
+    hm = np.where(filled, hmap, 0.0)
+    hm = ndimage.median_filter(hm, size=3)
+    gy, gx = np.gradient(hm, cell)
+    grad = np.hypot(gx, gy)
+    flat = filled & (grad < desc.flat_slope)
+    flat = ndimage.binary_opening(flat, structure=np.ones((2, 2)))
+    markers, nm = ndimage.label(flat)
+    if nm <= 1:
+        return [np.arange(len(P))]
+    sizes = ndimage.sum_labels(np.ones(shape), markers, index=np.arange(1, nm + 1))
+    # Markers too small to be an object's top are dropped (noise plateaus on slopes).
+    small = np.flatnonzero(sizes < desc.min_top_cells) + 1
+    markers[np.isin(markers, small)] = 0
+    keep = np.unique(markers[markers > 0])
+    if len(keep) <= 1:
+        return [np.arange(len(P))]
+    markers = (np.searchsorted(keep, markers) + 1) * (markers > 0)
+    markers = markers.astype(np.int16)
+    markers[~filled] = -1
+    cost = np.clip(grad / max(grad.max(), 1e-9) * 65535, 0, 65535).astype(np.uint16)
+    seg = ndimage.watershed_ift(cost, markers)
+    lab = seg[ij[:, 0], ij[:, 1]]
+    return [np.flatnonzero(lab == k) for k in range(1, len(keep) + 1) if np.any(lab == k)]
+
+
+def _fits(P_all: np.ndarray, idx: np.ndarray, desc: SceneDescription, cache: dict) -> list:
+    """``fit_shapes`` of a set of points, memoised (merging tries the same sets again)."""
+    key = (len(idx), int(idx.sum()), int(idx[0]))
+    if key not in cache:
+        cache[key] = fit_shapes(_voxel_mean(P_all[idx], desc.voxel), desc)
+    return cache[key]
+
+
+def _merge_parts(P_all: np.ndarray, parts: list[np.ndarray], desc: SceneDescription, cache: dict) -> list[np.ndarray]:
+    """Undo over-splitting: two touching parts become one when one primitive explains their
+    union about as well as the better part alone (a ball split at a noisy plateau), and
+    stay apart when it does not (a box beside a book)."""
+    def best(idx):
+        f = _fits(P_all, idx, desc, cache)
+        return f[0][1] if f else np.inf
+
+    parts = list(parts)
+    changed = True
+    while changed and len(parts) > 1:
+        changed = False
+        scores = [best(p) for p in parts]
+        for a in range(len(parts)):
+            for b in range(a + 1, len(parts)):
+                pa, pb = P_all[parts[a], :2], P_all[parts[b], :2]
+                gap = np.max(np.maximum(pa.min(0) - pb.max(0), pb.min(0) - pa.max(0)))
+                if gap > 2 * desc.cluster_distance:
+                    continue
+                union = np.concatenate([parts[a], parts[b]])
+                u = best(union)
+                small = min(len(parts[a]), len(parts[b])) < desc.min_points
+                # A part standing within another's footprint is the same object (a bottle's
+                # neck, the inside of a mug): objects here rest on the plane side by side.
+                inner, outer = (pa, pb) if len(pa) < len(pb) else (pb, pa)
+                within = _inside_share(inner, outer) > 0.8
+                if within or (np.isfinite(u) and (small or u <= 1.25 * min(scores[a], scores[b]))):
+                    parts[a] = union
+                    del parts[b]
+                    changed = True
+                    break
+            if changed:
+                break
+    return parts
+
+
+def _inside_share(inner: np.ndarray, outer: np.ndarray, margin: float = 0.003) -> float:
+    """Share of the 2-D points ``inner`` inside the convex hull of ``outer`` (grown by ``margin``)."""
+    try:
+        eq = ConvexHull(outer).equations
+    except (QhullError, ValueError):
+        return 0.0
+    return float(np.mean(np.all(inner @ eq[:, :2].T + eq[:, 2] <= margin, 1)))
+
+
+def _voxel_mean(P: np.ndarray, voxel: float) -> np.ndarray:
+    """Mean of the points in each occupied voxel."""
+    keys = np.floor(P / voxel).astype(np.int64)
+    _, inv, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    inv = inv.reshape(-1)
+    out = np.zeros((len(counts), 3))
+    for k in range(3):
+        out[:, k] = np.bincount(inv, P[:, k], len(counts)) / counts
+    return out
+
+
+def _to_world(c: np.ndarray, R: np.ndarray, n: np.ndarray, d: float) -> np.ndarray:
+    """Plane-frame point (u, v, height) to the world."""
+    return R[:, 0] * c[0] + R[:, 1] * c[1] + n * (c[2] - d)
+
+
+def _estimate(shape, params, c, yaw, ext, R, n, d, world, pixels, rms, fits) -> ObjectEstimate:
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return ObjectEstimate(shape, params, Pose.from_pos_mat(_to_world(c, R, n, d), R @ Rz), ext, world, pixels, rms, fits)
+
+
+def _unknown(P, R, n, d, world, pixels) -> ObjectEstimate:
+    lo, hi = P.min(0), P.max(0)
+    lo[2] = 0.0
+    c = (lo + hi) / 2
+    return ObjectEstimate("unknown", {}, Pose.from_pos_mat(_to_world(c, R, n, d), R), hi - lo, world, pixels, float("nan"))

@@ -1,0 +1,107 @@
+"""Perception: plane, clusters and primitive fits from rendered depth; bad input."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from autograsp.control.joint import JointPD
+from autograsp.errors import ConfigError
+from autograsp.perception.pipeline import Perceiver
+from autograsp.perception.scene import SceneDescription, ShapeSpec, load_description, parse
+from autograsp.sim.simulator import Simulator, settle
+from autograsp.world.build import build_world
+from autograsp.world.objects import ObjectSpec, PlacementHint
+from autograsp.world.scene import CameraSpec, RobotSpec, SceneSpec
+
+
+def _view(objects, noise=0.0015):
+    scene = SceneSpec(objects=objects, bin=None, robot=RobotSpec(hand="parallel"),
+                      cameras=[CameraSpec(name="head", mount="head", depth_noise=noise)])
+    sim = Simulator(build_world(scene))
+    ctl = JointPD(sim)
+    ctl.hold(np.array(sim.world.robot.home))
+    settle(sim, ctl)
+    return sim, Perceiver(sim)
+
+
+def _nearest(result, xy):
+    return min(result.objects, key=lambda e: np.linalg.norm(e.pose.pos[:2] - np.asarray(xy)))
+
+
+@pytest.fixture(scope="module")
+def three():
+    objs = [ObjectSpec(kind="box", size=(0.06, 0.04, 0.08), name="b", place=PlacementHint(x=0.45, y=0.12, yaw=0.3)),
+            ObjectSpec(kind="cylinder", size=(0.03, 0.10), name="c", place=PlacementHint(x=0.5, y=-0.12)),
+            ObjectSpec(kind="ball", size=(0.03,), name="s", place=PlacementHint(x=0.35, y=-0.02))]
+    sim, per = _view(objs)
+    res, depth = per.look()
+    return sim, per, res, depth
+
+
+def test_plane_is_the_table_top(three):
+    _, _, res, _ = three
+    assert res.plane is not None
+    assert res.plane.normal[2] > 0.9999
+    assert abs(-res.plane.offset - 0.75) < 0.002
+
+
+def test_sphere_cylinder_and_box_are_classified_and_measured(three):
+    sim, _, res, _ = three
+    assert len(res.objects) == 3
+    b, c, s = (_nearest(res, sim.object_pose(n).pos[:2]) for n in ("b", "c", "s"))
+    assert (b.shape, c.shape, s.shape) == ("box", "cylinder", "sphere")
+    assert abs(s.params["radius"] - 0.03) < 0.003
+    assert abs(c.params["radius"] - 0.03) < 0.003 and abs(c.params["height"] - 0.10) < 0.004
+    assert np.allclose(sorted(b.params["size"][:2]), [0.04, 0.06], atol=0.004) and abs(b.params["size"][2] - 0.08) < 0.004
+    for e, n in ((b, "b"), (c, "c"), (s, "s")):
+        assert np.linalg.norm(e.pose.pos - sim.object_pose(n).pos) < 0.005
+    # The box's yaw, modulo its symmetry.
+    yaw = np.arctan2(b.pose.rotation[1, 0], b.pose.rotation[0, 0])
+    assert abs(((yaw - 0.3) + np.pi / 4) % (np.pi / 2) - np.pi / 4) < np.radians(3)
+
+
+def test_estimates_come_from_the_image_not_the_simulator(three):
+    sim, per, res, depth = three
+    before = [e.pose.pos.copy() for e in res.objects]
+    # Move every object in the simulator without rendering again: the same depth image
+    # must give the same estimates.
+    for n in ("b", "c", "s"):
+        j = sim.model.body(n).jntadr[0]
+        sim.data.qpos[sim.model.jnt_qposadr[j]:sim.model.jnt_qposadr[j] + 3] += [0.1, 0.1, 0.0]
+    mujoco.mj_forward(sim.model, sim.data)
+    again, _ = per.look(depth)
+    assert len(again.objects) == len(before)
+    for e, p in zip(again.objects, before):
+        np.testing.assert_allclose(e.pose.pos, p, atol=1e-9)
+
+
+def test_touching_objects_of_different_heights_are_two_objects():
+    objs = [ObjectSpec(kind="box", size=(0.06, 0.06, 0.04), name="low", place=PlacementHint(x=0.45, y=0.0, yaw=0.0)),
+            ObjectSpec(kind="box", size=(0.05, 0.05, 0.09), name="high", place=PlacementHint(x=0.45, y=0.057, yaw=0.0))]
+    sim, per = _view(objs)
+    res, _ = per.look()
+    boxes = [e for e in res.objects if e.shape == "box"]
+    assert len(boxes) == 2, [(e.shape, e.extents.round(3).tolist()) for e in res.objects]
+    heights = sorted(e.params["size"][2] for e in boxes)
+    assert abs(heights[0] - 0.04) < 0.005 and abs(heights[1] - 0.09) < 0.005
+
+
+def test_bad_depth_and_descriptions_are_explained(three):
+    _, per, _, depth = three
+    res, _ = per.look(np.zeros_like(depth))
+    assert res.objects == [] and "no valid pixels" in res.reason
+    res, _ = per.look(np.full_like(depth, np.nan))
+    assert "no valid pixels" in res.reason
+    # Points with no horizontal plane: a vertical wall of points.
+    rng = np.random.default_rng(0)
+    wall = np.column_stack([np.full(5000, 0.6), rng.uniform(-0.3, 0.3, 5000), rng.uniform(0.8, 1.2, 5000)])
+    res = parse(wall, np.arange(5000))
+    assert res.plane is None and res.reason.startswith("no plane")
+    with pytest.raises(ConfigError, match="shapes.kind"):
+        load_description({"shapes": [{"kind": "torus"}]})
+    with pytest.raises(ConfigError, match="min_extent"):
+        ShapeSpec("box", min_extent=0.2, max_extent=0.1)
+    with pytest.raises(ConfigError, match="volume_lo"):
+        SceneDescription(volume_lo=(1.0, 0.0, 0.0), volume_hi=(0.0, 1.0, 1.0))
+    with pytest.raises(ConfigError, match="expected \\(N, 3\\)"):
+        parse(np.zeros((10, 2)), np.arange(10))
