@@ -333,8 +333,10 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
     idx = np.flatnonzero(above)[inside]
     plane = Plane(n, d, int(inlier.sum()), hull.points[hull.vertices])
     P_all = np.column_stack([uv[idx], height[idx]])  # plane frame: (u, v, height)
-    # Pre-cluster: connected voxels of the pre-cluster size (26-neighbourhood).
-    res = desc.cluster_distance
+    # Pre-cluster: connected voxels of the pre-cluster size (26-neighbourhood), taller than
+    # wide: a side face seen at a grazing angle has its pixel rows centimetres apart in
+    # height, and objects here stand side by side, not above one another.
+    res = np.array([desc.cluster_distance, desc.cluster_distance, 3 * desc.cluster_distance])
     keys = np.floor((P_all - P_all.min(0)) / res).astype(np.int64) if len(P_all) else np.zeros((0, 3), np.int64)
     objects, obstacles = [], []
     if len(keys):
@@ -348,6 +350,9 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
             if len(sel) < desc.min_points:
                 continue
             parts = [sel[part] for part in split_touching(P_all[sel], desc) if len(part) >= 4]
+            rest = np.setdiff1d(sel, np.concatenate(parts)) if parts else sel
+            if len(rest):
+                obstacles.append(pts[idx[rest]])
             segments += [m for m in _merge_parts(P_all, parts, desc, cache) if len(m) >= desc.min_points]
         for sel in segments:
             P = _voxel_mean(P_all[sel], desc.voxel)
@@ -401,9 +406,11 @@ def split_touching(P: np.ndarray, desc: SceneDescription) -> list[np.ndarray]:
         return [np.arange(len(P))]
     markers = (np.searchsorted(keep, markers) + 1) * (markers > 0)
     markers = markers.astype(np.int16)
-    markers[~filled] = -1
+    markers[~filled] = -1  # empty cells are background: no flood crosses a gap
     cost = np.clip(grad / max(grad.max(), 1e-9) * 65535, 0, 65535).astype(np.uint16)
     seg = ndimage.watershed_ift(cost, markers)
+    # Cells the background takes (steep rims far from any top, e.g. a wall's face) belong
+    # to no part; the caller keeps their points as obstacles.
     lab = seg[ij[:, 0], ij[:, 1]]
     return [np.flatnonzero(lab == k) for k in range(1, len(keep) + 1) if np.any(lab == k)]
 
