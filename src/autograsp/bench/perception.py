@@ -166,8 +166,12 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
     rows, false, frags, ms, ms_all, unstable = [], [], [], [], [], 0
     for i in tqdm(range(n), desc="perception", disable=not progress):
         sim = None
-        for attempt in range(5):  # a scene whose objects would not rest is drawn again
-            world = build_world(_scene(seed * 100_000 + i * 10 + attempt, wall=i % 2 == 1))
+        for attempt in range(5):  # a scene that cannot be placed or would not rest is drawn again
+            try:
+                world = build_world(_scene(seed * 100_000 + i * 10 + attempt, wall=i % 2 == 1))
+            except PlacementError:
+                unstable += 1
+                continue
             sim = _settled(world)
             if sim is not None:
                 break
@@ -197,7 +201,8 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
          "dimension_error_mm_median": float(np.median(np.concatenate([r["dim_err_mm"] for r in right]))) if right else float("nan"),
          "axis_error_deg_median": float(np.median([r["axis_err_deg"] for r in right if "axis_err_deg" in r])) if right else float("nan"),
          "ms_per_scene_median": float(np.median(ms)), "ms_per_scene_with_render_median": float(np.median(ms_all)),
-         "objects": float(len(rows)), "scenes_redrawn": float(unstable)}
+         "objects": float(len(rows)), "scenes_redrawn": float(unstable),
+         "scenes": float(len(false))}
     frac, fits = modelable()
     m["modelable_fraction"] = frac
     config = {"scenes": n, "objects_per_scene": "2-7", "kinds": list(KINDS), "clutter": 0.3,
