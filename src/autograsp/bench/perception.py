@@ -15,7 +15,8 @@ one 640x480 head-camera view each. Ground truth is used here for scoring only. M
   objects classified correctly (goals <= 5, <= 5, <= 3);
 - ``modelable_fraction``: share of the library's presets that, alone on the table, get a
   primitive fit within its RMS bound (seed 002: 41 of 72 YCB objects);
-- ``ms_per_scene_median``: parse and fit of one view (goal <= 50 ms, one core), and
+- ``ms_per_scene_median``: parse and fit of one view, small objects refitted on every
+  pixel included (goal <= 50 ms, one core), and
   ``ms_per_scene_with_render_median`` including rendering and back-projection.
 """
 
@@ -181,7 +182,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
         per = Perceiver(sim)
         per.look()  # warm the renderer
         res, _ = per.look()
-        ms.append(res.timings_ms.get("total", np.nan))
+        ms.append(res.timings_ms.get("parse_and_fit", np.nan))
         ms_all.append(res.timings_ms.get("total_with_render", np.nan))
         s, r = _score(world, sim, res)
         false.append(s["false"])

@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from autograsp.kinematics.chain import Chain
-from autograsp.perception.scene import ParseResult, SceneDescription, parse
+from autograsp.perception.scene import ParseResult, SceneDescription, parse, refit
 from autograsp.planning.sdf import ArmSpheres
 from autograsp.sim.camera import depth_to_points
 
@@ -43,6 +43,7 @@ class Perceiver:
 
             raise ConfigError(f"stride: got {stride}; expected an integer >= 1")
         self.stride = int(stride)
+        self.refine_below = 400  # objects with fewer strided points are fitted on every pixel
 
     def look(self, depth: np.ndarray | None = None) -> tuple[ParseResult, np.ndarray]:
         """Parse the current view (or a given depth image); returns the result and the depth."""
@@ -60,10 +61,34 @@ class Perceiver:
         pts = pts_C @ X.rotation.T + X.pos
         pixels = np.flatnonzero(valid.reshape(-1))
         keep = self._off_robot(pts)
+        t_parse = time.perf_counter()
         result = parse(pts[keep], pixels[keep], self.desc)
+        if self.stride > 1 and result.plane is not None:
+            self._refine(result, depth, X)
+        result.timings_ms["parse_and_fit"] = 1000 * (time.perf_counter() - t_parse)
         result.timings_ms["render"] = 1000 * (t_render - t0)
         result.timings_ms["total_with_render"] = 1000 * (time.perf_counter() - t0)
         return result, depth
+
+    def _refine(self, result: ParseResult, depth: np.ndarray, X) -> None:
+        """Small objects have few strided pixels: fit them again on every pixel of their
+        image region."""
+        H, W = depth.shape
+        K = self.camera.intrinsics
+        for k, obj in enumerate(result.objects):
+            if obj.shape == "unknown" or len(obj.pixels) > self.refine_below:
+                continue
+            v, u = np.divmod(obj.pixels, W)
+            v0, v1 = max(0, v.min() - self.stride), min(H, v.max() + self.stride + 1)
+            u0, u1 = max(0, u.min() - self.stride), min(W, u.max() + self.stride + 1)
+            z = depth[v0:v1, u0:u1]
+            vv, uu = np.nonzero((z > 0) & np.isfinite(z))
+            if len(vv) == 0:
+                continue
+            zz = z[vv, uu]
+            pc = np.stack([(uu + u0 - K.cx) * zz / K.fx, (vv + v0 - K.cy) * zz / K.fy, zz], 1)
+            pw = pc @ X.rotation.T + X.pos
+            result.objects[k] = refit(obj, pw, (vv + v0) * W + uu + u0, result.plane, self.desc)
 
     def _off_robot(self, pts: np.ndarray) -> np.ndarray:
         """Points farther than the margin from every sphere of the robot (placed by the

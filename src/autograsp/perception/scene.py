@@ -217,18 +217,16 @@ def _min_area_rect(xy: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
     except (QhullError, ValueError):
         hull = xy
     edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
-    angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
-    best = None
-    for a in angles:
-        c, s = np.cos(a), np.sin(a)
-        R = np.array([[c, s], [-s, c]])
-        p = hull @ R.T
-        lo, hi = p.min(0), p.max(0)
-        area = np.prod(hi - lo)
-        if best is None or area < best[0]:
-            best = (area, a, R.T @ ((lo + hi) / 2), hi - lo)
-    _, a, centre, size = best
-    return float(a), centre, size
+    a = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
+    c, s = np.cos(a), np.sin(a)
+    # Every candidate orientation at once: hull points in each rotated frame.
+    px = hull[:, 0, None] * c + hull[:, 1, None] * s  # (H, A)
+    py = -hull[:, 0, None] * s + hull[:, 1, None] * c
+    lo = np.stack([px.min(0), py.min(0)], 1)
+    hi = np.stack([px.max(0), py.max(0)], 1)
+    k = int(np.argmin(np.prod(hi - lo, axis=1)))
+    R = np.array([[c[k], s[k]], [-s[k], c[k]]])
+    return float(a[k]), R.T @ ((lo[k] + hi[k]) / 2), hi[k] - lo[k]
 
 
 def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, dict, np.ndarray, float, np.ndarray]]:
@@ -470,13 +468,35 @@ def _inside_share(inner: np.ndarray, outer: np.ndarray, margin: float = 0.003) -
 
 def _voxel_mean(P: np.ndarray, voxel: float) -> np.ndarray:
     """Mean of the points in each occupied voxel."""
-    keys = np.floor(P / voxel).astype(np.int64)
-    _, inv, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    inv = inv.reshape(-1)
-    out = np.zeros((len(counts), 3))
+    keys = np.floor((P - P.min(0)) / voxel).astype(np.int64)
+    dims = keys.max(0) + 1
+    flat = (keys[:, 0] * dims[1] + keys[:, 1]) * dims[2] + keys[:, 2]
+    _, inv, counts = np.unique(flat, return_inverse=True, return_counts=True)
+    out = np.empty((len(counts), 3))
     for k in range(3):
         out[:, k] = np.bincount(inv, P[:, k], len(counts)) / counts
     return out
+
+
+def refit(obj: ObjectEstimate, points: np.ndarray, pixels: np.ndarray, plane: Plane,
+          desc: SceneDescription) -> ObjectEstimate:
+    """Fit one object again on denser points (e.g. every pixel of its image region): the
+    points within 5 mm of its first estimate's box, above the plane."""
+    R = _plane_frame(plane.normal)
+    n, d = plane.normal, plane.offset
+    h = points @ n + d
+    local = (points - obj.pose.pos) @ obj.pose.rotation
+    inside = np.all(np.abs(local) <= obj.extents / 2 + 0.005, 1) & (h > desc.min_height)
+    if inside.sum() < desc.min_points:
+        return obj
+    P_full = np.column_stack([points[inside] @ R[:, :2], h[inside]])
+    voxel = desc.voxel if len(P_full) > 2000 else desc.voxel / 2  # small objects keep more detail
+    fits = fit_shapes(_voxel_mean(P_full, voxel), desc)
+    world, px = points[inside], pixels[inside]
+    if not fits:
+        return _unknown(P_full, R, n, d, world, px)
+    shape, rms, params, c, yaw, ext = fits[0]
+    return _estimate(shape, params, c, yaw, ext, R, n, d, world, px, rms, {f[0]: f[1] for f in fits})
 
 
 def _to_world(c: np.ndarray, R: np.ndarray, n: np.ndarray, d: float) -> np.ndarray:
