@@ -105,3 +105,36 @@ def test_bad_depth_and_descriptions_are_explained(three):
         SceneDescription(volume_lo=(1.0, 0.0, 0.0), volume_hi=(0.0, 1.0, 1.0))
     with pytest.raises(ConfigError, match="expected \\(N, 3\\)"):
         parse(np.zeros((10, 2)), np.arange(10))
+
+
+def test_distance_transform_matches_brute_force():
+    from autograsp.planning.sdf import SignedDistanceField
+
+    rng = np.random.default_rng(0)
+    occ = rng.random((9, 8, 7)) < 0.08
+    res = 0.01
+    sdf = SignedDistanceField.from_occupancy(occ, (0.0, 0.0, 0.0), res)
+    cells = np.argwhere(np.ones_like(occ))
+    filled = np.argwhere(occ)
+    empty = np.argwhere(~occ)
+    for c in cells[::7]:
+        if occ[tuple(c)]:
+            want = -np.min(np.linalg.norm(empty - c, axis=1)) * res + 0.5 * res
+        else:
+            want = np.min(np.linalg.norm(filled - c, axis=1)) * res - 0.5 * res
+        assert abs(sdf.distance[tuple(c)] - want) < 1e-9
+
+
+def test_obstacle_field_holds_the_table_and_other_objects_not_the_target(three):
+    from autograsp.perception.scene import debug_image, obstacle_field
+
+    sim, per, res, depth = three
+    target = 0
+    sdf = obstacle_field(res, exclude=(target,))
+    d_target, _ = sdf.query(res.objects[target].pose.pos[None])
+    d_other, _ = sdf.query(res.objects[1].pose.pos[None])
+    d_table, _ = sdf.query(np.array([[0.45, 0.3, 0.74]]))
+    assert d_target[0] > 0.0 and d_other[0] < 0.01 and d_table[0] < 0.0
+    img = debug_image(per.camera.rgb(), res)
+    assert img.shape == (depth.shape[0], depth.shape[1], 3) and img.dtype == np.uint8
+    assert np.count_nonzero(np.any(img != per.camera.rgb(), axis=2)) > 500
