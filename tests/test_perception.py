@@ -138,3 +138,22 @@ def test_obstacle_field_holds_the_table_and_other_objects_not_the_target(three):
     img = debug_image(per.camera.rgb(), res)
     assert img.shape == (depth.shape[0], depth.shape[1], 3) and img.dtype == np.uint8
     assert np.count_nonzero(np.any(img != per.camera.rgb(), axis=2)) > 500
+
+
+def test_icp_recovers_a_known_pose():
+    from autograsp.perception.models import ObjectCloud, assign
+
+    objs = [ObjectSpec(kind="cracker_box", name="cb", place=PlacementHint(x=0.45, y=-0.1, yaw=0.3)),
+            ObjectSpec(kind="mug", name="mug", place=PlacementHint(x=0.45, y=0.12, yaw=0.7))]
+    sim, per = _view(objs)
+    res, _ = per.look()
+    clouds = [ObjectCloud.from_model(ob) for ob in sim.world.objects]
+    fits = assign(clouds, res.objects, res.plane)
+    by_model = {f.name: f for f in fits.values()}
+    assert set(by_model) == {"cracker_box", "mug"}
+    for name, kind, yaw, period in (("cb", "cracker_box", 0.3, np.pi), ("mug", "mug", 0.7, 2 * np.pi)):
+        f, X = by_model[kind], sim.object_pose(name)
+        assert np.linalg.norm(f.pose.pos - X.pos) < 0.004
+        got = np.arctan2(f.pose.rotation[1, 0], f.pose.rotation[0, 0])
+        err = (got - yaw) % period
+        assert min(err, period - err) < np.radians(5)

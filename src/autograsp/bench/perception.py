@@ -13,6 +13,10 @@ one 640x480 head-camera view each. Ground truth is used here for scoring only. M
   diameter; cylinder diameter and height; box footprint sides and height) and
   ``axis_error_deg_median`` (cylinder axis; box yaw modulo its symmetry) over those
   objects classified correctly (goals <= 5, <= 5, <= 3);
+- ``icp_position_error_mm_median`` (goal <= 3), ``icp_yaw_error_deg_median`` (goal <= 2,
+  modulo each object's symmetry; rotationally symmetric objects left out) for the found
+  objects whose own model wins the registration against the scene's other models
+  (``icp_model_accuracy``: how often it does);
 - ``modelable_fraction``: share of the library's presets that, alone on the table, get a
   primitive fit within its RMS bound (seed 002: 41 of 72 YCB objects);
 - ``ms_per_scene_median``: parse and fit of one view, small objects refitted on every
@@ -26,6 +30,7 @@ import numpy as np
 
 from autograsp.control.joint import JointPD
 from autograsp.errors import PlacementError
+from autograsp.perception.models import ObjectCloud, register
 from autograsp.perception.pipeline import Perceiver
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
@@ -33,12 +38,49 @@ from autograsp.world.objects import PRESETS, ObjectKind, ObjectSpec, PlacementHi
 from autograsp.world.scene import CameraSpec, RandomObjects, RobotSpec, SceneSpec, WallSpec
 
 DEFAULT_N = 100
-GOALS = {"detection_recall": ">= 0.98", "false_objects_per_scene": "<= 0.05", "shape_class_accuracy": ">= 0.95",
+GOALS = {"icp_position_error_mm_median": "<= 3", "icp_yaw_error_deg_median": "<= 2", "detection_recall": ">= 0.98", "false_objects_per_scene": "<= 0.05", "shape_class_accuracy": ">= 0.95",
          "center_error_mm_median": "<= 5", "dimension_error_mm_median": "<= 5", "axis_error_deg_median": "<= 3",
          "ms_per_scene_median": "<= 50"}
 KINDS = ("box", "cracker_box", "cylinder", "can", "sphere", "ball", "plum", "orange", "book", "bottle", "mug",
          "banana", "capsule", "tape_roll")
 NOISE = 0.0015
+
+
+def _yaw_period(spec: ObjectSpec) -> float | None:
+    """Yaw symmetry of an object on the table [deg]; None for rotationally symmetric ones."""
+    k = spec.base_kind
+    if k in (ObjectKind.CYLINDER, ObjectKind.SPHERE, ObjectKind.PLATE, ObjectKind.TAPE_ROLL, ObjectKind.BOTTLE):
+        return None
+    if k is ObjectKind.BOX and abs(spec.size[0] - spec.size[1]) < 1e-6:
+        return 90.0
+    if k in (ObjectKind.BOX, ObjectKind.BOOK, ObjectKind.FLAT_BRICK, ObjectKind.CAPSULE):
+        return 180.0
+    return 360.0
+
+
+def _icp_rows(world, sim, result, rows) -> None:
+    """Register every scene object's model to each found object's cluster; score the best."""
+    clouds = {ob.name: ObjectCloud.from_model(ob) for ob in world.objects}
+    for row in rows:
+        if not row["found"] or row.get("index") is None:
+            continue
+        obs = result.objects[row["index"]]
+        fits = {name: register(c, obs, result.plane) for name, c in clouds.items()}
+        name = max(fits, key=lambda k: (fits[k].inlier_ratio, -fits[k].rms))
+        f = fits[name]
+        row["icp_model_correct"] = name == row["object"]
+        if name != row["object"]:
+            continue
+        X = sim.object_pose(name)
+        row["icp_pos_mm"] = 1000 * float(np.linalg.norm(f.pose.pos - X.pos))
+        spec = next(ob.spec for ob in world.objects if ob.name == name)
+        period = _yaw_period(spec)
+        if period is not None:
+            # Yaw of the object's x axis about the table normal.
+            def yaw(R):
+                return np.degrees(np.arctan2(R[1, 0], R[0, 0]))
+            e = (yaw(f.pose.rotation) - yaw(X.rotation)) % period
+            row["icp_yaw_deg"] = float(min(e, period - e))
 
 
 def _settled(world) -> Simulator | None:
@@ -109,7 +151,7 @@ def _score(world, sim, result) -> tuple[dict, list[dict]]:
         if best is not None and best_d < max(0.03, foot):
             used.add(best)
             e = est[best]
-            row.update(found=True, shape=e.shape, centre_mm=1000 * float(np.linalg.norm(e.pose.pos - X.pos)),
+            row.update(found=True, index=best, shape=e.shape, centre_mm=1000 * float(np.linalg.norm(e.pose.pos - X.pos)),
                        fit_rms_mm=1000 * e.fit_rms)
             ts = row["true_shape"]
             if ts is not None and e.shape == ts:
@@ -161,7 +203,7 @@ def modelable(desc=None) -> tuple[float, dict]:
     return len(ok) / len(fits), fits
 
 
-def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = True) -> tuple[dict, dict, list[dict]]:
+def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = True, icp: bool = True) -> tuple[dict, dict, list[dict]]:
     from tqdm import tqdm
 
     rows, false, frags, ms, ms_all, unstable = [], [], [], [], [], 0
@@ -185,6 +227,8 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
         ms.append(res.timings_ms.get("parse_and_fit", np.nan))
         ms_all.append(res.timings_ms.get("total_with_render", np.nan))
         s, r = _score(world, sim, res)
+        if icp:
+            _icp_rows(world, sim, res, r)
         false.append(s["false"])
         frags.append(s["fragments"])
         for x in r:
@@ -204,10 +248,16 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
          "ms_per_scene_median": float(np.median(ms)), "ms_per_scene_with_render_median": float(np.median(ms_all)),
          "objects": float(len(rows)), "scenes_redrawn": float(unstable),
          "scenes": float(len(false))}
+    icp_rows = [r for r in rows if "icp_model_correct" in r]
+    m["icp_model_accuracy"] = float(np.mean([r["icp_model_correct"] for r in icp_rows])) if icp_rows else float("nan")
+    pos = [r["icp_pos_mm"] for r in icp_rows if "icp_pos_mm" in r]
+    yaw = [r["icp_yaw_deg"] for r in icp_rows if "icp_yaw_deg" in r]
+    m["icp_position_error_mm_median"] = float(np.median(pos)) if pos else float("nan")
+    m["icp_yaw_error_deg_median"] = float(np.median(yaw)) if yaw else float("nan")
     frac, fits = modelable()
     m["modelable_fraction"] = frac
     config = {"scenes": n, "objects_per_scene": "2-7", "kinds": list(KINDS), "clutter": 0.3,
               "wall": "+y edge on odd scenes, 40 % of objects against it", "depth_noise": f"{NOISE} m at 1 m (x z^2)",
               "camera": "head, 640x480, every 2nd pixel", "workers": 1, "modelable": fits,
-              "not_measured": "icp_position_error_mm_median, icp_yaw_error_deg_median (model-based ICP not built yet)"}
+              "icp": "every scene object's model registered to each found object's cluster (x, y, yaw over resting poses, 8 initial yaws); the best inlier ratio picks the model"}
     return m, config, rows

@@ -1,0 +1,157 @@
+"""Known-model pose estimation (seed 001 §3.3): register object models to clusters.
+
+Each model is a point sample of the object's surface with its stable resting poses
+(trimesh's quasi-static analysis of the convex hull). For a cluster and a model, ICP runs in
+(x, y, yaw) on the table for every resting pose, from several initial yaws (the coarse
+search that keeps ICP out of local minima); correspondences go from the observed points to
+the model, since a view sees only part of an object. A fit is scored by the share of the
+cluster's points within ``inlier_distance`` of the model, then by their RMS; the
+assignment of models to clusters takes the best scores first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from scipy.spatial import cKDTree
+
+from autograsp.perception.scene import ObjectEstimate, Plane, _plane_frame
+from autograsp.spatial import Pose, quat_to_mat
+from autograsp.world.objects import ObjectModel
+
+
+def _part_mesh(p) -> trimesh.Trimesh:
+    if p.type == "box":
+        m = trimesh.creation.box(extents=2 * np.asarray(p.size))
+    elif p.type == "sphere":
+        m = trimesh.creation.icosphere(subdivisions=3, radius=p.size[0])
+    elif p.type == "cylinder":
+        m = trimesh.creation.cylinder(radius=p.size[0], height=2 * p.size[1], sections=32)
+    elif p.type == "capsule":
+        m = trimesh.creation.capsule(radius=p.size[0], height=2 * p.size[1], count=[16, 16])
+    elif p.type == "mesh" and p.vertices is not None:
+        m = trimesh.convex.convex_hull(p.vertices)
+        return m  # mesh vertices are already in the object frame
+    else:
+        raise ValueError(f"part type {p.type!r}")
+    T = np.eye(4)
+    T[:3, :3] = quat_to_mat(np.asarray(p.quat, dtype=float))
+    T[:3, 3] = p.pos
+    m.apply_transform(T)
+    return m
+
+
+@dataclass
+class ObjectCloud:
+    """A model's surface points (object frame) and its resting poses (4x4, object to a
+    frame on the support plane, z up, bottom at z = 0), most probable first."""
+
+    name: str
+    points: np.ndarray
+    rests: list[np.ndarray]
+    probabilities: list[float]
+
+    @classmethod
+    def from_model(cls, model: ObjectModel, n: int = 1500, seed: int = 0, min_probability: float = 0.05) -> ObjectCloud:
+        mesh = trimesh.util.concatenate([_part_mesh(p) for p in model.parts])
+        pts, _ = trimesh.sample.sample_surface(mesh, n, seed=seed)
+        try:
+            T, prob = trimesh.poses.compute_stable_poses(mesh.convex_hull, seed=seed)
+        except Exception:  # degenerate hulls: fall back to the library's resting pose
+            T, prob = [np.eye(4)], [1.0]
+        rests, probs = [], []
+        for t, pr in zip(T, prob):
+            if pr < min_probability and rests:
+                continue
+            t = np.array(t, dtype=float)
+            z = (pts @ t[:3, :3].T + t[:3, 3])[:, 2]
+            t[2, 3] -= z.min()  # bottom on the plane
+            rests.append(t)
+            probs.append(float(pr))
+        return cls(model.spec.kind, np.asarray(pts), rests, probs)
+
+
+@dataclass(frozen=True)
+class ModelFit:
+    name: str
+    pose: Pose  # X_WO of the model (object frame)
+    inlier_ratio: float
+    rms: float  # of the inliers [m]
+    rest: int  # index of the resting pose
+
+
+def register(cloud: ObjectCloud, obs: ObjectEstimate, plane: Plane, inlier_distance: float = 0.005,
+             yaws: int = 8, iterations: int = 25, max_points: int = 300) -> ModelFit:
+    """ICP of a model to one cluster, in (x, y, yaw) on the plane, over resting poses."""
+    R_p = _plane_frame(plane.normal)
+    Q = np.column_stack([obs.points @ R_p[:, :2], obs.points @ plane.normal + plane.offset])  # plane frame
+    if len(Q) > max_points:
+        Q = Q[np.random.default_rng(0).choice(len(Q), max_points, replace=False)]
+    centre = Q[:, :2].mean(0)
+    best = None
+    for r, T in enumerate(cloud.rests):
+        M = cloud.points @ T[:3, :3].T + T[:3, 3]  # resting on the plane, model xy origin
+        tree = cKDTree(M)
+        mc = M[:, :2].mean(0)
+        for k in range(yaws):
+            th = 2 * np.pi * k / yaws
+            t = centre - _rot2(th) @ mc
+            for _ in range(iterations):
+                c, s = np.cos(th), np.sin(th)
+                # Observed points into the model's resting frame: q' = R^T (q - t).
+                qx, qy = Q[:, 0] - t[0], Q[:, 1] - t[1]
+                local = np.column_stack([c * qx + s * qy, -s * qx + c * qy, Q[:, 2]])
+                dist, nn = tree.query(local, distance_upper_bound=0.05)
+                ok = np.isfinite(dist)
+                if ok.sum() < 6:
+                    break
+                m, q = M[nn[ok], :2], Q[ok, :2]
+                mm, qm = m.mean(0), q.mean(0)
+                a, b = m - mm, q - qm
+                th_new = np.arctan2(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]), np.sum(a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]))
+                t_new = qm - _rot2(th_new) @ mm
+                done = abs(th_new - th) < 1e-4 and np.linalg.norm(t_new - t) < 1e-5
+                th, t = th_new, t_new
+                if done:
+                    break
+            c, s = np.cos(th), np.sin(th)
+            qx, qy = Q[:, 0] - t[0], Q[:, 1] - t[1]
+            local = np.column_stack([c * qx + s * qy, -s * qx + c * qy, Q[:, 2]])
+            dist, _ = tree.query(local)
+            inl = dist < inlier_distance
+            ratio = float(inl.mean())
+            rms = float(np.sqrt(np.mean(dist[inl] ** 2))) if inl.any() else np.inf
+            if best is None or (ratio, -rms) > (best[0], -best[1]):
+                best = (ratio, rms, r, th, t.copy())
+    ratio, rms, r, th, t = best
+    # World pose of the object frame: plane frame (rotation about z by th, shift t) x rest.
+    T = cloud.rests[r]
+    Rz = np.eye(3)
+    Rz[:2, :2] = _rot2(th)
+    R_plane_O = Rz @ T[:3, :3]
+    p_plane_O = Rz @ T[:3, 3] + np.array([t[0], t[1], 0.0])
+    R_W = R_p @ R_plane_O
+    p_W = R_p[:, 0] * p_plane_O[0] + R_p[:, 1] * p_plane_O[1] + plane.normal * (p_plane_O[2] - plane.offset)
+    return ModelFit(cloud.name, Pose.from_pos_mat(p_W, R_W), ratio, rms, r)
+
+
+def _rot2(th: float) -> np.ndarray:
+    c, s = np.cos(th), np.sin(th)
+    return np.array([[c, -s], [s, c]])
+
+
+def assign(clouds: list[ObjectCloud], objects: list[ObjectEstimate], plane: Plane,
+           min_inliers: float = 0.6) -> dict[int, ModelFit]:
+    """Best model per cluster (greedy on the inlier ratio; a model may serve several
+    clusters, as a scene may hold two of one object); clusters no model explains are left out."""
+    out = {}
+    for i, obs in enumerate(objects):
+        if len(obs.points) < 20:
+            continue
+        fits = [register(c, obs, plane) for c in clouds]
+        f = max(fits, key=lambda f: (f.inlier_ratio, -f.rms))
+        if f.inlier_ratio >= min_inliers:
+            out[i] = f
+    return out
