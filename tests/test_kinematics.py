@@ -76,9 +76,7 @@ def test_free_rotation_about_the_axis_is_left_free(ik):
     assert r.success and np.linalg.norm(ik.fk(r.q).pos - X.pos) < 1e-5
 
 
-def test_manipulability_gradient_matches_finite_differences(ik):
-    q = ik.chain.random(np.random.default_rng(5), 3)
-    costs = IKCosts(clearance=0.0, joint_limits=0.0, manipulability=1.0)
+def _check_gradient(ik, q, costs, atol):
     _, g = ik.cost(ik.chain.fk(q), q, costs)
     h = 1e-6
     for i in range(7):
@@ -86,21 +84,19 @@ def test_manipulability_gradient_matches_finite_differences(ik):
         dq[i] = h
         cp, _ = ik.cost(ik.chain.fk(q + dq), q + dq, costs)
         cm, _ = ik.cost(ik.chain.fk(q - dq), q - dq, costs)
-        np.testing.assert_allclose(g[:, i], (cp - cm) / (2 * h), atol=1e-6)
+        np.testing.assert_allclose(g[:, i], (cp - cm) / (2 * h), atol=atol)
+
+
+def test_manipulability_gradient_matches_finite_differences(ik):
+    q = ik.chain.random(np.random.default_rng(5), 3)
+    _check_gradient(ik, q, IKCosts(clearance=0.0, joint_limits=0.0, manipulability=1.0), 1e-6)
 
 
 def test_clearance_and_sight_gradients_match_finite_differences(ik):
     q = ik.chain.random(np.random.default_rng(6), 4)
     costs = IKCosts(clearance=1.0, clearance_m=0.6, joint_limits=0.0, manipulability=0.0,
                     line_of_sight=1.0, camera=(0.1, 0.0, 1.85), sight_radius_m=0.3)
-    _, g = ik.cost(ik.chain.fk(q), q, costs)
-    h = 1e-6
-    for i in range(7):
-        dq = np.zeros(7)
-        dq[i] = h
-        cp, _ = ik.cost(ik.chain.fk(q + dq), q + dq, costs)
-        cm, _ = ik.cost(ik.chain.fk(q - dq), q - dq, costs)
-        np.testing.assert_allclose(g[:, i], (cp - cm) / (2 * h), atol=1e-5)
+    _check_gradient(ik, q, costs, 1e-5)
 
 
 def test_optimal_ik_meets_the_task_and_costs_less_than_first_solutions(ik):

@@ -8,9 +8,8 @@ import time
 
 import numpy as np
 
-from autograsp.errors import ConfigError
 from autograsp.planning.collision import CollisionChecker
-from autograsp.planning.stomp import PlanResult
+from autograsp.planning.stomp import PlanResult, endpoint_failure
 
 _SEEDED = False
 
@@ -57,18 +56,9 @@ class RRTConnect:
 
         t0 = time.perf_counter()
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-        lo, hi = self.limits[:, 0], self.limits[:, 1]
-        for name, q in (("start", start), ("goal", goal)):
-            if q.shape != (self.n,) or not np.all(np.isfinite(q)):
-                raise ConfigError(f"RRT {name}: got {q.tolist()}; expected {self.n} finite joint angles")
-            if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
-                i = int(np.argmax((q < lo) | (q > hi)))
-                return PlanResult(False, np.stack([start, goal]), f"{name} outside joint limits: joint {i + 1} at "
-                                  f"{q[i]:.3f} rad, range [{lo[i]:.3f}, {hi[i]:.3f}]", 0.0)
-            hit = self.checker.collision(q)
-            if hit:
-                return PlanResult(False, np.stack([start, goal]), f"{name} in collision: {hit}",
-                                  1000 * (time.perf_counter() - t0))
+        bad = endpoint_failure("RRT", start, goal, self.limits, self.checker, t0)
+        if bad is not None:
+            return bad
         reason = ""
         while True:
             left = timeout - (time.perf_counter() - t0)

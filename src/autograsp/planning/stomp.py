@@ -67,6 +67,25 @@ class PlanResult:
     info: dict = field(default_factory=dict)
 
 
+def endpoint_failure(planner: str, start: np.ndarray, goal: np.ndarray, limits: np.ndarray,
+                     checker: CollisionChecker, t0: float) -> PlanResult | None:
+    """The failure for a start or goal outside the joint limits or in collision (a malformed
+    one raises ``ConfigError``); None when both are fine."""
+    lo, hi = limits[:, 0], limits[:, 1]
+    for name, q in (("start", start), ("goal", goal)):
+        if q.shape != (len(limits),) or not np.all(np.isfinite(q)):
+            raise ConfigError(f"{planner} {name}: got {q.tolist()}; expected {len(limits)} finite joint angles")
+        if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
+            i = int(np.argmax((q < lo) | (q > hi)))
+            return PlanResult(False, np.stack([start, goal]), f"{name} outside joint limits: joint {i + 1} at "
+                              f"{q[i]:.3f} rad, range [{lo[i]:.3f}, {hi[i]:.3f}]", 0.0)
+        hit = checker.collision(q)
+        if hit:
+            return PlanResult(False, np.stack([start, goal]), f"{name} in collision: {hit}",
+                              1000 * (time.perf_counter() - t0))
+    return None
+
+
 def _smoothness(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """R = A^T A for the second differences of n interior points with fixed ends, its
     inverse's Cholesky factor (to sample) and M (R^-1, columns scaled to max 1/n)."""
@@ -124,18 +143,9 @@ class Stomp:
         t0 = time.perf_counter()
         c = self.config
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-        lo, hi = self.limits[:, 0], self.limits[:, 1]
-        for name, q in (("start", start), ("goal", goal)):
-            if q.shape != (self.chain.n,) or not np.all(np.isfinite(q)):
-                raise ConfigError(f"STOMP {name}: got {q.tolist()}; expected {self.chain.n} finite joint angles")
-            if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
-                i = int(np.argmax((q < lo) | (q > hi)))
-                return PlanResult(False, np.stack([start, goal]), f"{name} outside joint limits: joint {i + 1} at "
-                                  f"{q[i]:.3f} rad, range [{lo[i]:.3f}, {hi[i]:.3f}]", 0.0)
-            hit = self.checker.collision(q)
-            if hit:
-                return PlanResult(False, np.stack([start, goal]), f"{name} in collision: {hit}",
-                                  1000 * (time.perf_counter() - t0))
+        bad = endpoint_failure("STOMP", start, goal, self.limits, self.checker, t0)
+        if bad is not None:
+            return bad
         W = c.waypoints
         s = np.linspace(0, 1, W)[:, None]
         theta = (1 - s) * start + s * goal  # (W, n), straight line
