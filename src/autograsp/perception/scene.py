@@ -75,6 +75,8 @@ class SceneDescription:
     min_points: int = 20
     voxel: float = 0.005
     plane_samples: int = 4000
+    wall_min_points: int = 1500
+    wall_min_span: float = 0.25
     flat_slope: float = 0.6  # height-map slope [m/m] under which a cell is part of a top
     min_top_cells: int = 4  # smallest top (in voxel cells) that seeds an object
     shapes: list[ShapeSpec] = field(default_factory=lambda: [ShapeSpec("sphere"), ShapeSpec("cylinder"), ShapeSpec("box")])
@@ -179,6 +181,38 @@ def find_plane(points: np.ndarray, desc: SceneDescription, rng_seed: int = 0,
     return n[k], float(d[k])
 
 
+def find_walls(points: np.ndarray, up: np.ndarray, desc: SceneDescription, rng_seed: int = 1) -> np.ndarray:
+    """Mask of the points on large vertical planes (walls, partitions, box sides of a bin)
+    standing above the table: at least ``wall_min_points`` inliers spanning
+    ``wall_min_span`` metres. Up to two walls."""
+    rng = np.random.default_rng(rng_seed)
+    on_wall = np.zeros(len(points), dtype=bool)
+    for _ in range(2):
+        rest = np.flatnonzero(~on_wall)
+        if len(rest) < desc.wall_min_points:
+            break
+        sample = points[rest[rng.choice(len(rest), min(len(rest), 2000), replace=False)]]
+        tri = sample[rng.integers(0, len(sample), (64, 3))]
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        norm = np.linalg.norm(n, axis=1)
+        ok = norm > 1e-9
+        n = n[ok] / norm[ok, None]
+        vertical = np.abs(n @ up) < np.sin(np.radians(10))
+        if not vertical.any():
+            break
+        n, d = n[vertical], -np.einsum("ij,ij->i", n[vertical], tri[ok][vertical, 0])
+        counts = (np.abs(sample @ n.T + d) < desc.plane_distance).sum(0)
+        k = int(np.argmax(counts))
+        inl = rest[np.abs(points[rest] @ n[k] + d[k]) < desc.plane_distance]
+        if len(inl) < desc.wall_min_points:
+            break
+        span = np.ptp(points[inl] - (points[inl] @ n[k])[:, None] * n[k], axis=0).max()
+        if span < desc.wall_min_span:
+            break
+        on_wall[inl] = True
+    return on_wall
+
+
 def _plane_frame(n: np.ndarray) -> np.ndarray:
     """Rotation whose z is ``n`` (columns x, y, z)."""
     x = np.cross([0.0, 1.0, 0.0], n)
@@ -210,12 +244,8 @@ def _circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
     return c, abs(float(r))
 
 
-def _min_area_rect(xy: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-    """Yaw, centre and full size of the smallest rectangle holding ``xy``."""
-    try:
-        hull = xy[ConvexHull(xy).vertices]
-    except (QhullError, ValueError):
-        hull = xy
+def _min_area_rect(hull: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Yaw, centre and full size of the smallest rectangle holding the convex polygon ``hull``."""
     edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
     a = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
     c, s = np.cos(a), np.sin(a)
@@ -268,7 +298,7 @@ def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, 
                         np.array([2 * r, 2 * r, hmax])))
     if "box" in specs:
         s = specs["box"]
-        yaw, c2, size = _min_area_rect(P[:, :2])
+        yaw, c2, size = _min_area_rect(outline)
         cy, sy = np.cos(yaw), np.sin(yaw)
         Rb = np.array([[cy, -sy], [sy, cy]])
         local = (P[:, :2] - c2) @ Rb
@@ -330,13 +360,18 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
     inside = np.all(uv[above] @ eq[:, :2].T + eq[:, 2] <= 0.0, 1)
     idx = np.flatnonzero(above)[inside]
     plane = Plane(n, d, int(inlier.sum()), hull.points[hull.vertices])
+    # Walls standing on the table are obstacles, not objects: take them out before the
+    # objects that lean on them are clustered with them.
+    walls = find_walls(pts[idx], n, desc)
+    wall_points = pts[idx[walls]]
+    idx = idx[~walls]
     P_all = np.column_stack([uv[idx], height[idx]])  # plane frame: (u, v, height)
     # Pre-cluster: connected voxels of the pre-cluster size (26-neighbourhood), taller than
     # wide: a side face seen at a grazing angle has its pixel rows centimetres apart in
     # height, and objects here stand side by side, not above one another.
     res = np.array([desc.cluster_distance, desc.cluster_distance, 3 * desc.cluster_distance])
     keys = np.floor((P_all - P_all.min(0)) / res).astype(np.int64) if len(P_all) else np.zeros((0, 3), np.int64)
-    objects, obstacles = [], []
+    objects, obstacles = [], [wall_points] if len(wall_points) else []
     if len(keys):
         grid = np.zeros(keys.max(0) + 1, dtype=bool)
         grid[tuple(keys.T)] = True
