@@ -157,3 +157,39 @@ def test_icp_recovers_a_known_pose():
         got = np.arctan2(f.pose.rotation[1, 0], f.pose.rotation[0, 0])
         err = (got - yaw) % period
         assert min(err, period - err) < np.radians(5)
+
+
+def test_an_object_against_a_wall_is_not_taken_for_the_wall():
+    from autograsp.world.scene import WallSpec
+
+    scene = SceneSpec(objects=[ObjectSpec(kind="ball", size=(0.03,), name="s", place=PlacementHint(x=0.45, y=0.395))],
+                      walls=[WallSpec("+y")], bin=None, robot=RobotSpec(hand="parallel"),
+                      cameras=[CameraSpec(name="head", mount="head", depth_noise=0.0015)])
+    sim = Simulator(build_world(scene))
+    ctl = JointPD(sim)
+    ctl.hold(np.array(sim.world.robot.home))
+    settle(sim, ctl)
+    res, _ = Perceiver(sim).look()
+    ball = _nearest(res, sim.object_pose("s").pos[:2])
+    assert ball.shape == "sphere" and abs(ball.params["radius"] - 0.03) < 0.004
+    assert np.linalg.norm(ball.pose.pos - sim.object_pose("s").pos) < 0.006
+    assert len(res.obstacles) > 1000  # the wall's points, kept for planning
+
+
+def test_plane_under_heavy_clutter_and_small_clusters_are_explained():
+    from autograsp.world.scene import RandomObjects
+
+    scene = SceneSpec(seed=3, bin=None, random_objects=RandomObjects(count=(7, 7), clutter=0.6),
+                      robot=RobotSpec(hand="parallel"), cameras=[CameraSpec(name="head", mount="head", depth_noise=0.0015)])
+    sim = Simulator(build_world(scene))
+    ctl = JointPD(sim)
+    ctl.hold(np.array(sim.world.robot.home))
+    settle(sim, ctl)
+    res, _ = Perceiver(sim).look()
+    assert res.plane is not None and res.plane.normal[2] > 0.999 and abs(-res.plane.offset - 0.75) < 0.003
+    # A few stray points above the table are reported, not fitted.
+    rng = np.random.default_rng(0)
+    table = np.column_stack([rng.uniform(0.2, 0.7, 20000), rng.uniform(-0.4, 0.4, 20000), np.full(20000, 0.75)])
+    speck = np.array([0.45, 0.0, 0.78]) + rng.normal(0, 0.002, (8, 3))
+    res = parse(np.vstack([table, speck]), np.arange(20008))
+    assert res.objects == [] and len(res.rejected) == 1 and "too small to fit" in res.rejected[0]

@@ -141,6 +141,7 @@ class ParseResult:
     obstacles: np.ndarray  # points above the plane no shape explains [m]
     reason: str = ""  # why nothing was found, if so
     timings_ms: dict = field(default_factory=dict)
+    rejected: list[str] = field(default_factory=list)  # clusters too small to fit, and why
 
     def mask(self, index: int, shape: tuple[int, int]) -> np.ndarray:
         m = np.zeros(shape[0] * shape[1], dtype=bool)
@@ -371,7 +372,7 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
     # height, and objects here stand side by side, not above one another.
     res = np.array([desc.cluster_distance, desc.cluster_distance, 3 * desc.cluster_distance])
     keys = np.floor((P_all - P_all.min(0)) / res).astype(np.int64) if len(P_all) else np.zeros((0, 3), np.int64)
-    objects, obstacles = [], [wall_points] if len(wall_points) else []
+    objects, obstacles, rejected = [], [wall_points] if len(wall_points) else [], []
     if len(keys):
         grid = np.zeros(keys.max(0) + 1, dtype=bool)
         grid[tuple(keys.T)] = True
@@ -381,6 +382,10 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
         for k in range(1, count + 1):
             sel = np.flatnonzero(lab == k)
             if len(sel) < desc.min_points:
+                c = P_all[sel].mean(0)
+                rejected.append(f"cluster of {len(sel)} points at height {100 * c[2]:.1f} cm: below min_points "
+                                f"{desc.min_points}, too small to fit (kept as obstacle)")
+                obstacles.append(pts[idx[sel]])
                 continue
             parts = [sel[part] for part in split_touching(P_all[sel], desc) if len(part) >= 4]
             rest = np.setdiff1d(sel, np.concatenate(parts)) if parts else sel
@@ -400,7 +405,8 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
                                      {f[0]: f[1] for f in fits}))
     t_end = time.perf_counter()
     return ParseResult(plane, objects, np.concatenate(obstacles) if obstacles else np.zeros((0, 3)), "",
-                       {"plane": 1000 * (t_plane - t0), "total": 1000 * (t_end - t0)})
+                       {"plane": 1000 * (t_plane - t0), "total": 1000 * (t_end - t0)},
+                       rejected)
 
 
 def split_touching(P: np.ndarray, desc: SceneDescription) -> list[np.ndarray]:
