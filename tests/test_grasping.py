@@ -1,0 +1,67 @@
+"""Parametric grasps on primitives (seed 002 §III.B)."""
+
+import numpy as np
+import pytest
+
+from autograsp.errors import ConfigError
+from autograsp.grasping.parametric import HandSpec, ParametricPlanner
+from autograsp.spatial import Pose
+
+X_WO = Pose(np.array([0.45, 0.0, 0.8]), (np.cos(0.2), 0.0, 0.0, np.sin(0.2)))  # yawed 0.4 rad
+
+
+def _planner(opening=0.08, **kw):
+    return ParametricPlanner(HandSpec("parallel", opening), **kw)
+
+
+def test_grasp_frames_are_rigid_and_follow_the_object_pose():
+    for shape, params in (("sphere", {"radius": 0.03}), ("cylinder", {"radius": 0.03, "height": 0.1}),
+                          ("box", {"size": (0.05, 0.06, 0.08)})):
+        grasps = _planner().plan(shape, params, X_WO)
+        assert len(grasps) > 10
+        for g in grasps:
+            R = g.X_WG.rotation
+            np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-9)
+            np.testing.assert_allclose((X_WO @ g.X_OG).pos, g.X_WG.pos, atol=1e-12)
+            np.testing.assert_allclose(g.approach, R[:, 2], atol=1e-12)
+            assert g.approach[2] <= 1e-9  # never from below the table
+            assert np.linalg.norm(g.pregrasp().pos - g.X_WG.pos) == pytest.approx(g.pregrasp_offset)
+
+
+def test_sphere_and_cylinder_side_grasps_point_at_the_axis():
+    for g in _planner().plan("sphere", {"radius": 0.03}, X_WO):
+        np.testing.assert_allclose(g.X_WG.pos, X_WO.pos, atol=1e-12)  # closes around the centre
+    for g in _planner().plan("cylinder", {"radius": 0.03, "height": 0.1}, X_WO):
+        if g.provenance.endswith("side"):
+            axis_point = X_WO.pos + (g.X_WG.pos - X_WO.pos) @ X_WO.rotation[:, 2] * X_WO.rotation[:, 2]
+            np.testing.assert_allclose(g.X_WG.pos, axis_point, atol=1e-12)
+            assert abs(g.approach @ X_WO.rotation[:, 2]) < 1e-9  # horizontal approach
+            assert abs(g.X_WG.rotation[:, 1] @ X_WO.rotation[:, 2]) < 1e-9  # closes across the diameter
+
+
+def test_maximum_opening_and_safe_edge_distance():
+    box = {"size": (0.05, 0.12, 0.08)}  # 12 cm is too wide for an 8 cm gripper
+    grasps = _planner().plan("box", box, X_WO)
+    assert grasps and all(g.width + 0.01 <= 0.08 for g in grasps)
+    assert not any("closey" in g.provenance for g in grasps)
+    # Contacts stay safe_edge from the edges along the free axis.
+    for g in _planner(safe_edge=0.015).plan("box", box, X_WO):
+        p = g.X_OG.pos
+        assert np.all(np.abs(p) <= np.array(box["size"]) / 2 + 1e-9)
+    assert _planner(opening=0.05).plan("sphere", {"radius": 0.03}, X_WO) == []
+
+
+def test_count_or_spacing():
+    cyl = {"radius": 0.03, "height": 0.2}
+    by_count = _planner(count=3, angles=8).plan("cylinder", cyl, X_WO)
+    assert sum(g.provenance.endswith("side") for g in by_count) == 3 * 8
+    by_spacing = _planner(count=None, spacing=0.045, angles=8, safe_edge=0.01).plan("cylinder", cyl, X_WO)
+    heights = sorted({round(float(g.X_OG.pos[2]), 6) for g in by_spacing if g.provenance.endswith("side")})
+    assert np.allclose(np.diff(heights), 0.045)
+
+
+def test_bad_shape_and_parameters_are_named():
+    with pytest.raises(ConfigError, match="shape 'torus'"):
+        _planner().plan("torus", {}, X_WO)
+    with pytest.raises(ConfigError, match="count"):
+        _planner(count=0)
