@@ -65,3 +65,31 @@ def test_bad_shape_and_parameters_are_named():
         _planner().plan("torus", {}, X_WO)
     with pytest.raises(ConfigError, match="count"):
         _planner(count=0)
+
+
+def test_collision_filter_drops_grasps_into_the_table_and_neighbours():
+    from autograsp.grasping.collision import HandSpheres, collision_free
+    from autograsp.planning.sdf import SignedDistanceField
+    from autograsp.world.build import build_world
+    from autograsp.world.scene import RobotSpec, SceneSpec
+
+    world = build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(hand="parallel", head=False), cameras=[]))
+    hand = HandSpheres.open_hand(world)
+    assert len(hand.radii) > 3
+    # An obstacle field with the table top (z < 0.75) and a block at y in [0.06, 0.2].
+    res = 0.01
+    lo = np.array([0.2, -0.3, 0.6])
+    shape = (50, 60, 50)
+    ax = [lo[k] + res * (np.arange(shape[k]) + 0.5) for k in range(3)]
+    P = np.stack(np.meshgrid(*ax, indexing="ij"), -1)
+    occ = (P[..., 2] < 0.75) | ((P[..., 1] > 0.06) & (P[..., 1] < 0.2) & (P[..., 2] < 0.9) & (np.abs(P[..., 0] - 0.45) < 0.1))
+    sdf = SignedDistanceField.from_occupancy(occ, lo + 0.5 * res, res)
+    X = Pose(np.array([0.45, 0.0, 0.8]), (1.0, 0.0, 0.0, 0.0))
+    grasps = _planner().plan("box", {"size": (0.04, 0.04, 0.1)}, X)
+    kept = collision_free(grasps, hand, sdf)
+    assert 0 < len(kept) < len(grasps)
+    for g in kept:  # nothing approaches from the block's side (+y) or closes into it
+        assert g.approach[1] > -0.5
+        assert hand.clearance(g.X_WG, sdf) >= 0.003
+    dropped = [g for g in grasps if all(g is not k for k in kept)]
+    assert any(g.approach[1] < -0.5 for g in dropped)
