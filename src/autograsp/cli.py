@@ -1,4 +1,4 @@
-"""The ``autograsp`` command line: demo, bench, render, scene check.
+"""The ``autograsp`` command line: demo, bench, render, reach build, scene check.
 
 User errors (bad scene files, unknown names, impossible values) print one line and exit
 with status 2; no traceback.
@@ -120,6 +120,21 @@ def _cmd_scene_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reach_build(args: argparse.Namespace) -> int:
+    from autograsp.kinematics.chain import Chain
+    from autograsp.reach.maps import build, cache_path
+    from autograsp.world.build import build_world
+    from autograsp.world.scene import RobotSpec, SceneSpec
+
+    world = build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(head=False), cameras=[]))
+    chain = Chain(world.model, world.robot.arm_joints, world.robot.tcp_site)
+    m = build(chain, args.voxel, args.dirs, args.samples, progress=True)
+    path = m.save(args.out or cache_path(chain, args.voxel, args.dirs))
+    print(f"reach map: {m.hits.shape[:3]} voxels of {args.voxel} m x {args.dirs} directions, "
+          f"{100 * m.hits.any(axis=3).mean():.1f} % of voxels reachable, arm {m.arm}; wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="autograsp", description="Autonomous grasping in MuJoCo simulation.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -147,6 +162,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--depth", action="store_true", help="render depth instead of RGB")
     r.add_argument("--out", default="runs/render.png", help="PNG to write")
     r.set_defaults(func=_cmd_render)
+
+    m = sub.add_parser("reach", help="reachability and capability maps")
+    msub = m.add_subparsers(dest="reach_command", required=True)
+    mb = msub.add_parser("build", help="build and cache the arm's map (forward sampling, progress bar)")
+    mb.add_argument("--voxel", type=float, default=0.05, help="voxel edge [m] (default 0.05)")
+    mb.add_argument("--dirs", type=int, default=64, help="approach-direction bins (default 64)")
+    mb.add_argument("--samples", type=int, default=2_000_000, help="random configurations (default 2,000,000)")
+    mb.add_argument("--out", default=None, help="map file (default: the cache, where planners look)")
+    mb.set_defaults(func=_cmd_reach_build)
 
     s = sub.add_parser("scene", help="scene files")
     ssub = s.add_subparsers(dest="scene_command", required=True)

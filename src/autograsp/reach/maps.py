@@ -1,0 +1,152 @@
+"""Reachability and capability maps (Zacharias et al.; seed 002 §III.C), in the arm's base frame.
+
+Built offline by forward sampling: many seeded random configurations within the joint
+limits go through the batched kinematics; each tool pose marks its voxel (default 5 cm)
+and the bin of its approach direction (the tool's z, binned on a Fibonacci sphere). A
+voxel-direction pair is reachable when some sample hit it; a voxel's capability index is
+the share of directions reachable there. Maps are versioned ``.npz`` files that carry a
+hash of the arm's description, so a map of another arm is refused; queries are batched.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from autograsp.errors import AutograspError, ConfigError
+from autograsp.spatial import Pose
+
+VERSION = 1
+
+
+class MapError(AutograspError):
+    """A reachability map file that does not fit the arm or the format."""
+
+
+def fibonacci_sphere(n: int) -> np.ndarray:
+    """``n`` nearly uniform unit vectors."""
+    i = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * i / n)
+    theta = np.pi * (1 + 5**0.5) * i
+    return np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)], 1)
+
+
+def arm_hash(chain) -> str:
+    """Hash of what the map depends on: the chain's geometry, axes, limits and tool."""
+    h = hashlib.sha256()
+    for a in (*chain.R_fix, *chain.p_fix, chain.axis, chain.jpos, chain.limits, chain.R_tip, chain.p_tip):
+        h.update(np.ascontiguousarray(np.round(np.asarray(a, dtype=float), 9)).tobytes())
+    return h.hexdigest()[:16]
+
+
+@dataclass
+class ReachMap:
+    origin: np.ndarray  # base-frame position of voxel (0, 0, 0)'s corner [m]
+    voxel: float
+    hits: np.ndarray  # (nx, ny, nz, D) bool: direction d reachable in the voxel
+    dirs: np.ndarray  # (D, 3) approach-direction bins (base frame)
+    arm: str  # arm_hash
+    samples: int
+
+    @property
+    def capability(self) -> np.ndarray:
+        return self.hits.mean(axis=3)
+
+    def _index(self, p_B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ijk = np.floor((p_B - self.origin) / self.voxel).astype(np.int64)
+        inside = np.all((ijk >= 0) & (ijk < np.array(self.hits.shape[:3])), 1)
+        return np.where(inside[:, None], ijk, 0), inside
+
+    def query(self, positions_B: np.ndarray, approaches_B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Reachable (N,) and the voxel's capability index (N,) for tool positions and
+        approach directions in the base frame."""
+        p = np.atleast_2d(np.asarray(positions_B, dtype=float))
+        a = np.atleast_2d(np.asarray(approaches_B, dtype=float))
+        ijk, inside = self._index(p)
+        d = np.argmax(a @ self.dirs.T, axis=1)
+        i, j, k = ijk.T
+        reach = self.hits[i, j, k, d] & inside
+        cap = np.where(inside, self._cap[i, j, k], 0.0)
+        return reach, cap
+
+    def query_world(self, X_WB: Pose, positions_W: np.ndarray, approaches_W: np.ndarray):
+        """The same for world-frame poses, the base at ``X_WB``."""
+        R = X_WB.rotation
+        return self.query((np.atleast_2d(positions_W) - X_WB.pos) @ R, np.atleast_2d(approaches_W) @ R)
+
+    def __post_init__(self) -> None:
+        self._cap = self.hits.mean(axis=3)
+
+    # --- files ----------------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".part.npz")
+        np.savez_compressed(tmp, version=VERSION, origin=self.origin, voxel=self.voxel, hits=np.packbits(self.hits, axis=3),
+                            n_dirs=self.dirs.shape[0], dirs=self.dirs, arm=self.arm, samples=self.samples)
+        os.replace(tmp, path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path, expected_arm: str | None = None) -> ReachMap:
+        try:
+            f = np.load(path, allow_pickle=False)
+        except (OSError, ValueError) as err:
+            raise MapError(f"reachability map {path}: cannot read it ({err})") from None
+        if int(f["version"]) != VERSION:
+            raise MapError(f"reachability map {path}: format version {int(f['version'])}; this autograsp reads {VERSION}")
+        arm = str(f["arm"])
+        if expected_arm is not None and arm != expected_arm:
+            raise MapError(f"reachability map {path} was built for arm {arm}, not this arm ({expected_arm}); "
+                           "rebuild it with `autograsp reach build`")
+        n = int(f["n_dirs"])
+        hits = np.unpackbits(f["hits"], axis=3, count=n).astype(bool)
+        return cls(f["origin"], float(f["voxel"]), hits, f["dirs"], arm, int(f["samples"]))
+
+
+def build(chain, voxel: float = 0.05, n_dirs: int = 64, samples: int = 2_000_000, seed: int = 0,
+          batch: int = 50_000, progress: bool = False) -> ReachMap:
+    """Forward-sample a map of ``chain`` in its base frame (the chain's base set to identity)."""
+    if not voxel > 0 or n_dirs < 6 or samples < batch // 10:
+        raise ConfigError(f"reach map: voxel > 0 m, at least 6 directions and enough samples are needed; "
+                          f"got voxel={voxel}, n_dirs={n_dirs}, samples={samples}")
+    from tqdm import tqdm
+
+    base = Pose.from_pos_mat(chain.base_p, chain.base_R)
+    chain.set_base(Pose(np.zeros(3), (1.0, 0.0, 0.0, 0.0)))
+    try:
+        reach = sum(np.linalg.norm(p) for p in chain.p_fix) + np.linalg.norm(chain.p_tip)
+        origin = -np.full(3, np.ceil(reach / voxel) * voxel)
+        shape = (int(2 * np.ceil(reach / voxel)),) * 3
+        dirs = fibonacci_sphere(n_dirs)
+        hits = np.zeros(shape + (n_dirs,), dtype=bool)
+        rng = np.random.default_rng(seed)
+        for _ in tqdm(range(max(1, samples // batch)), desc="reach map", disable=not progress):
+            f = chain.fk(chain.random(rng, batch))
+            ijk = np.floor((f.p - origin) / voxel).astype(np.int64)
+            ok = np.all((ijk >= 0) & (ijk < np.array(shape)), 1)
+            d = np.argmax(f.R[:, :, 2] @ dirs.T, axis=1)
+            i, j, k = ijk[ok].T
+            hits[i, j, k, d[ok]] = True
+    finally:
+        chain.set_base(base)
+    return ReachMap(origin, voxel, hits, dirs, arm_hash(chain), samples)
+
+
+def cache_path(chain, voxel: float, n_dirs: int) -> Path:
+    root = Path(os.environ.get("AUTOGRASP_CACHE", Path.home() / ".cache" / "autograsp"))
+    return root / "reach" / f"{arm_hash(chain)}_v{int(round(voxel * 1000))}mm_d{n_dirs}.npz"
+
+
+def load_or_build(chain, voxel: float = 0.05, n_dirs: int = 64, samples: int = 2_000_000, progress: bool = False) -> ReachMap:
+    """The cached map of this arm, built (and cached) the first time."""
+    path = cache_path(chain, voxel, n_dirs)
+    if path.exists():
+        return ReachMap.load(path, arm_hash(chain))
+    m = build(chain, voxel, n_dirs, samples, progress=progress)
+    m.save(path)
+    return m

@@ -1,0 +1,62 @@
+"""Reachability and capability maps: queries, files, the arm hash."""
+
+import numpy as np
+import pytest
+
+from autograsp.kinematics.ik import IKSolver
+from autograsp.reach.maps import MapError, ReachMap, arm_hash, build
+from autograsp.world.build import build_world
+from autograsp.world.scene import RobotSpec, SceneSpec
+
+
+@pytest.fixture(scope="module")
+def small_map():
+    ik = IKSolver(build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(head=False), cameras=[])))
+    return ik, build(ik.chain, voxel=0.1, n_dirs=16, samples=100_000, batch=50_000)
+
+
+def test_queries_agree_with_a_slow_lookup(small_map):
+    _, m = small_map
+    rng = np.random.default_rng(0)
+    P = rng.uniform(-1.0, 1.0, (500, 3))
+    A = rng.normal(size=(500, 3))
+    A /= np.linalg.norm(A, axis=1)[:, None]
+    reach, cap = m.query(P, A)
+    for p, a, r, c in zip(P, A, reach, cap):
+        ijk = np.floor((p - m.origin) / m.voxel).astype(int)
+        if np.any(ijk < 0) or np.any(ijk >= m.hits.shape[:3]):
+            assert not r and c == 0.0
+            continue
+        d = int(np.argmax([a @ v for v in m.dirs]))
+        assert r == m.hits[tuple(ijk)][d]
+        assert c == pytest.approx(m.hits[tuple(ijk)].mean())
+    assert reach.any() and not reach.all()
+
+
+def test_sampled_poses_are_reachable_in_the_map(small_map):
+    ik, m = small_map
+    # Poses the arm really reaches (forward kinematics) fall in reachable voxels far more
+    # often than random poses do.
+    Q = ik.chain.random(np.random.default_rng(5), 2000)
+    base = ik.chain.base_p
+    f = ik.chain.fk(Q)
+    reach, _ = m.query((f.p - base) @ ik.chain.base_R, f.R[:, :, 2] @ ik.chain.base_R)
+    assert reach.mean() > 0.9
+
+
+def test_file_round_trip_and_a_changed_arm_is_refused(small_map, tmp_path):
+    ik, m = small_map
+    path = m.save(tmp_path / "map.npz")
+    again = ReachMap.load(path, arm_hash(ik.chain))
+    np.testing.assert_array_equal(again.hits, m.hits)
+    with pytest.raises(MapError, match="built for arm"):
+        ReachMap.load(path, "0" * 16)
+    (tmp_path / "bad.npz").write_bytes(b"not a map")
+    with pytest.raises(MapError, match="cannot read"):
+        ReachMap.load(tmp_path / "bad.npz")
+    # Moving a joint limit changes the hash.
+    ik.chain.limits[0, 1] -= 0.1
+    try:
+        assert arm_hash(ik.chain) != m.arm
+    finally:
+        ik.chain.limits[0, 1] += 0.1
