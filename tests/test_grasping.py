@@ -93,3 +93,32 @@ def test_collision_filter_drops_grasps_into_the_table_and_neighbours():
         assert hand.clearance(g.X_WG, sdf) >= 0.003
     dropped = [g for g in grasps if all(g is not k for k in kept)]
     assert any(g.approach[1] < -0.5 for g in dropped)
+
+
+def test_selection_filters_unreachable_and_orders_by_score():
+    from autograsp.grasping.select import STRATEGIES, select
+    from autograsp.kinematics.ik import IKSolver
+    from autograsp.reach.maps import build
+    from autograsp.world.build import build_world
+    from autograsp.world.scene import RobotSpec, SceneSpec
+
+    ik = IKSolver(build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(head=False), cameras=[])))
+    m = build(ik.chain, voxel=0.05, n_dirs=32, samples=1_000_000)
+    X_WB = Pose.from_pos_mat(ik.chain.base_p, ik.chain.base_R)
+    near = Pose(np.array([0.45, 0.0, 0.85]), (1.0, 0.0, 0.0, 0.0))
+    far = Pose(np.array([2.5, 0.0, 0.85]), (1.0, 0.0, 0.0, 0.0))  # out of the arm's reach
+    grasps = _planner().plan("cylinder", {"radius": 0.03, "height": 0.1}, near)
+    grasps += _planner().plan("cylinder", {"radius": 0.03, "height": 0.1}, far)
+    current = ik.fk(ik.limits.mean(1))
+    sel = select(grasps, m, X_WB, current)
+    assert sel.candidates == len(grasps) and 0 < sel.reachable <= len(grasps) // 2
+    assert all(np.linalg.norm(g.X_WG.pos - near.pos) < 0.1 for g in sel.grasps)
+    scores = [g.score for g in sel.grasps]
+    assert scores == sorted(scores, reverse=True) and 0 <= min(scores) and max(scores) <= 1
+    rand = select(grasps, m, X_WB, current, strategy="random", rng=np.random.default_rng(1))
+    assert sorted(g.score for g in rand.grasps) == sorted(scores)
+    none = select(grasps[len(grasps) // 2:], m, X_WB, current)
+    assert none.grasps == [] and none.reason == "no reachable grasp"
+    with pytest.raises(ConfigError, match="known: "):
+        select(grasps, m, X_WB, current, strategy="best_guess")
+    assert set(STRATEGIES) >= {"random", "highest_score"}
