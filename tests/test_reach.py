@@ -60,3 +60,26 @@ def test_file_round_trip_and_a_changed_arm_is_refused(small_map, tmp_path):
         assert arm_hash(ik.chain) != m.arm
     finally:
         ik.chain.limits[0, 1] += 0.1
+
+
+def test_algorithm_1_picks_the_obviously_best_stance(small_map):
+    from autograsp.errors import ConfigError
+    from autograsp.reach.base import best_stances, ring
+
+    ik, m = small_map
+    z = float(ik.chain.base_p[2])
+    target = np.array([[2.0, 1.0, z + 0.1]])
+    down = np.array([[0.0, 0.0, -1.0]])
+    stances = np.array([[2.9, 1.0, np.pi],     # 0.9 m away: the edge of the workspace
+                        [4.0, 1.0, np.pi],     # 2 m away: out of reach
+                        [2.5, 1.0, np.pi]])    # 0.5 m away, facing it
+    best = best_stances(m, stances, z, target, down)
+    assert (best[0].x, best[0].yaw) == (2.5, np.pi) and best[0].dexterity > best[1].dexterity
+    assert best[-1].dexterity == 0.0 and best[-1].x == 4.0
+    # A ring around the target faces it from every side.
+    r = ring((2.0, 1.0), 0.5, 8)
+    assert np.allclose(np.hypot(r[:, 0] - 2.0, r[:, 1] - 1.0), 0.5)
+    heading = np.stack([np.cos(r[:, 2]), np.sin(r[:, 2])], 1)
+    assert np.allclose(np.sum(heading * (np.array([2.0, 1.0]) - r[:, :2]), 1), 0.5)
+    with pytest.raises(ConfigError, match="empty"):
+        best_stances(m, np.zeros((0, 3)), z, target, down)
