@@ -48,7 +48,7 @@ def dexterity(reach_map, stances: np.ndarray, base_z: float, positions: np.ndarr
     v = reach_map.voxel
     k = max(1, int(round(cube / v)))
     off = (np.arange(k) - (k - 1) / 2) * v
-    O = np.stack(np.meshgrid(off, off, off, indexing="ij"), -1).reshape(-1, 3)  # (K, 3) region offsets
+    region = np.stack(np.meshgrid(off, off, off, indexing="ij"), -1).reshape(-1, 3)  # (K, 3) cube offsets
     c, s = np.cos(S[:, 2]), np.sin(S[:, 2])
     # World -> base frame of each stance (rotation about z by -yaw, then the offset).
     d = P[None, :, :2] - S[:, None, :2]  # (M, N, 2)
@@ -58,7 +58,7 @@ def dexterity(reach_map, stances: np.ndarray, base_z: float, positions: np.ndarr
     ax = c[:, None] * A[None, :, 0] + s[:, None] * A[None, :, 1]
     ay = -s[:, None] * A[None, :, 0] + c[:, None] * A[None, :, 1]
     az = np.broadcast_to(A[None, :, 2], ax.shape)
-    pB = np.stack([px, py, pz], -1)[:, :, None, :] + O[None, None]  # (M, N, K, 3)
+    pB = np.stack([px, py, pz], -1)[:, :, None, :] + region[None, None]  # (M, N, K, 3)
     aB = np.broadcast_to(np.stack([ax, ay, az], -1)[:, :, None, :], pB.shape)
     reach, cap = reach_map.query(pB.reshape(-1, 3), aB.reshape(-1, 3))
     reach = reach.reshape(len(S), len(P), -1)
