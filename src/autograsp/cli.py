@@ -15,7 +15,7 @@ from pathlib import Path
 
 from autograsp.errors import AutograspError
 
-BENCHMARKS = ("sim", "control", "ik", "plan", "perception")
+BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -149,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="run a benchmark protocol and write NAME.json")
     b.add_argument("name", help=f"benchmark: {', '.join(BENCHMARKS)}")
-    b.add_argument("--n", type=int, default=None, help="number of cases (default per benchmark: sim 100, control 20, ik 10000, plan 200, perception 100)")
+    b.add_argument("--n", type=int, default=None, help="number of cases (default per benchmark: sim 100, control 20, ik 10000, plan 200, perception 100, grasps 1000)")
     b.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     b.add_argument("--out", default="runs/bench", help="output folder (default runs/bench)")
     b.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
