@@ -18,6 +18,13 @@ from autograsp.errors import ConfigError
 from autograsp.spatial import Pose
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis (broadcasting), without ``np.cross``'s overhead."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _quat_mat(q: np.ndarray) -> np.ndarray:
     m = np.zeros(9)
     mujoco.mju_quat2Mat(m, np.asarray(q, dtype=float))
@@ -61,9 +68,7 @@ class FK:
         """(B, 6, n) geometric Jacobian of the tip (linear; angular), world frame."""
         if self._J is None:
             a, r = self.axes, self.p[:, None, :] - self.origins
-            lin = np.stack([a[..., 1] * r[..., 2] - a[..., 2] * r[..., 1], a[..., 2] * r[..., 0] - a[..., 0] * r[..., 2],
-                            a[..., 0] * r[..., 1] - a[..., 1] * r[..., 0]], axis=-1)
-            self._J = np.concatenate([lin, a], axis=2).transpose(0, 2, 1)
+            self._J = np.concatenate([cross(a, r), a], axis=2).transpose(0, 2, 1)
         return self._J
 
 

@@ -30,7 +30,8 @@ import mujoco
 import numpy as np
 
 from autograsp.errors import ConfigError
-from autograsp.kinematics.chain import FK, Chain
+from autograsp.kinematics.chain import FK, Chain, cross
+from autograsp.sim.simulator import _as_slice
 from autograsp.spatial import Pose
 
 DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
@@ -316,10 +317,10 @@ class IKSolver:
         a = f.axes  # (B, n, 3)
         Jl = J[:, :3, :].transpose(0, 2, 1)
         Wl, Wa = W[:, :3, :].transpose(0, 2, 1), W[:, 3:, :].transpose(0, 2, 1)
-        u = _cross(Jl, Wl) + _cross(a, Wa)  # (B, n, 3)
+        u = cross(Jl, Wl) + cross(a, Wa)  # (B, n, 3)
         suffix = np.cumsum(u[:, ::-1], axis=1)[:, ::-1]  # sum_{j >= i}
         suffix = np.concatenate([suffix[:, 1:], np.zeros_like(suffix[:, :1])], axis=1)  # sum_{j > i}
-        prefix = np.cumsum(_cross(Wl, a), axis=1)  # sum_{j <= i}
+        prefix = np.cumsum(cross(Wl, a), axis=1)  # sum_{j <= i}
         return np.sum(a * suffix, 2) + np.sum(Jl * prefix, 2)
 
     @staticmethod
@@ -329,7 +330,7 @@ class IKSolver:
         pts = f.link_points
         B, P, _ = pts.shape
         n = f.axes.shape[1]
-        J = _cross(f.axes[:, None, :, :], pts[:, :, None, :] - f.origins[:, None, :, :])  # (B, P, n, 3)
+        J = cross(f.axes[:, None, :, :], pts[:, :, None, :] - f.origins[:, None, :, :])  # (B, P, n, 3)
         k = np.arange(P)[:, None]
         i = np.arange(n)[None, :]
         J = J * (i < k)[None, :, :, None]
@@ -430,22 +431,8 @@ class IKSolver:
                 IKResult(True, qb[j], float(nb[j, 0]), float(nb[j, 1]), 60, "", float(Cb[j]), n))
 
 
-def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
-    """A contiguous index array as a slice (views, not copies, in the solver loop)."""
-    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
-        return slice(int(idx[0]), int(idx[0]) + len(idx))
-    return idx
-
-
 def _take(f: FK, idx: np.ndarray) -> FK:
     return FK(f.R[idx], f.p[idx], f.axes[idx], f.origins[idx], f.link_points[idx])
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis (broadcasting), without ``np.cross``'s overhead."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _log_so3(R: np.ndarray) -> np.ndarray:

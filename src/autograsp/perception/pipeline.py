@@ -16,6 +16,7 @@ from autograsp.kinematics.chain import Chain
 from autograsp.perception.scene import ParseResult, SceneDescription, parse, refit
 from autograsp.planning.sdf import ArmSpheres
 from autograsp.sim.camera import depth_to_points
+from autograsp.spatial import Pose
 
 
 class Perceiver:
@@ -93,7 +94,8 @@ class Perceiver:
     def _off_robot(self, pts: np.ndarray) -> np.ndarray:
         """Points farther than the margin from every sphere of the robot (placed by the
         measured joint angles)."""
-        self.chain.set_base(self.chain_base())
+        d, b = self.sim.data, self.chain._base_body  # the base may have moved (mobile base)
+        self.chain.set_base(Pose.from_pos_mat(d.xpos[b], d.xmat[b].reshape(3, 3)))
         f = self.chain.fk(self.sim.arm_q(), frames=True)
         centres = self.spheres.centres(f)[0]
         radius = self.spheres.radius + self.robot_margin
@@ -105,9 +107,3 @@ class Perceiver:
             keep[chunk[np.any(d2 < radius**2, axis=1)]] = False
         return keep
 
-    def chain_base(self):
-        from autograsp.spatial import Pose
-
-        d = self.sim.data
-        b = self.chain._base_body
-        return Pose.from_pos_mat(d.xpos[b], d.xmat[b].reshape(3, 3))
