@@ -112,6 +112,23 @@ class GainSchedule:
         return prev
 
 
+def hand_wrench_W(sim, model: RobotModel, sensed: bool = False) -> np.ndarray:
+    """(6,) wrench the hand applies to its surroundings, world frame, before any tare: the
+    wrist F/T reading rotated by the sensor's pose (from the joint encoders through
+    ``model``), less the hand's own weight. ``sensed``: the model already holds the
+    current joint state."""
+    m = model
+    if not sensed:
+        m.set_state(sim.data.qpos)
+        m.kinematics()
+    R_WS = m.data.site_xmat[m.ft_site].reshape(3, 3)
+    w = sim.wrench()
+    # The sensor carries the hand's weight; what is left is the contact wrench, which the
+    # hand applies to the environment with the opposite sign.
+    f = R_WS @ w[:3] + m.hand_mass() * GRAVITY
+    return np.concatenate([f, R_WS @ w[3:]])
+
+
 class CartesianController:
     """Hybrid force/position control of a task frame on the hand.
 
@@ -123,10 +140,12 @@ class CartesianController:
         gains: the initial ``CartesianGains``.
         window: integration window dT [s].
         ik_gain: gain pulling the IK reference onto the target [1/s].
+        bias: the force sensor's zero from an earlier ``tare`` (default: tare now).
     """
 
     def __init__(self, sim, joint: JointPD, model: RobotModel, frame: Pose | None = None,
-                 gains: CartesianGains | None = None, window: float = 0.5, ik_gain: float = 20.0) -> None:
+                 gains: CartesianGains | None = None, window: float = 0.5, ik_gain: float = 20.0,
+                 bias: np.ndarray | None = None) -> None:
         if not window > 0:
             raise ConfigError(f"window: got {window!r}; expected a window > 0 s")
         self.sim, self.joint, self.model = sim, joint, model
@@ -149,7 +168,10 @@ class CartesianController:
         self.last_pose_error = np.zeros(6)
         self.last_force_error = np.zeros(6)
         self.last_tau = np.zeros(len(self.q_ref))
-        self.tare()
+        if bias is None:
+            self.tare()
+        else:  # a tare taken earlier (before the hand touched anything)
+            self._bias = finite("force bias", bias, (6,)).copy()
 
     # --- sensing -------------------------------------------------------------------------
     def _sense(self) -> Pose:
@@ -163,15 +185,7 @@ class CartesianController:
         return self._sense()
 
     def _raw_force_W(self) -> np.ndarray:
-        """Wrench the hand applies to the environment, world frame, before tare."""
-        m = self.model
-        R_WS = m.data.site_xmat[m.ft_site].reshape(3, 3)
-        w = self.sim.wrench()
-        # The sensor carries the hand's weight; what is left is the contact wrench,
-        # which the hand applies to the environment with the opposite sign.
-        f = R_WS @ w[:3] + m.hand_mass() * GRAVITY
-        t = R_WS @ w[3:]
-        return np.concatenate([f, t])
+        return hand_wrench_W(self.sim, self.model, sensed=True)
 
     def tare(self) -> None:
         """Zero the force sensor (seed 001 zeroes before every force-controlled sequence)."""

@@ -58,8 +58,8 @@ class SplineTrajectory:
     """A clamped cubic spline through ``waypoints`` (zero velocity at both ends only),
     timed so that no joint exceeds its velocity or acceleration limit.
 
-    Knot times follow the joint-space distance between waypoints (chord length); the
-    whole trajectory is then slowed uniformly until the fastest sample of velocity and
+    Knot times follow the joint-space distance between waypoints (chord length) through a
+    minimum-jerk time law; the whole trajectory is then slowed uniformly until the fastest sample of velocity and
     acceleration is within the limits (uniform scaling by k divides velocities by k and
     accelerations by k^2, so one rescale is exact).
     """
@@ -82,7 +82,12 @@ class SplineTrajectory:
         if len(w) < 2:
             return cls(np.array([0.0, 1e-3]), np.stack([w[0], w[0]]))
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(w, axis=0), axis=1))])
-        times = s / s[-1]  # duration 1 s to start with
+        # Knot times from a minimum-jerk law along the path (duration 1 s to start with):
+        # the arm gathers speed over the first waypoints instead of leaving the first one
+        # at cruise speed, which would put an acceleration spike at each end.
+        grid = np.linspace(0.0, 1.0, 2001)
+        law = grid**3 * (10 - 15 * grid + 6 * grid**2)
+        times = np.interp(s / s[-1], law, grid)
         sp = _spline(times, w)
         t = np.linspace(0, 1, samples)
         v = np.max(np.abs(sp(t, 1)) / vmax)

@@ -1,0 +1,85 @@
+"""Detectors (seed 001 §3.7): contact, object in hand, slip, place success, from the
+robot's sensors alone (wrist F/T after a tare, finger positions).
+
+The wrist sensor drifts, so each force-controlled sequence starts with a tare while the
+hand is free, and every threshold sits well above the sensor's noise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+EMPTY_CLOSURE = 0.93  # closure above this: the fingers met nothing
+MIN_MASS = 0.005  # [kg] below this the wrist cannot tell a held object from noise
+
+
+class ContactDetector:
+    """Contact when the tared wrist force exceeds ``threshold`` [N]; call once per step
+    (returns a reason, "" while free). ``peak`` keeps the largest force seen."""
+
+    def __init__(self, robot, threshold: float = 3.0) -> None:
+        self.robot, self.threshold, self.peak = robot, float(threshold), 0.0
+
+    def __call__(self, sim) -> str:
+        f = float(np.linalg.norm(self.robot.wrench()[:3]))
+        self.peak = max(self.peak, f)
+        if f > self.threshold:
+            return f"contact: {f:.1f} N at the wrist"
+        return ""
+
+
+@dataclass(frozen=True)
+class HeldCheck:
+    held: bool
+    reason: str
+    closure: float
+    mass_kg: float
+
+
+def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMPTY_CLOSURE) -> HeldCheck:
+    """Held = the fingers are stopped short of closing on nothing and the wrist carries a
+    mass above the noise (the tare was taken with the hand empty). Either alone is not
+    enough: fingers can jam on the table, and a light object weighs little."""
+    c = robot.hand.closure()
+    m = robot.payload_mass()
+    if c > empty_closure:
+        return HeldCheck(False, f"empty: the fingers closed on nothing (closure {c:.2f})", c, m)
+    if m < min_mass:
+        return HeldCheck(False, f"no_weight: the wrist senses {1000 * m:.0f} g (fingers at closure {c:.2f})", c, m)
+    return HeldCheck(True, "", c, m)
+
+
+class SlipMonitor:
+    """Slip while carrying, from the fingers: they close further than ``closing`` (closure
+    units) past where the grasp left them, or onto nothing. Call once per step. (The wrist
+    mass is checked once the arm is still again: during a fast motion the hand's own
+    inertia swings the reading by more than a light object weighs.)"""
+
+    def __init__(self, robot, closing: float = 0.25) -> None:
+        self.robot, self.closing = robot, closing
+        self.closure0 = robot.hand.closure()
+
+    def __call__(self, sim) -> str:
+        c = self.robot.hand.closure()
+        if c > min(EMPTY_CLOSURE, self.closure0 + self.closing):
+            return f"slipped: the fingers closed from {self.closure0:.2f} to {c:.2f} while carrying"
+        return ""
+
+
+def still_held(robot, mass: float, keep: float = 0.5) -> tuple[bool, str]:
+    """With the arm at rest: does the wrist still carry at least ``keep`` of ``mass``?"""
+    m = robot.payload_mass()
+    if m < max(MIN_MASS, keep * mass):
+        return False, f"slipped: the wrist carries {1000 * m:.0f} g of the {1000 * mass:.0f} g it lifted"
+    return True, ""
+
+
+def place_success(robot, mass_before: float, tol: float = 0.4) -> tuple[bool, str]:
+    """After letting go: the wrist no longer carries the object (less than ``tol`` of the
+    mass it held)."""
+    m = robot.payload_mass()
+    if m > max(MIN_MASS, tol * mass_before):
+        return False, f"stuck: the hand still carries {1000 * m:.0f} g after opening"
+    return True, ""

@@ -1,0 +1,470 @@
+"""Autonomous pick-and-place (seed 001 §3.6-3.7): look, find the objects, plan grasps on
+their primitives, keep the reachable and collision-free ones, plan the motion, execute
+the grasp's primitive sequence, verify with the wrist and the fingers, carry to the bin,
+let go, verify; on a failure look again and take the next grasp.
+
+Everything here reads the robot's sensors only: the head camera's depth image, joint
+encoders, the wrist F/T sensor, finger tendons and tactile pads. The world model it
+plans against is the workcell's fixed furniture (table, walls, bin, static obstacles)
+plus what the camera saw; object poses never come from the simulator. ``observer`` is
+the one door out: benchmarks pass a callback that grades each event against ground
+truth, which the behaviour never sees.
+
+Grasp recipes (one per grasp, chosen by the object's estimated height):
+  regular: open, move to the pre-grasp, tare, approach along the grasp's axis until the
+    grasp pose or a touch, close with force, lift, check held.
+  flat (lower than ``flat_height``, the screwdriver/hammer/book recipe): open, pre-grasp,
+    tare, poke down until the fingers touch the table, servo a downward force while the
+    fingers close around the object, lift, check held.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from autograsp.behaviors.detectors import SlipMonitor, object_in_hand, place_success, still_held
+from autograsp.behaviors.fsm import Retry, Sequence
+from autograsp.behaviors.outcome import Outcome
+from autograsp.errors import ConfigError
+from autograsp.grasping.collision import HandSpheres, collision_free
+from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
+from autograsp.perception.pipeline import Perceiver
+from autograsp.perception.scene import ObjectEstimate, ParseResult, obstacle_field
+from autograsp.planning.planner import MotionPlanner
+from autograsp.primitives import Robot, follow, force_grasp, lift, move_linear, open_fingers, place, poke, retreat
+from autograsp.spatial import Pose
+
+
+@dataclass(frozen=True)
+class PickConfig:
+    """Settings of the pick-and-place behaviour.
+
+    Attributes:
+        finger_force: contact force per finger of the three-finger hand [N] (the thumb
+            presses with the sum of the two it opposes).
+        gripper_force: closing force of the parallel gripper [N].
+        approach_speed: speed of the final approach [m/s].
+        lift_height: lift after the grasp [m] (seed 003's 15 cm).
+        contact_threshold: wrist force that counts as a touch [N].
+        flat_height: objects lower than this use the flat recipe [m].
+        press_force: downward force while closing on a flat object [N].
+        attempts_per_object: grasps tried on one object before giving up on it.
+        max_attempts: attempts in one clearing run, at most.
+        speed: fraction of the joint velocity / acceleration limits for transfers.
+        max_tilt: largest angle of a grasp's approach from straight down [rad].
+        ik_checks: candidates checked with IK per attempt, at most.
+    """
+
+    finger_force: float = 8.0
+    gripper_force: float = 40.0
+    approach_speed: float = 0.12
+    lift_height: float = 0.15
+    contact_threshold: float = 4.0
+    flat_height: float = 0.026
+    press_force: float = 4.0
+    attempts_per_object: int = 3
+    max_attempts: int = 30
+    speed: float = 0.8
+    max_tilt: float = np.radians(35.0)
+    ik_checks: int = 40
+
+    def __post_init__(self) -> None:
+        for name in ("finger_force", "gripper_force", "approach_speed", "lift_height", "contact_threshold",
+                     "flat_height", "press_force", "speed", "max_tilt"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ConfigError(f"pick.{name}: got {v!r}; expected a number > 0")
+        if self.speed > 1:
+            raise ConfigError(f"pick.speed: got {self.speed}; expected a fraction in (0, 1] of the joint limits")
+        if self.attempts_per_object < 1 or self.max_attempts < 1 or self.ik_checks < 1:
+            raise ConfigError("pick.attempts_per_object, max_attempts and ik_checks must be >= 1")
+
+
+@dataclass
+class GraspPlan:
+    target: ObjectEstimate
+    grasp: Grasp
+    flat: bool
+    q_pre: np.ndarray
+    q_grasp: np.ndarray
+    X_pre: Pose
+    candidates: int = 0
+    collision_free: int = 0
+    ik_checked: int = 0
+
+
+@dataclass
+class Attempt:
+    """One attempt's record (a line of the trial log)."""
+
+    index: int
+    target: dict
+    success: bool = False
+    reason: str = ""
+    grasp: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+    detector: dict = field(default_factory=dict)
+    t_start: float = 0.0
+    t_end: float = 0.0
+
+    def to_json(self) -> dict:
+        return {"attempt": self.index, "success": self.success, "reason": self.reason, "target": self.target,
+                "grasp": self.grasp, "timings": {k: round(v, 4) for k, v in self.timings.items()},
+                "detector": self.detector, "sim_t_start": round(self.t_start, 3), "sim_t_end": round(self.t_end, 3)}
+
+
+def _describe(obj: ObjectEstimate) -> dict:
+    return {"shape": obj.shape, "position": np.round(obj.pose.pos, 4).tolist(),
+            "extents": np.round(obj.extents, 4).tolist(),
+            "params": {k: np.round(np.asarray(v, dtype=float), 4).tolist() for k, v in obj.params.items()}}
+
+
+def _flip(g: Grasp) -> Grasp:
+    """The same grasp rotated half a turn about its approach (fingers swapped)."""
+    R = g.X_WG.rotation @ np.diag([-1.0, -1.0, 1.0])
+    X = Pose.from_pos_mat(g.X_WG.pos, R)
+    return replace(g, X_WG=X, X_OG=Pose.from_pos_mat(g.X_OG.pos, g.X_OG.rotation @ np.diag([-1.0, -1.0, 1.0])),
+                   provenance=g.provenance + "/flipped")
+
+
+class PickPlace:
+    """The autonomous pick-and-place behaviour on one simulator.
+
+    Args:
+        sim: the simulator (cameras, the robot's sensors, its actuators).
+        config: ``PickConfig``.
+        rng: seeds IK restarts and the planners.
+        on_step: per-step hook (video).
+        observer: ``observer(event, info)`` for benchmarks; events "lifted" (the
+            detector's verdict after the lift), "released" (after letting go).
+    """
+
+    def __init__(self, sim, config: PickConfig | None = None, rng: np.random.Generator | None = None,
+                 on_step=None, observer=None, camera: str = "head") -> None:
+        self.sim = sim
+        self.cfg = config or PickConfig()
+        self.rng = rng or np.random.default_rng(0)
+        self.robot = Robot(sim, on_step=on_step)
+        self.observer = observer or (lambda event, info: None)
+        world = sim.world
+        self.scene = world.scene
+        if camera not in world.cameras:
+            raise ConfigError(f"camera: {camera!r} is not in this scene; it has {', '.join(world.cameras) or 'none'}")
+        self.perceiver = Perceiver(sim, camera=camera)
+        self.hand_spec = HandSpec.for_world(world)
+        self.grasp_planner = ParametricPlanner(self.hand_spec)
+        self.hand_spheres = HandSpheres.open_hand(world)
+        # Plans against the furniture (objects switched off in the exact checker) and the
+        # perceived obstacle field (set per look).
+        self.planner = MotionPlanner(world, allow=tuple(sim.object_names))
+        self.home = np.array(world.robot.home)
+        self.attempts: list[Attempt] = []
+        self.label = ""
+        self.last_view: ParseResult | None = None
+
+    # --- perception ----------------------------------------------------------------------
+    def _in_bin(self, p: np.ndarray) -> bool:
+        b = self.scene.bin
+        if b is None:
+            return False
+        half = np.array(b.size[:2]) / 2 + 0.01
+        return bool(np.all(np.abs(p[:2] - np.array(b.center)) < half))
+
+    def perceive(self) -> tuple[list[ObjectEstimate], ParseResult, float]:
+        """Objects on the table (the bin's contents and unexplained fragments left out),
+        nearest to the robot first."""
+        t0 = time.perf_counter()
+        result, _ = self.perceiver.look()
+        ms = 1000 * (time.perf_counter() - t0)
+        self.last_view = result
+        base = self.planner.chain.base_p
+        objs = [o for o in result.objects if not self._in_bin(o.pose.pos)
+                and (o.shape != "unknown" or float(np.max(o.extents)) > 0.02)]
+        objs.sort(key=lambda o: float(np.linalg.norm(o.pose.pos[:2] - base[:2])))
+        return objs, result, ms
+
+    # --- grasp planning ------------------------------------------------------------------
+    def _candidates(self, obj: ObjectEstimate, table_z: float) -> tuple[list[Grasp], bool]:
+        shape, params = obj.shape, obj.params
+        if shape == "unknown":  # no primitive fits: grasp its bounding box
+            shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
+        grasps = self.grasp_planner.plan(shape, params, obj.pose)
+        grasps = grasps + [_flip(g) for g in grasps]
+        height = float(obj.pose.pos[2] + obj.extents[2] / 2 - table_z)
+        flat = height < self.cfg.flat_height
+        top = obj.pose.pos[2] + obj.extents[2] / 2
+        out = []
+        cos_max = np.cos(self.cfg.max_tilt)
+        for g in grasps:
+            if -g.approach[2] < cos_max:
+                continue
+            # The hand's grasp depth (its closure signature against the table): a parallel
+            # gripper's pads centred 2 cm under the top, their ends clear of the table; the
+            # three-finger hand's fingertip pads at the object's middle, the finger ends
+            # clear while they sweep closed. Flat objects: the poke finds the table.
+            if self.hand_spec.kind == "parallel":
+                z = max(top - 0.02, table_z + 0.026)
+            else:
+                z = max(obj.pose.pos[2], table_z + 0.022)
+            dz = z - g.X_WG.pos[2]
+            pos = g.X_WG.pos + g.approach * (dz / g.approach[2])
+            offset = 0.05 + max(0.0, top - z)
+            out.append(replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=offset))
+        return out, flat
+
+    def _score(self, g: Grasp, obj: ObjectEstimate, q_now_yaw: np.ndarray) -> float:
+        vertical = -g.approach[2]
+        centred = 1.0 - min(1.0, float(np.linalg.norm(g.X_WG.pos[:2] - obj.pose.pos[:2])) / 0.1)
+        narrow = 1.0 - g.width / self.hand_spec.max_opening
+        # Prefer the wrist's x axis pointing away from the robot (joint 7 mid-range).
+        yaw = float(g.X_WG.rotation[:, 0] @ q_now_yaw)
+        return 0.4 * vertical + 0.25 * centred + 0.2 * narrow + 0.15 * yaw
+
+    def plan_grasp(self, obj: ObjectEstimate, view: ParseResult, skip: list[Pose]) -> tuple[GraspPlan | None, str, float]:
+        """The best grasp on ``obj`` that is collision-free and reachable; skips grasps near
+        the ones in ``skip`` (tried and failed)."""
+        t0 = time.perf_counter()
+        table_z = -view.plane.offset / view.plane.normal[2]
+        grasps, flat = self._candidates(obj, table_z)
+        n_cand = len(grasps)
+        if not grasps:
+            return None, "no_grasp: the object is too big for the hand from above", 1000 * (time.perf_counter() - t0)
+        k = next(i for i, o in enumerate(view.objects) if o is obj)
+        # Other objects as obstacles; the table is touched on purpose (force control).
+        field_view = ParseResult(None, view.objects, view.obstacles)
+        sdf = obstacle_field(field_view, exclude=(k,))
+        free = collision_free(grasps, self.hand_spheres, sdf, margin=0.0)
+        n_free = len(free)
+        if not free:  # in clutter: the least-colliding ones
+            free = sorted(grasps, key=lambda g: -self.hand_spheres.clearance(g.X_WG, sdf))[:8]
+        if skip:
+            far = [g for g in free if all(np.linalg.norm(g.X_WG.pos - s.pos) > 0.01
+                                          or abs(g.X_WG.rotation[:, 1] @ s.rotation[:, 1]) < 0.9 for s in skip)]
+            free = far or free
+        base = self.planner.chain.base_p
+        away = np.array([*(obj.pose.pos[:2] - base[:2]), 0.0])
+        away /= max(np.linalg.norm(away), 1e-9)
+        free.sort(key=lambda g: -self._score(g, obj, away))
+        ik, rng = self.robot.ik, self.rng
+        seed_q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
+        checked = 0
+        for g in free[: self.cfg.ik_checks]:
+            checked += 1
+            X_pre = g.pregrasp()
+            r_pre = ik.solve(X_pre, seed_q, rng, restarts=6)
+            if not r_pre.success:
+                continue
+            r_g = ik.solve(g.X_WG, r_pre.q, rng, restarts=0)
+            r_up = ik.solve(Pose(g.X_WG.pos + [0, 0, self.cfg.lift_height], g.X_WG.quat), r_g.q, rng, restarts=0)
+            if not (r_g.success and r_up.success) or np.max(np.abs(r_g.q - r_pre.q)) > 0.8:
+                continue
+            if self.planner.checker.in_collision(r_pre.q):
+                continue
+            plan = GraspPlan(obj, g, flat, r_pre.q, r_g.q, X_pre, n_cand, n_free, checked)
+            return plan, "", 1000 * (time.perf_counter() - t0)
+        return None, (f"unreachable: none of {checked} collision-checked grasps (of {n_cand}) has an IK solution "
+                      "for pre-grasp, grasp and lift"), 1000 * (time.perf_counter() - t0)
+
+    # --- execution -----------------------------------------------------------------------
+    def _goto(self, q_goal: np.ndarray, guard=None) -> Outcome:
+        plan = self.planner.plan(self.sim.arm_q(), q_goal, method="auto", timeout=1.5)
+        if not plan.success:
+            return Outcome.fail(f"no_path: {plan.reason}", planning_ms=plan.planning_ms)
+        traj = self.planner.timed(plan.path, speed=self.cfg.speed)
+        out = follow(self.robot, traj, guard=guard)
+        return Outcome(out.success, out.reason, dict(out.telemetry, planning_ms=plan.planning_ms))
+
+    def _approach(self, gp: GraspPlan) -> Outcome:
+        r = self.robot
+        r.tare()  # the hand is free and still at the pre-grasp
+        if gp.flat:
+            # Down along the approach until the fingers touch the table (or the object).
+            reach = float(np.linalg.norm(gp.grasp.X_WG.pos - gp.X_pre.pos)) + 0.04
+            out = poke(r, gp.grasp.approach, reach, speed=self.cfg.approach_speed, threshold=self.cfg.contact_threshold)
+            return out
+        from autograsp.behaviors.detectors import ContactDetector
+
+        touch = ContactDetector(r, self.cfg.contact_threshold)
+        out = move_linear(r, gp.grasp.X_WG, speed=self.cfg.approach_speed, guard=touch, tol=0.003)
+        if out.reason.startswith("contact"):
+            # Touched the object (or the table) early: grasp from here, as seed 001 does.
+            return Outcome.ok(touched=True, **out.telemetry)
+        return out
+
+    def _close(self, gp: GraspPlan) -> Outcome:
+        force = self.cfg.finger_force if self.hand_spec.kind == "three_finger" else self.cfg.gripper_force
+        press = self.cfg.press_force if gp.flat else 0.0
+        out = force_grasp(self.robot, force, press=press)
+        if not out.success and out.reason.startswith("timed_out"):
+            return Outcome.ok(**out.telemetry)  # still creeping round the object: judged after the lift
+        return out
+
+    def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
+        out = lift(self.robot, self.cfg.lift_height)
+        self.robot.run(0.15)  # let the reading settle
+        chk = object_in_hand(self.robot)
+        held.update(closure=round(chk.closure, 3), mass_kg=round(chk.mass_kg, 4), held=chk.held)
+        self.observer("lifted", dict(held=chk.held, mass_kg=chk.mass_kg))
+        if not chk.held:
+            return Outcome.fail(chk.reason, **out.telemetry)
+        if not out.success:
+            return Outcome.fail(out.reason, **out.telemetry)
+        return Outcome.ok(**out.telemetry)
+
+    def _drop_q(self, like: Pose) -> np.ndarray | None:
+        b = self.scene.bin
+        if b is None:
+            return None
+        top = self.scene.table.top_z + b.size[2]
+        pos = np.array([b.center[0], b.center[1], top + 0.12])
+        q0 = self.sim.arm_q()
+        # Any yaw about the vertical will do: keep the grasp's, else try others.
+        for yaw in (0.0, np.pi / 2, -np.pi / 2, np.pi):
+            c, s = np.cos(yaw), np.sin(yaw)
+            R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ like.rotation
+            r = self.robot.ik.solve(Pose.from_pos_mat(pos, R), q0, self.rng, restarts=10)
+            if r.success and not self.planner.checker.in_collision(r.q):
+                return r.q
+        return None
+
+    def _carry_and_place(self, gp: GraspPlan, held: dict) -> Outcome:
+        r = self.robot
+        q_drop = self._drop_q(r.tcp())
+        if q_drop is None:
+            return Outcome.fail("unreachable: no pose above the bin (or no bin)" if self.scene.bin is not None
+                                else "no_bin: the scene has no bin to place into", final=True)
+        out = self._goto(q_drop, guard=SlipMonitor(r))
+        if not out.success:
+            return out
+        r.run(0.1)
+        ok, why = still_held(r, held["mass_kg"])
+        if not ok:
+            return Outcome.fail(why, **out.telemetry)
+        mass = r.payload_mass()
+        place(r)
+        ok, why = place_success(r, mass)
+        held["released"] = ok
+        self.observer("released", dict(released=ok))
+        retreat(r, 0.08, direction=np.array([0.0, 0.0, 1.0]))
+        if not ok:
+            return Outcome.fail(why, **out.telemetry)
+        return Outcome.ok(**out.telemetry)
+
+    def _recover(self) -> None:
+        """After a failure: let go, back up, return to the looking pose."""
+        r = self.robot
+        open_fingers(r, timeout=0.8, wide=True)
+        if r.tcp().pos[2] < self.scene.table.top_z + 0.25:
+            retreat(r, 0.08, direction=np.array([0.0, 0.0, 1.0]))
+        self.go_home()
+
+    def go_home(self) -> Outcome:
+        if np.max(np.abs(self.sim.arm_q() - self.home)) < 0.02:
+            return Outcome.ok()
+        out = self._goto(self.home)
+        if not out.success:  # the way home is blocked in the model: go straight, slowly
+            from autograsp.control.trajectory import JointTrajectory
+
+            traj = JointTrajectory.through(np.array([self.sim.arm_q(), self.home]), max_vel=0.5)
+            out = follow(self.robot, traj, collision_force=60.0)
+        return out
+
+    def attempt(self, obj: ObjectEstimate, view: ParseResult, perception_ms: float, skip: list[Pose]) -> Attempt:
+        """One grasp attempt on ``obj``: plan, grasp, lift, verify, carry, place, verify."""
+        rec = Attempt(len(self.attempts), _describe(obj), t_start=self.sim.t)
+        rec.timings["perception_ms"] = perception_ms
+        self.attempts.append(rec)
+        gp, why, ms = self.plan_grasp(obj, view, skip)
+        rec.timings["grasp_planning_ms"] = ms
+        if gp is None:
+            rec.reason, rec.t_end = why, self.sim.t
+            return rec
+        g = gp.grasp
+        rec.grasp = {"provenance": g.provenance, "recipe": "flat" if gp.flat else "regular",
+                     "position": np.round(g.X_WG.pos, 4).tolist(), "quat": np.round(g.X_WG.quat, 4).tolist(),
+                     "width": round(g.width, 4), "candidates": gp.candidates, "collision_free": gp.collision_free,
+                     "ik_checked": gp.ik_checked}
+        skip.append(g.X_WG)
+        self.label = f"attempt {rec.index + 1}"
+        held: dict = {}
+        t_exec = self.sim.t
+        wall = time.perf_counter()
+        steps = Sequence(
+            ("open", lambda: open_fingers(self.robot, timeout=0.6)),
+            ("to_pregrasp", lambda: self._goto(gp.q_pre)),
+            ("approach", lambda: self._approach(gp)),
+            ("close", lambda: self._close(gp)),
+            ("lift", lambda: self._lift_and_check(gp, held)),
+            ("carry_and_place", lambda: self._carry_and_place(gp, held)),
+        )
+        out = steps()
+        rec.timings["motion_planning_ms"] = sum(v for k, v in out.telemetry.items() if k.endswith("planning_ms"))
+        rec.timings["execution_sim_s"] = self.sim.t - t_exec
+        rec.timings["execution_wall_s"] = time.perf_counter() - wall
+        rec.detector = held
+        rec.success, rec.reason = out.success, out.reason
+        if not out.success:
+            rec.detector["failed_step"] = out.telemetry.get("failed_step", "")
+        rec.t_end = self.sim.t
+        self.label = ""
+        return rec
+
+    # --- behaviours ----------------------------------------------------------------------
+    def pick_one(self, objs: list[ObjectEstimate], view: ParseResult, perception_ms: float) -> Outcome:
+        """Pick the first object (retrying with the next grasp, re-perceiving between)."""
+        state = {"objs": objs, "view": view, "ms": perception_ms, "target": objs[0].pose.pos.copy()}
+        skip: list[Pose] = []
+
+        def step(k: int) -> Outcome:
+            if len(self.attempts) >= self.cfg.max_attempts:
+                return Outcome.fail(f"attempt_limit: {self.cfg.max_attempts} attempts used", final=True)
+            objs = state["objs"]
+            if not objs:
+                return Outcome.fail("gone: the object is no longer seen on the table", final=True)
+            # The same object again: the estimate nearest where it was.
+            obj = min(objs, key=lambda o: float(np.linalg.norm(o.pose.pos - state["target"])))
+            if np.linalg.norm(obj.pose.pos[:2] - state["target"][:2]) > 0.15:
+                return Outcome.fail("gone: the object is no longer seen where it was", final=True)
+            state["target"] = obj.pose.pos.copy()
+            rec = self.attempt(obj, state["view"], state["ms"], skip)
+            if rec.success:
+                return Outcome.ok(attempt=rec.index)
+            return Outcome.fail(rec.reason, final=rec.reason.startswith(("no_bin", "unreachable: no pose above")))
+
+        def between(out: Outcome) -> None:
+            self._recover()
+            state["objs"], state["view"], state["ms"] = self.perceive()
+
+        return Retry(step, self.cfg.attempts_per_object, between)()
+
+    def clear(self, max_objects: int | None = None) -> list[Attempt]:
+        """Pick every object seen on the table into the bin, one by one, looking again after
+        each; an object that defeats ``attempts_per_object`` grasps is left."""
+        self.go_home()
+        given_up: list[np.ndarray] = []
+        picked = 0
+        while len(self.attempts) < self.cfg.max_attempts:
+            objs, view, ms = self.perceive()
+            if view.plane is None:
+                rec = Attempt(len(self.attempts), {}, reason=f"perception: {view.reason or 'no table plane found'}",
+                              t_start=self.sim.t, t_end=self.sim.t)
+                rec.timings["perception_ms"] = ms
+                self.attempts.append(rec)
+                break
+            objs = [o for o in objs if all(np.linalg.norm(o.pose.pos[:2] - p[:2]) > 0.05 for p in given_up)]
+            if not objs or (max_objects is not None and picked >= max_objects):
+                break
+            out = self.pick_one(objs, view, ms)
+            if out.success:
+                picked += 1
+            else:
+                given_up.append(objs[0].pose.pos.copy())
+                if out.reason.startswith(("no_bin", "unreachable: no pose above")):
+                    self._recover()
+                    break
+            self._recover() if not out.success else self.go_home()
+        self.robot.hold()
+        return self.attempts

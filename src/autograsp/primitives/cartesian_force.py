@@ -1,0 +1,52 @@
+"""Cartesian force: a force trajectory along a direction of the task frame, the other
+five directions held in position (seed 001 §3.4.3, the hybrid controller)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from autograsp.behaviors.outcome import Outcome
+from autograsp.control.cartesian import CartesianGains
+
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def force_gains(axis: str) -> CartesianGains:
+    """Hybrid gains with ``axis`` ("x", "y" or "z" of the task frame) force-controlled."""
+    sel = [False] * 6
+    sel[AXES[axis]] = True
+    return CartesianGains(force=tuple(sel))
+
+
+def apply_force(robot, axis: str, force, duration: float, until=None) -> Outcome:
+    """Push along task axis ``axis`` with ``force(t)`` [N] (a callable of the time since
+    the start, or a constant) for ``duration`` [s], or until ``until(sim)`` is true.
+
+    The sensor keeps the tare taken before the sequence (the caller zeroes it while the
+    hand is free). Telemetry: the mean force error over the last half and the final force.
+    """
+    f = force if callable(force) else (lambda t, v=float(force): v)
+    cc = robot.cartesian(force_gains(axis))
+    X = cc.pose()
+    k = AXES[axis]
+    t0 = robot.t
+    errs = []
+
+    class _Servo:
+        def __call__(self, sim):
+            F = np.zeros(6)
+            F[k] = f(sim.t - t0)
+            cc.set_target(X, force=F)
+            tau = cc(sim)
+            errs.append(cc.last_force_error[k])
+            return tau
+
+        def status(self):
+            return cc.status()
+
+    robot.arm = _Servo()
+    stopped = robot.run(duration, until=until)
+    half = errs[len(errs) // 2:] or [0.0]
+    tel = dict(duration_s=robot.t - t0, force_rms_error_n=float(np.sqrt(np.mean(np.square(half)))),
+               force_n=float(cc.measured_force()[k]), stopped=bool(stopped))
+    return Outcome.ok(**tel)

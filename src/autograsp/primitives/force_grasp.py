@@ -1,0 +1,51 @@
+"""Force grasp: the stereotypical close (seed 001 §3.6). The fingers close with a desired
+contact force and stop wherever the object stops them, so no finger position is planned;
+optionally the arm servos a downward force meanwhile, keeping the fingertips on the table
+under a flat object (the screwdriver and hammer recipe)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from autograsp.behaviors.detectors import EMPTY_CLOSURE
+from autograsp.behaviors.outcome import Outcome
+from autograsp.primitives.cartesian_force import force_gains
+from autograsp.primitives.fingers import _wait_stalled
+
+
+def force_grasp(robot, force: float, press: float = 0.0, timeout: float = 2.0) -> Outcome:
+    """Close with ``force`` [N] per finger; with ``press`` > 0 [N], push the hand down the
+    task frame's z (the approach) with that force while closing.
+
+    Fails ``empty``: the fingers closed on nothing; ``timed_out``: still moving.
+    Telemetry: closure (0 open, 1 closed on nothing) and the mean pressing force.
+    """
+    pressed = []
+    if press > 0:
+        cc = robot.cartesian(force_gains("z"))
+        X = cc.pose()
+        cc.set_target(X, force=np.array([0, 0, press, 0, 0, 0.0]))
+
+        class _Press:
+            def __call__(self, sim):
+                tau = cc(sim)
+                pressed.append(cc.measured_force(X)[2])
+                return tau
+
+            def status(self):
+                return cc.status()
+
+        robot.arm = _Press()
+        robot.run(0.15)  # the press builds up before the fingers move
+    robot.hand.close_with_force(force)
+    ok = _wait_stalled(robot, timeout)
+    closure = robot.hand.closure()
+    tel = dict(closure=closure, finger_force_n=force)
+    if pressed:
+        tel["press_n"] = float(np.mean(pressed[len(pressed) // 2:]))
+        robot.hold()
+    if closure > EMPTY_CLOSURE:
+        return Outcome.fail(f"empty: the fingers closed on nothing (closure {closure:.2f})", **tel)
+    if not ok:
+        return Outcome.fail(f"timed_out: the fingers still moved after {timeout:.1f} s", **tel)
+    return Outcome.ok(**tel)

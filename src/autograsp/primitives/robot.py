@@ -1,0 +1,83 @@
+"""``Robot``: what the primitives drive and read, for one simulator.
+
+It owns the arm's controllers (the joint controller that holds and follows planned
+paths, and a Cartesian hybrid force/position controller made fresh for each Cartesian
+sequence), the hand's driver, the wrist force reading with its tare, and the step hook
+(video, logging). Everything here reads the robot's own sensors: joint encoders, the
+wrist F/T sensor, finger tendons and knuckle/tactile sensing. Nothing reads object state.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from autograsp.control.cartesian import CartesianController, CartesianGains, hand_wrench_W
+from autograsp.control.joint import JointPD
+from autograsp.control.model import RobotModel
+from autograsp.kinematics.ik import IKSolver
+from autograsp.primitives.hand import Hand
+from autograsp.spatial import Pose
+
+G = 9.81
+
+
+class Robot:
+    """Args:
+        sim: the simulator.
+        on_step: called after every physics step (a video recorder's ``on_step``).
+    """
+
+    def __init__(self, sim, on_step=None) -> None:
+        self.sim = sim
+        self.on_step = on_step
+        self.model = RobotModel(sim.world)
+        self.joint = JointPD(sim)
+        self.joint.hold(sim.arm_q())
+        self.arm = self.joint  # the controller that drives the arm now
+        self.hand = Hand.for_sim(sim)
+        self.ik = IKSolver.for_sim(sim)
+        self._bias = np.zeros(6)
+        self.frame = Pose(np.zeros(3), np.array([1.0, 0, 0, 0]))  # task frame X_ET
+        self.schedule = None  # GainSchedule for the next Cartesian sequence
+        self.tare()
+
+    # --- time ----------------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        return self.sim.t
+
+    def run(self, duration: float, until=None) -> bool:
+        """Step the arm's active controller for ``duration`` [s] or until ``until(sim)``."""
+        return self.sim.run(self.arm, duration, until=until, on_step=self.on_step)
+
+    def hold(self, q: np.ndarray | None = None) -> None:
+        """Hand the arm back to the joint controller, holding ``q`` (default: where it is)."""
+        q = self.sim.arm_q() if q is None else q
+        self.joint.hold(np.clip(q, self.sim.arm_limits[:, 0], self.sim.arm_limits[:, 1]))
+        self.arm = self.joint
+
+    def cartesian(self, gains: CartesianGains | None = None) -> CartesianController:
+        """A fresh Cartesian controller in the current task frame (with the robot's tare) driving the arm."""
+        cc = CartesianController(self.sim, self.joint, self.model, frame=self.frame, gains=gains, bias=self._bias)
+        if self.schedule is not None:
+            cc.schedule = self.schedule
+        self.arm = cc
+        return cc
+
+    # --- sensing -------------------------------------------------------------------------
+    def tcp(self) -> Pose:
+        """The tcp's pose from the joint encoders."""
+        return self.sim.tcp_pose()
+
+    def tare(self) -> None:
+        """Zero the wrist force reading (with the hand's own weight removed)."""
+        self._bias = hand_wrench_W(self.sim, self.model)
+
+    def wrench(self) -> np.ndarray:
+        """(6,) force [N] and torque [N m] the hand applies to its surroundings, world
+        frame, since the last ``tare``."""
+        return hand_wrench_W(self.sim, self.model) - self._bias
+
+    def payload_mass(self) -> float:
+        """Mass [kg] hanging from the hand since the last tare (from the vertical force)."""
+        return float(self.wrench()[2] / G)

@@ -1,0 +1,46 @@
+"""Lift, transport, place, retreat, open: the motions around a grasp."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from autograsp.behaviors.outcome import Outcome
+from autograsp.primitives.cartesian_motion import move_linear
+from autograsp.primitives.fingers import open_fingers
+from autograsp.primitives.joint_motion import follow
+from autograsp.spatial import Pose
+
+
+def lift(robot, height: float = 0.15, speed: float = 0.2) -> Outcome:
+    """Raise the tcp ``height`` [m] straight up, orientation kept."""
+    X = robot.tcp()
+    return move_linear(robot, Pose(X.pos + [0.0, 0.0, height], X.quat), speed=speed, tol=0.005)
+
+
+def retreat(robot, distance: float = 0.1, direction: np.ndarray | None = None, speed: float = 0.2) -> Outcome:
+    """Back the tcp off ``distance`` [m] along ``direction`` (default: against its approach,
+    the tcp's -z)."""
+    X = robot.tcp()
+    d = -X.rotation[:, 2] if direction is None else np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    return move_linear(robot, Pose(X.pos + distance * d, X.quat), speed=speed, tol=0.005)
+
+
+def transport(robot, planner, q_goal: np.ndarray, speed: float = 0.6, method: str = "auto",
+              collision_force: float = 25.0, guard=None) -> Outcome:
+    """Plan a collision-free joint path to ``q_goal`` and follow it (``guard``: see
+    ``follow``)."""
+    q0 = robot.sim.arm_q()
+    plan = planner.plan(q0, q_goal, method=method)
+    tel = dict(planning_ms=plan.planning_ms)
+    if not plan.success:
+        return Outcome.fail(f"no_path: {plan.reason}", **tel)
+    traj = planner.timed(plan.path, speed=speed)
+    out = follow(robot, traj, collision_force=collision_force, guard=guard)
+    return Outcome(out.success, out.reason, dict(out.telemetry, **tel))
+
+
+def place(robot, settle: float = 0.4) -> Outcome:
+    """Let go: open wide and wait for what was held to fall free."""
+    out = open_fingers(robot, timeout=1.0, wide=True)
+    robot.run(settle)
+    return out
