@@ -1,4 +1,4 @@
-"""The ``autograsp`` command line: demo, bench, render, reach build, scene check.
+"""The ``autograsp`` command line: demo, pick, bench, render, reach build, scene check.
 
 User errors (bad scene files, unknown names, impossible values) print one line and exit
 with status 2; no traceback.
@@ -19,20 +19,29 @@ BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from autograsp.behaviors.demo import run_demo
+    from autograsp.behaviors.demo import PERCEPTION, run_demo
     from autograsp.world.scene import HAND_KINDS, default_scene, load_scene
 
-    if args.hand not in HAND_KINDS:
+    if args.hand is not None and args.hand not in HAND_KINDS:
         raise AutograspError(f"--hand: unknown hand {args.hand!r}; known hands are {', '.join(HAND_KINDS)}")
-    scene = load_scene(args.scene).with_hand(args.hand) if args.scene else default_scene(args.seed, args.hand)
-    res = run_demo(args.out, scene=scene, video=not args.no_video, progress=True)
+    if args.perception not in PERCEPTION:
+        raise AutograspError(f"--perception: got {args.perception!r}; allowed: {', '.join(PERCEPTION)}")
+    if args.scene:
+        scene = load_scene(args.scene)
+        scene = scene.with_hand(args.hand) if args.hand else scene
+    else:
+        scene = default_scene(args.seed, args.hand or "parallel")
+    res = run_demo(args.out, scene=scene, video=not args.no_video, progress=True, perception=args.perception)
     s = res.summary
     print(f"objects in bin: {s['objects_in_bin']}/{s['objects_total']}  sim {s['sim_time_s']:.1f} s  "
-          f"wall {s['wall_s']:.1f} s  perception: {s['perception']}")
-    for a in s["attempts"]:
-        print(f"  {a['object']}: {'ok' if a['success'] else a['reason']}")
+          f"wall {s['wall_s']:.1f} s  perception: {s['perception']}  hand: {s['hand']}")
+    if s["perception"] == "oracle":
+        for a in s["attempts"]:
+            print(f"  {a['object']}: {'ok' if a['success'] else a['reason']}")
+    if s["reason"]:
+        print(f"not cleared: {s['reason']}")
     out = Path(args.out)
-    files = [out / f for f in ("video.mp4", "scene.png", "summary.json") if (out / f).exists()]
+    files = [out / f for f in ("video.mp4", "scene.png", "summary.json", "trials.jsonl") if (out / f).exists()]
     print("wrote " + ", ".join(str(f) for f in files))
     return 0 if s["success"] else 1
 
@@ -139,13 +148,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="autograsp", description="Autonomous grasping in MuJoCo simulation.")
     sub = p.add_subparsers(dest="command", required=True)
 
-    d = sub.add_parser("demo", help="pick every object of a scene into the bin; write video, image, summary")
-    d.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
-    d.add_argument("--hand", default="parallel", help="parallel | three_finger (default parallel)")
-    d.add_argument("--scene", default=None, help="scene YAML instead of the default scene")
-    d.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")
-    d.add_argument("--no-video", action="store_true", help="skip video.mp4 (faster)")
-    d.set_defaults(func=_cmd_demo)
+    for name, helptext, scene_help in (
+            ("demo", "the demo: clear the default scene into the bin; write video, image, summary, trial log",
+             "scene YAML instead of the default scene"),
+            ("pick", "pick every object of a scene into the bin, one by one, looking again after each",
+             "scene YAML (required)")):
+        d = sub.add_parser(name, help=helptext)
+        d.add_argument("--scene", default=None, required=name == "pick", help=scene_help)
+        d.add_argument("--seed", type=int, default=0, help="seed of the default scene (default 0)")
+        d.add_argument("--hand", default=None, help="parallel | three_finger (default: the scene's; parallel for the default scene)")
+        d.add_argument("--perception", default="autonomous",
+                       help="autonomous (camera, wrist and fingers only; default) | oracle (ground-truth poses, the baseline)")
+        d.add_argument("--out", default=f"runs/{name}", help=f"output folder (default runs/{name})")
+        d.add_argument("--no-video", action="store_true", help="skip video.mp4 (faster)")
+        d.set_defaults(func=_cmd_demo)
 
     b = sub.add_parser("bench", help="run a benchmark protocol and write NAME.json")
     b.add_argument("name", help=f"benchmark: {', '.join(BENCHMARKS)}")

@@ -59,7 +59,7 @@ class PickConfig:
     """
 
     finger_force: float = 8.0
-    gripper_force: float = 40.0
+    gripper_force: float = 20.0
     approach_speed: float = 0.12
     lift_height: float = 0.15
     contact_threshold: float = 4.0
@@ -164,6 +164,7 @@ class PickPlace:
         self.attempts: list[Attempt] = []
         self.label = ""
         self.last_view: ParseResult | None = None
+        self.on_attempt = None
 
     # --- perception ----------------------------------------------------------------------
     def _in_bin(self, p: np.ndarray) -> bool:
@@ -221,7 +222,7 @@ class PickPlace:
         narrow = 1.0 - g.width / self.hand_spec.max_opening
         # Prefer the wrist's x axis pointing away from the robot (joint 7 mid-range).
         yaw = float(g.X_WG.rotation[:, 0] @ q_now_yaw)
-        return 0.4 * vertical + 0.25 * centred + 0.2 * narrow + 0.15 * yaw
+        return 0.4 * vertical**4 + 0.25 * centred + 0.2 * narrow + 0.15 * yaw
 
     def plan_grasp(self, obj: ObjectEstimate, view: ParseResult, skip: list[Pose]) -> tuple[GraspPlan | None, str, float]:
         """The best grasp on ``obj`` that is collision-free and reachable; skips grasps near
@@ -381,6 +382,7 @@ class PickPlace:
         rec.timings["grasp_planning_ms"] = ms
         if gp is None:
             rec.reason, rec.t_end = why, self.sim.t
+            self._report(rec)
             return rec
         g = gp.grasp
         rec.grasp = {"provenance": g.provenance, "recipe": "flat" if gp.flat else "regular",
@@ -410,7 +412,12 @@ class PickPlace:
             rec.detector["failed_step"] = out.telemetry.get("failed_step", "")
         rec.t_end = self.sim.t
         self.label = ""
+        self._report(rec)
         return rec
+
+    def _report(self, rec: Attempt) -> None:
+        if self.on_attempt is not None:
+            self.on_attempt(rec)
 
     # --- behaviours ----------------------------------------------------------------------
     def pick_one(self, objs: list[ObjectEstimate], view: ParseResult, perception_ms: float) -> Outcome:
@@ -440,9 +447,11 @@ class PickPlace:
 
         return Retry(step, self.cfg.attempts_per_object, between)()
 
-    def clear(self, max_objects: int | None = None) -> list[Attempt]:
+    def clear(self, max_objects: int | None = None, on_attempt=None) -> list[Attempt]:
         """Pick every object seen on the table into the bin, one by one, looking again after
-        each; an object that defeats ``attempts_per_object`` grasps is left."""
+        each; an object that defeats ``attempts_per_object`` grasps is left.
+        ``on_attempt(attempt)`` is called as each attempt ends."""
+        self.on_attempt = on_attempt
         self.go_home()
         given_up: list[np.ndarray] = []
         picked = 0
@@ -453,6 +462,7 @@ class PickPlace:
                               t_start=self.sim.t, t_end=self.sim.t)
                 rec.timings["perception_ms"] = ms
                 self.attempts.append(rec)
+                self._report(rec)
                 break
             objs = [o for o in objs if all(np.linalg.norm(o.pose.pos[:2] - p[:2]) > 0.05 for p in given_up)]
             if not objs or (max_objects is not None and picked >= max_objects):
