@@ -15,7 +15,7 @@ from pathlib import Path
 
 from autograsp.errors import AutograspError
 
-BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps")
+BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "pick", "clear")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -60,7 +60,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     bench = importlib.import_module(f"autograsp.bench.{args.name}")
     n = args.n if args.n is not None else bench.DEFAULT_N
-    metrics, config, rows = bench.run(n=n, seed=args.seed, workers=args.workers)
+    import inspect
+
+    extra = {}
+    params = inspect.signature(bench.run).parameters
+    for opt in ("hand", "objects"):
+        value = getattr(args, opt)
+        if value is not None:
+            if opt not in params:
+                raise AutograspError(f"--{opt}: benchmark {args.name!r} does not take it (pick and clear do)")
+            extra[opt] = value
+    metrics, config, rows = bench.run(n=n, seed=args.seed, workers=args.workers, **extra)
     path = write_result(args.out, args.name, seed=args.seed, n=n, wall_s=time.perf_counter() - t,
                         config=config, metrics=metrics, rows=rows)
     print_table(args.name, metrics, bench.GOALS)
@@ -165,10 +175,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="run a benchmark protocol and write NAME.json")
     b.add_argument("name", help=f"benchmark: {', '.join(BENCHMARKS)}")
-    b.add_argument("--n", type=int, default=None, help="number of cases (default per benchmark: sim 100, control 20, ik 10000, plan 200, perception 100, grasps 1000)")
+    b.add_argument("--n", type=int, default=None, help="number of cases (default per benchmark: sim 100, control 20, ik 10000, plan 200, perception 100, grasps 1000, pick 100, clear 50)")
     b.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     b.add_argument("--out", default="runs/bench", help="output folder (default runs/bench)")
     b.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    b.add_argument("--hand", default=None, help="pick, clear: parallel | three_finger (default three_finger)")
+    b.add_argument("--objects", default=None, help="pick, clear: YAML list of object specs to use instead of the library")
     b.set_defaults(func=_cmd_bench)
 
     r = sub.add_parser("render", help="render one camera of a scene to PNG")

@@ -197,7 +197,8 @@ class OraclePicker:
 
 
 def object_in_bin(sim, name: str) -> bool:
-    """Ground truth: is the object's centre inside the bin's walls, below their top?"""
+    """Ground truth: is the object's centre inside the bin's walls, and no higher above
+    their top than an object resting on others in the bin could be (not in the air)?"""
     b = sim.world.scene.bin
     if b is None:
         return False
@@ -205,4 +206,4 @@ def object_in_bin(sim, name: str) -> bool:
     lo = np.array(b.center) - np.array(b.size[:2]) / 2 + b.wall
     hi = np.array(b.center) + np.array(b.size[:2]) / 2 - b.wall
     top = sim.world.scene.table.top_z + b.size[2]
-    return bool(np.all(p[:2] > lo) and np.all(p[:2] < hi) and p[2] < top + 0.02)
+    return bool(np.all(p[:2] > lo) and np.all(p[:2] < hi) and p[2] < top + 0.1)

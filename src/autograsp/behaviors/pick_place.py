@@ -320,7 +320,11 @@ class PickPlace:
         if b is None:
             return None
         top = self.scene.table.top_z + b.size[2]
-        pos = np.array([b.center[0], b.center[1], top + 0.12])
+        # Drop spots take turns over the bin's quarters, so that objects spread out
+        # instead of stacking on the first.
+        k = sum(a.success for a in self.attempts)
+        quarter = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * (np.array(b.size[:2]) / 4 - 0.01)
+        pos = np.array([b.center[0] + quarter[0], b.center[1] + quarter[1], top + 0.12])
         q0 = self.sim.arm_q()
         # Any yaw about the vertical will do: keep the grasp's, else try others.
         for yaw in (0.0, np.pi / 2, -np.pi / 2, np.pi):

@@ -64,6 +64,7 @@ class Hand:
             # The thumb (f3) opposes two fingers. Pressing with their sum would balance
             # the forces on a wide object, but on a thin one it wraps over the top and
             # squeezes the object out upwards; 1.5x holds both (measured on the library).
+            # At rest statics has the two fingers share the thumb's force.
             self.fingers.set_force(np.array([force, force, 1.5 * force]))
             self.sim.hand_controller = self.fingers
 

@@ -12,18 +12,19 @@ def follow(robot, traj, collision_force: float = 25.0, tol: float = 0.02, settle
            guard=None) -> Outcome:
     """Follow ``traj`` (a ``SplineTrajectory`` or ``JointTrajectory``) then hold its end.
 
-    Stops and holds where it is when the wrist force departs by more than
-    ``collision_force`` [N] from its value at the start (``collision``) or ``guard(sim)``
+    Stops and holds where it is when the wrist force grows by more than
+    ``collision_force`` [N] over its value at the start (``collision``) or ``guard(sim)``
     returns a reason (a slip monitor), and fails ``timed_out`` when the arm is not within
     ``tol`` [rad] of the end after ``settle`` [s].
     """
     robot.hold()
-    w0 = robot.wrench()[:3].copy()
+    f0 = float(np.linalg.norm(robot.wrench()[:3]))
     peak = [0.0]
     why = [""]
 
     def hit(sim) -> bool:
-        f = float(np.linalg.norm(robot.wrench()[:3] - w0))
+        # The force may fall (leaving a surface the hand pressed on); a collision raises it.
+        f = float(np.linalg.norm(robot.wrench()[:3])) - f0
         peak[0] = max(peak[0], f)
         if f > collision_force:
             why[0] = f"collision: the wrist sensed {f:.0f} N during the motion"

@@ -1,0 +1,169 @@
+"""``autograsp bench pick``: the autonomous pick-and-place protocol (seed 001 §4.1-4.2).
+
+Each trial is a fresh scene with one object drawn in turn from the object set (library
+presets at a random pose and size, seeded per trial; or a user's ``--objects`` YAML list
+placed at random), the robot at home, a bin. ``PickPlace`` runs from the first image
+until the table is clear or it gives up. Ground truth grades it, and only here: whether
+the object ended in the bin, and whether the held-object detector told the truth after
+each lift.
+
+Metrics: ``success_rate`` (object in the bin at the end; goal >= 0.99, seed 001 47/48),
+``first_attempt_success_rate``, ``mean_cycle_s`` (simulated time from the first image to
+the release over the bin, successful trials; goal <= 6), ``wall_s_per_trial`` (the same
+span in wall-clock time, goal <= 2; scene building and settling not counted),
+``flat_object_success_rate`` (screwdriver, hammer, book; goal >= 0.95),
+``false_success_rate`` / ``false_failure_rate`` (the detector after the lift against the
+object's true height; goals <= 0.01 / 0.02), ``failure_reasons`` (counts by reason, every
+failed attempt) and ``per_object_success``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from autograsp.behaviors.oracle_pick import object_in_bin
+from autograsp.behaviors.pick_place import PickConfig, PickPlace
+from autograsp.errors import ConfigError
+from autograsp.sim.simulator import Simulator, settle
+from autograsp.world.build import build_world
+from autograsp.world.objects import PRESETS, ObjectSpec
+from autograsp.world.scene import HAND_KINDS, RandomObjects, RobotSpec, SceneSpec
+
+DEFAULT_N = 100
+GOALS = {"success_rate": ">= 0.99", "mean_cycle_s": "<= 6", "wall_s_per_trial": "<= 2",
+         "flat_object_success_rate": ">= 0.95", "false_success_rate": "<= 0.01", "false_failure_rate": "<= 0.02"}
+FLAT_KINDS = ("screwdriver", "hammer", "book")
+# Library objects a hand of this size can take from above; the plate (22 cm) and the coin
+# (2 mm thick) need the dexterous skills of seed 004 and are left to that issue.
+BENCH_KINDS = tuple(k for k in sorted(PRESETS) if k not in ("plate", "coin"))
+
+
+def load_objects(path: str | Path) -> list[ObjectSpec]:
+    """A YAML list of object specs (mesh paths relative to the file)."""
+    from autograsp.config import from_dict, load_yaml
+
+    p = Path(path)
+    data = load_yaml(p)
+    if not isinstance(data, list) or not data:
+        raise ConfigError(f"{p}: expected a non-empty YAML list of object specs (kind, size, mesh_file, ...)")
+    specs = []
+    for i, d in enumerate(data):
+        try:
+            spec = from_dict(ObjectSpec, d)
+        except ConfigError as err:
+            raise type(err)(f"{p}: object {i}: {err}") from None
+        if spec.mesh_file and not Path(spec.mesh_file).is_absolute():
+            from dataclasses import replace
+
+            spec = replace(spec, mesh_file=str((p.resolve().parent / spec.mesh_file)))
+        specs.append(spec)
+    return specs
+
+
+def _scene(i: int, seed: int, hand: str, objects: list[ObjectSpec] | None) -> tuple[SceneSpec, str]:
+    s = seed * 100_003 + i
+    if objects is None:
+        kind = BENCH_KINDS[i % len(BENCH_KINDS)]
+        return SceneSpec(random_objects=RandomObjects(count=(1, 1), kinds=(kind,)), robot=RobotSpec(hand=hand), seed=s), kind
+    spec = objects[i % len(objects)]
+    label = spec.name or (Path(spec.mesh_file).stem if spec.mesh_file else spec.kind)
+    return SceneSpec(objects=[spec], robot=RobotSpec(hand=hand), seed=s), label
+
+
+def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
+    """Run one trial; the row of the per-trial log."""
+    world = build_world(scene)
+    sim = Simulator(world)
+    name = sim.object_names[0]
+    z0 = {}
+    events: list[dict] = []
+    table = scene.table.top_z
+
+    def observer(event: str, info: dict) -> None:  # ground truth, for grading only
+        row = dict(event=event, t=sim.t, **info)
+        if event == "lifted":
+            z = sim.object_pose(name).pos[2]
+            row["truly_held"] = bool(z - z0["z"] > 0.05)
+        if event == "released":
+            row["in_bin"] = object_in_bin(sim, name)
+        events.append(row)
+
+    try:
+        pp = PickPlace(sim, config or PickConfig(), np.random.default_rng(scene.seed), observer=observer)
+        settle(sim, pp.robot.joint)
+        z0["z"] = sim.object_pose(name).pos[2]
+        t0, w0 = sim.t, time.perf_counter()
+        done = {}
+
+        def on_attempt(a) -> None:
+            if a.success and "t" not in done:
+                done["t"], done["wall"] = sim.t, time.perf_counter()
+
+        attempts = pp.clear(on_attempt=on_attempt)
+        ok = object_in_bin(sim, name)
+        row = {
+            "success": bool(ok), "attempts": len(attempts),
+            "first_attempt": bool(ok and attempts and attempts[0].success),
+            "cycle_s": (done["t"] - t0) if ok and done else None,
+            "wall_s": (done["wall"] - w0) if ok and done else time.perf_counter() - w0,
+            "reasons": [a.reason for a in attempts if not a.success],
+            "detector": [(e["held"], e["truly_held"]) for e in events if e["event"] == "lifted"],
+            "mass_kg": world.objects[0].mass,
+        }
+    finally:
+        sim.close()
+    return row
+
+
+def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_finger",
+        objects: str | None = None, progress: bool = True) -> tuple[dict, dict, list[dict]]:
+    if hand not in HAND_KINDS:
+        raise ConfigError(f"--hand: unknown hand {hand!r}; known hands are {', '.join(HAND_KINDS)}")
+    specs = load_objects(objects) if objects else None
+    from tqdm import tqdm
+
+    rows = []
+    for i in tqdm(range(n), desc=f"pick ({hand})", disable=not progress):
+        scene, label = _scene(i, seed, hand, specs)
+        try:
+            row = trial(scene)
+        except Exception as err:  # a scene that cannot be built or settled is a setup failure
+            from autograsp.errors import AutograspError
+
+            if not isinstance(err, AutograspError):
+                raise
+            row = {"success": False, "attempts": 0, "first_attempt": False, "cycle_s": None, "wall_s": 0.0,
+                   "reasons": [f"setup: {err}"], "detector": [], "mass_kg": None}
+        rows.append(dict(row, case=i, object=label, scene_seed=scene.seed))
+    metrics = summarise(rows)
+    config = {"hand": hand, "objects": objects or "library", "kinds": list(BENCH_KINDS) if specs is None else None,
+              "pick": {k: (float(v) if isinstance(v, float) else v) for k, v in PickConfig().__dict__.items()}}
+    return metrics, config, rows
+
+
+def summarise(rows: list[dict]) -> dict:
+    n = len(rows)
+    ok = [r for r in rows if r["success"]]
+    det = [d for r in rows for d in r["detector"]]
+    flat = [r for r in rows if r["object"] in FLAT_KINDS]
+    reasons = Counter(x.split(":")[0] for r in rows for x in r["reasons"])
+    per: dict[str, list[bool]] = {}
+    for r in rows:
+        per.setdefault(r["object"], []).append(r["success"])
+    return {
+        "success_rate": len(ok) / n,
+        "first_attempt_success_rate": sum(r["first_attempt"] for r in rows) / n,
+        "mean_cycle_s": float(np.mean([r["cycle_s"] for r in ok])) if ok else None,
+        "wall_s_per_trial": float(np.mean([r["wall_s"] for r in rows])),
+        "flat_object_success_rate": (sum(r["success"] for r in flat) / len(flat)) if flat else None,
+        "false_success_rate": (sum(h and not t for h, t in det) / len(det)) if det else None,
+        "false_failure_rate": (sum(t and not h for h, t in det) / len(det)) if det else None,
+        "detector_checks": len(det),
+        "mean_attempts": float(np.mean([r["attempts"] for r in rows])),
+        "failure_reasons": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
+        "per_object_success": {k: sum(v) / len(v) for k, v in sorted(per.items())},
+    }

@@ -1,0 +1,209 @@
+"""Primitives, detectors, the state-machine toolkit and the autonomous pick-and-place."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from autograsp.behaviors.detectors import object_in_hand
+from autograsp.behaviors.fsm import Fallback, Retry, Sequence
+from autograsp.behaviors.outcome import Outcome
+from autograsp.control.trajectory import JointTrajectory
+from autograsp.primitives import Robot, follow, force_grasp, lift, poke
+from autograsp.sim.simulator import Simulator, settle
+from autograsp.spatial import Pose
+from autograsp.world.build import build_world
+from autograsp.world.objects import ObjectSpec, PlacementHint
+from autograsp.world.scene import RobotSpec, SceneSpec
+
+DOWN = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]])
+
+
+def _one_box(hand: str, x=0.55, y=0.1):
+    scene = SceneSpec(objects=[ObjectSpec("box", name="b", place=PlacementHint(x=x, y=y, yaw=0.0))],
+                      robot=RobotSpec(hand=hand), seed=3)
+    sim = Simulator(build_world(scene))
+    robot = Robot(sim)
+    settle(sim, robot.joint)
+    return sim, robot
+
+
+def _above(robot, sim, xyz):
+    res = robot.ik.solve(Pose.from_pos_mat(np.asarray(xyz), DOWN), np.array([0.0, -0.3, 0, -2.2, 0, 1.9, 0.785]),
+                         np.random.default_rng(0), restarts=20)
+    assert res.success
+    traj = JointTrajectory.through(np.array([sim.arm_q(), res.q]), max_vel=1.5)
+    out = follow(robot, traj)
+    assert out.success, out.reason
+
+
+def test_poke_stops_on_the_table_within_millimetres():
+    sim, robot = _one_box("parallel", x=0.55, y=-0.1)
+    table = sim.world.scene.table.top_z
+    _above(robot, sim, [0.45, 0.15, table + 0.12])
+    out = poke(robot, [0, 0, -1], 0.2, speed=0.05, threshold=3.0)
+    assert out.success, out.reason
+    # The pads' lower ends (22.5 mm below the tcp) touch the table: the tcp stops there.
+    gap = robot.tcp().pos[2] - table - 0.0225
+    assert -0.004 < gap < 0.004, gap
+    assert out.telemetry["force_n"] > 3.0  # the impact peak (rigid contact) is larger
+    # Without anything below, the same poke runs out of distance and says so.
+    _above(robot, sim, [0.45, 0.15, table + 0.25])
+    out = poke(robot, [0, 0, -1], 0.05, speed=0.05)
+    assert not out.success and out.reason.startswith("no_contact")
+
+
+def test_force_grasp_closes_with_the_set_force_and_detects_a_held_object():
+    sim, robot = _one_box("three_finger")
+    X = sim.object_pose("b")  # test setup only: where to put the hand
+    _above(robot, sim, X.pos + [0, 0, 0.1])
+    robot.tare()
+    from autograsp.primitives import move_linear
+
+    assert move_linear(robot, Pose.from_pos_mat(X.pos, DOWN), speed=0.1).success
+    out = force_grasp(robot, 6.0)
+    assert out.success, out.reason
+    robot.run(0.3)
+    touch = sim.finger_touch()
+    # The thumb presses with its set force (1.5 x 6 N); statics then has the two fingers it
+    # opposes share that force equally.
+    assert abs(touch[2] - 9.0) < 0.15 * 9.0, touch
+    assert abs(touch[0] - touch[1]) < 0.15 * touch[0], touch
+    assert abs(touch[0] + touch[1] - touch[2]) < 0.2 * touch[2], touch
+    assert lift(robot, 0.1).success
+    robot.run(0.2)
+    chk = object_in_hand(robot)
+    assert chk.held, chk.reason
+    assert abs(chk.mass_kg - sim.world.objects[0].mass) < 0.01
+    assert sim.object_pose("b").pos[2] > X.pos[2] + 0.08
+
+
+def test_object_in_hand_tells_an_empty_closed_hand():
+    sim, robot = _one_box("parallel")
+    table = sim.world.scene.table.top_z
+    _above(robot, sim, [0.45, -0.2, table + 0.2])
+    robot.tare()
+    out = force_grasp(robot, 20.0)
+    assert not out.success and out.reason.startswith("empty")
+    chk = object_in_hand(robot)
+    assert not chk.held and chk.reason.startswith("empty")
+    assert abs(chk.mass_kg) < 0.005
+
+
+def test_state_machine_toolkit():
+    log = []
+
+    def step(name, ok):
+        return name, lambda: (log.append(name), Outcome(ok, "" if ok else f"failed: {name}", {"x": 1}))[1]
+
+    out = Sequence(step("a", True), step("b", False), step("c", True))()
+    assert not out.success and out.reason == "failed: b" and out.telemetry["failed_step"] == "b"
+    assert log == ["a", "b"]
+    out = Fallback(step("p", False), step("q", True))()
+    assert out.success and out.telemetry["chosen"] == "q"
+    seen, recovered = [], []
+    out = Retry(lambda k: (seen.append(k), Outcome(k == 2, "" if k == 2 else f"fail {k}"))[1], 5, recovered.append)()
+    assert out.success and seen == [0, 1, 2] and len(recovered) == 2 and out.telemetry["attempts"] == 3
+    out = Retry(lambda k: Outcome.fail("no"), 2)()
+    assert not out.success and out.telemetry["attempts"] == 2
+
+
+@pytest.fixture(scope="module")
+def cleared():
+    """One autonomous run on a fixed two-object scene, with ground-truth reads forbidden."""
+    from autograsp.behaviors.pick_place import PickPlace
+
+    scene = SceneSpec(objects=[ObjectSpec("box", name="box_a", place=PlacementHint(x=0.55, y=0.15, yaw=0.3)),
+                               ObjectSpec("cylinder", name="cyl_a", place=PlacementHint(x=0.5, y=-0.05, yaw=0.0))],
+                      robot=RobotSpec(hand="three_finger"), seed=11)
+    sim = Simulator(build_world(scene))
+    pp = PickPlace(sim, rng=np.random.default_rng(0))
+    settle(sim, pp.robot.joint)
+
+    def forbidden(*a, **k):
+        raise AssertionError("the autonomous path read simulator object state")
+
+    truth = sim.object_pose
+    sim.object_pose = sim.object_speed = forbidden
+    try:
+        attempts = pp.clear()
+    finally:
+        sim.object_pose = truth
+    yield sim, pp, attempts
+    sim.close()
+
+
+def test_autonomous_clear_puts_both_objects_in_the_bin(cleared):
+    from autograsp.behaviors.oracle_pick import object_in_bin
+
+    sim, pp, attempts = cleared
+    assert all(object_in_bin(sim, n) for n in sim.object_names), [a.to_json() for a in attempts]
+    ok = [a for a in attempts if a.success]
+    assert len(ok) == 2
+    for a in ok:
+        rec = a.to_json()
+        json.dumps(rec)
+        assert rec["grasp"]["provenance"].startswith("parametric/")
+        assert rec["timings"]["perception_ms"] > 0 and rec["timings"]["execution_sim_s"] > 1.0
+        assert rec["detector"]["held"] and rec["detector"]["released"]
+
+
+def test_retry_takes_the_next_grasp_after_an_injected_failure():
+    from autograsp.behaviors import pick_place
+    from autograsp.behaviors.pick_place import PickPlace
+
+    scene = SceneSpec(objects=[ObjectSpec("box", name="b", place=PlacementHint(x=0.55, y=0.1, yaw=0.0))],
+                      robot=RobotSpec(hand="parallel"), seed=5)
+    sim = Simulator(build_world(scene))
+    pp = PickPlace(sim, rng=np.random.default_rng(0))
+    settle(sim, pp.robot.joint)
+    real = pick_place.force_grasp
+    calls = []
+
+    def flaky(robot, force, press=0.0, timeout=2.0):
+        calls.append(1)
+        if len(calls) == 1:  # the first close "misses"
+            robot.hand.close_with_force(force)
+            robot.run(0.3)
+            return Outcome.fail("empty: injected failure")
+        return real(robot, force, press=press, timeout=timeout)
+
+    pick_place.force_grasp = flaky
+    try:
+        attempts = pp.clear()
+    finally:
+        pick_place.force_grasp = real
+    sim.close()
+    assert attempts[0].reason == "empty: injected failure"
+    assert attempts[1].success, attempts[1].reason
+    assert attempts[0].grasp["position"] != attempts[1].grasp["position"] or \
+        attempts[0].grasp["quat"] != attempts[1].grasp["quat"]
+
+
+def test_nothing_graspable_and_no_bin_end_with_reasons(tmp_path):
+    from autograsp.behaviors.demo import run_demo
+
+    empty = SceneSpec(objects=[], robot=RobotSpec(hand="parallel"), seed=1)
+    res = run_demo(tmp_path / "empty", scene=empty, video=False)
+    assert not res.summary["success"] and "nothing to pick" in res.summary["reason"]
+    no_bin = SceneSpec(objects=[ObjectSpec("box", name="b", place=PlacementHint(x=0.55, y=0.1, yaw=0.0))], bin=None,
+                       robot=RobotSpec(hand="parallel"), seed=2)
+    res = run_demo(tmp_path / "nobin", scene=no_bin, video=False)
+    s = res.summary
+    assert not s["success"] and "no_bin" in s["reason"], s["reason"]
+    lines = (tmp_path / "nobin" / "trials.jsonl").read_text().splitlines()
+    assert json.loads(lines[-1])["reason"].startswith("no_bin")
+
+
+def test_cli_pick_bad_input_is_one_line(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "autograsp.cli", "pick", "--scene", str(tmp_path / "missing.yaml"),
+                        "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+    r = subprocess.run([sys.executable, "-m", "autograsp.cli", "demo", "--perception", "psychic",
+                        "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2 and "autonomous, oracle" in r.stderr
+    assert not (tmp_path / "o").exists()
