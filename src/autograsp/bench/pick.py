@@ -59,7 +59,7 @@ def load_objects(path: str | Path) -> list[ObjectSpec]:
         if spec.mesh_file and not Path(spec.mesh_file).is_absolute():
             from dataclasses import replace
 
-            spec = replace(spec, mesh_file=str((p.resolve().parent / spec.mesh_file)))
+            spec = replace(spec, mesh_file=str(p.resolve().parent / spec.mesh_file))
         specs.append(spec)
     return specs
 
@@ -81,7 +81,6 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
     name = sim.object_names[0]
     z0 = {}
     events: list[dict] = []
-    table = scene.table.top_z
 
     def observer(event: str, info: dict) -> None:  # ground truth, for grading only
         row = dict(event=event, t=sim.t, **info)
