@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-EMPTY_CLOSURE = 0.93  # closure above this: the fingers met nothing
-MIN_MASS = 0.005  # [kg] below this the wrist cannot tell a held object from noise
+EMPTY_CLOSURE = 0.985  # closure above this: the fingers met nothing (a 1.6 cm brick leaves 0.96)
+MIN_MASS = 0.003  # [kg] below this the wrist cannot tell a held object from noise
 
 
 class ContactDetector:
@@ -52,18 +52,19 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
 
 
 class SlipMonitor:
-    """Slip while carrying, from the fingers: they close further than ``closing`` (closure
-    units) past where the grasp left them, or onto nothing. Call once per step. (The wrist
-    mass is checked once the arm is still again: during a fast motion the hand's own
-    inertia swings the reading by more than a light object weighs.)"""
+    """Slip while carrying, from the fingers: they close onto nothing. Call once per step.
+    (A force-closed three-finger hand keeps wrapping round what it holds, so a smaller
+    closing is no sign of slip; and the wrist mass is checked once the arm is still again,
+    since during a fast motion the hand's own inertia swings the reading by more than a
+    light object weighs.)"""
 
-    def __init__(self, robot, closing: float = 0.25) -> None:
-        self.robot, self.closing = robot, closing
+    def __init__(self, robot) -> None:
+        self.robot = robot
         self.closure0 = robot.hand.closure()
 
     def __call__(self, sim) -> str:
         c = self.robot.hand.closure()
-        if c > min(EMPTY_CLOSURE, self.closure0 + self.closing):
+        if c > EMPTY_CLOSURE:
             return f"slipped: the fingers closed from {self.closure0:.2f} to {c:.2f} while carrying"
         return ""
 

@@ -33,8 +33,10 @@ from autograsp.grasping.collision import HandSpheres, collision_free
 from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate, ParseResult, obstacle_field
+from autograsp.planning.cartesian import cartesian_path
 from autograsp.planning.planner import MotionPlanner
-from autograsp.primitives import Robot, follow, force_grasp, lift, move_linear, open_fingers, place, poke, retreat
+from autograsp.primitives import Robot, follow, force_grasp, lift, open_fingers, place, poke, retreat
+from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.spatial import Pose
 
 
@@ -46,8 +48,9 @@ class PickConfig:
         finger_force: contact force per finger of the three-finger hand [N] (the thumb
             presses with the sum of the two it opposes).
         gripper_force: closing force of the parallel gripper [N].
-        approach_speed: speed of the final approach [m/s].
+        approach_speed: peak speed of the final approach [m/s].
         lift_height: lift after the grasp [m] (seed 003's 15 cm).
+        lift_speed: peak speed of the lift [m/s].
         contact_threshold: wrist force that counts as a touch [N].
         flat_height: objects lower than this use the flat recipe [m].
         press_force: downward force while closing on a flat object [N].
@@ -55,25 +58,28 @@ class PickConfig:
         max_attempts: attempts in one clearing run, at most.
         speed: fraction of the joint velocity / acceleration limits for transfers.
         max_tilt: largest angle of a grasp's approach from straight down [rad].
+        side_grasp_height: objects taller than this [m] may also be grasped from the side.
         ik_checks: candidates checked with IK per attempt, at most.
     """
 
     finger_force: float = 8.0
     gripper_force: float = 20.0
-    approach_speed: float = 0.12
+    approach_speed: float = 0.25
     lift_height: float = 0.15
+    lift_speed: float = 0.5
     contact_threshold: float = 4.0
     flat_height: float = 0.026
     press_force: float = 4.0
     attempts_per_object: int = 3
     max_attempts: int = 30
-    speed: float = 0.8
+    speed: float = 0.9
     max_tilt: float = np.radians(35.0)
+    side_grasp_height: float = 0.12
     ik_checks: int = 40
 
     def __post_init__(self) -> None:
-        for name in ("finger_force", "gripper_force", "approach_speed", "lift_height", "contact_threshold",
-                     "flat_height", "press_force", "speed", "max_tilt"):
+        for name in ("finger_force", "gripper_force", "approach_speed", "lift_height", "lift_speed", "contact_threshold",
+                     "flat_height", "press_force", "speed", "max_tilt", "side_grasp_height"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"pick.{name}: got {v!r}; expected a number > 0")
@@ -199,17 +205,26 @@ class PickPlace:
         top = obj.pose.pos[2] + obj.extents[2] / 2
         out = []
         cos_max = np.cos(self.cfg.max_tilt)
+        tall = height > self.cfg.side_grasp_height
         for g in grasps:
-            if -g.approach[2] < cos_max:
+            side = abs(g.approach[2]) < 0.1
+            if -g.approach[2] < cos_max and not (tall and side):
+                continue
+            if side:
+                # From the side (tall objects): the fingers at the middle, above the table.
+                z = max(obj.pose.pos[2], table_z + 0.06)
+                pos = np.array([g.X_WG.pos[0], g.X_WG.pos[1], z])
+                out.append(replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.08))
                 continue
             # The hand's grasp depth (its closure signature against the table): a parallel
             # gripper's pads centred 2 cm under the top, their ends clear of the table; the
             # three-finger hand's fingertip pads at the object's middle, the finger ends
-            # clear while they sweep closed. Flat objects: the poke finds the table.
+            # clear while they sweep closed, and the palm (8.3 cm behind the tcp) above
+            # the top. Flat objects: the poke finds the table.
             if self.hand_spec.kind == "parallel":
                 z = max(top - 0.02, table_z + 0.026)
             else:
-                z = max(obj.pose.pos[2], table_z + 0.022)
+                z = max(obj.pose.pos[2], table_z + 0.022, top - 0.07)
             dz = z - g.X_WG.pos[2]
             pos = g.X_WG.pos + g.approach * (dz / g.approach[2])
             offset = 0.05 + max(0.0, top - z)
@@ -264,6 +279,9 @@ class PickPlace:
                 continue
             if self.planner.checker.in_collision(r_pre.q):
                 continue
+            # The approach must be a continuous straight line in joint space too.
+            if not cartesian_path(ik, r_pre.q, g.X_WG, step_m=0.01).success:
+                continue
             plan = GraspPlan(obj, g, flat, r_pre.q, r_g.q, X_pre, n_cand, n_free, checked)
             return plan, "", 1000 * (time.perf_counter() - t0)
         return None, (f"unreachable: none of {checked} collision-checked grasps (of {n_cand}) has an IK solution "
@@ -278,6 +296,11 @@ class PickPlace:
         out = follow(self.robot, traj, guard=guard)
         return Outcome(out.success, out.reason, dict(out.telemetry, planning_ms=plan.planning_ms))
 
+    def _preshape(self) -> Outcome:
+        """Open the hand; the fingers open while the arm moves to the pre-grasp."""
+        self.robot.hand.open()
+        return Outcome.ok()
+
     def _approach(self, gp: GraspPlan) -> Outcome:
         r = self.robot
         r.tare()  # the hand is free and still at the pre-grasp
@@ -289,7 +312,7 @@ class PickPlace:
         from autograsp.behaviors.detectors import ContactDetector
 
         touch = ContactDetector(r, self.cfg.contact_threshold)
-        out = move_linear(r, gp.grasp.X_WG, speed=self.cfg.approach_speed, guard=touch, tol=0.003)
+        out = move_straight(r, gp.grasp.X_WG, speed=self.cfg.approach_speed, guard=touch)
         if out.reason.startswith("contact"):
             # Touched the object (or the table) early: grasp from here, as seed 001 does.
             return Outcome.ok(touched=True, **out.telemetry)
@@ -304,8 +327,8 @@ class PickPlace:
         return out
 
     def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
-        out = lift(self.robot, self.cfg.lift_height)
-        self.robot.run(0.15)  # let the reading settle
+        out = lift(self.robot, self.cfg.lift_height, speed=self.cfg.lift_speed)
+        self.robot.run(0.1)  # let the reading settle
         chk = object_in_hand(self.robot)
         held.update(closure=round(chk.closure, 3), mass_kg=round(chk.mass_kg, 4), held=chk.held)
         self.observer("lifted", dict(held=chk.held, mass_kg=chk.mass_kg))
@@ -399,7 +422,7 @@ class PickPlace:
         t_exec = self.sim.t
         wall = time.perf_counter()
         steps = Sequence(
-            ("open", lambda: open_fingers(self.robot, timeout=0.6)),
+            ("open", self._preshape),
             ("to_pregrasp", lambda: self._goto(gp.q_pre)),
             ("approach", lambda: self._approach(gp)),
             ("close", lambda: self._close(gp)),

@@ -79,7 +79,8 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
     world = build_world(scene)
     sim = Simulator(world)
     name = sim.object_names[0]
-    z0 = {}
+    z0: dict = {}
+    done: dict = {}
     events: list[dict] = []
 
     def observer(event: str, info: dict) -> None:  # ground truth, for grading only
@@ -89,6 +90,8 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
             row["truly_held"] = bool(z - z0["z"] > 0.05)
         if event == "released":
             row["in_bin"] = object_in_bin(sim, name)
+            if row["in_bin"] and "t" not in done:  # the cycle ends with the object in the bin
+                done["t"], done["wall"] = sim.t, time.perf_counter()
         events.append(row)
 
     try:
@@ -96,13 +99,7 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
         settle(sim, pp.robot.joint)
         z0["z"] = sim.object_pose(name).pos[2]
         t0, w0 = sim.t, time.perf_counter()
-        done = {}
-
-        def on_attempt(a) -> None:
-            if a.success and "t" not in done:
-                done["t"], done["wall"] = sim.t, time.perf_counter()
-
-        attempts = pp.clear(on_attempt=on_attempt)
+        attempts = pp.clear()
         ok = object_in_bin(sim, name)
         row = {
             "success": bool(ok), "attempts": len(attempts),
@@ -147,6 +144,9 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_
 def summarise(rows: list[dict]) -> dict:
     n = len(rows)
     ok = [r for r in rows if r["success"]]
+    # Objects that reached the bin other than by a release over it (dropped there) have
+    # no cycle time.
+    cycles = [r["cycle_s"] for r in ok if r["cycle_s"] is not None]
     det = [d for r in rows for d in r["detector"]]
     flat = [r for r in rows if r["object"] in FLAT_KINDS]
     reasons = Counter(x.split(":")[0] for r in rows for x in r["reasons"])
@@ -156,7 +156,7 @@ def summarise(rows: list[dict]) -> dict:
     return {
         "success_rate": len(ok) / n,
         "first_attempt_success_rate": sum(r["first_attempt"] for r in rows) / n,
-        "mean_cycle_s": float(np.mean([r["cycle_s"] for r in ok])) if ok else None,
+        "mean_cycle_s": float(np.mean(cycles)) if cycles else None,
         "wall_s_per_trial": float(np.mean([r["wall_s"] for r in rows])),
         "flat_object_success_rate": (sum(r["success"] for r in flat) / len(flat)) if flat else None,
         "false_success_rate": (sum(h and not t for h, t in det) / len(det)) if det else None,

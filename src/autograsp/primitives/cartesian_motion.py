@@ -108,3 +108,30 @@ def hold_here(robot, cc) -> None:
 
 
 
+
+
+def move_straight(robot, X_target: Pose, speed: float = 0.15, guard=None, step_m: float = 0.01,
+                  collision_force: float = 25.0) -> Outcome:
+    """The same straight line as ``move_linear``, executed as a joint trajectory: IK along
+    the line (``planning.cartesian``), a spline through the solutions with a minimum-jerk
+    law of peak tool speed ``speed`` [m/s], followed by the joint controller. Several
+    times cheaper per step than the Cartesian controller; for motions that servo no force.
+    ``guard(sim) -> str`` stops it as in ``move_linear``."""
+    from autograsp.control.trajectory import SplineTrajectory
+    from autograsp.planning.cartesian import cartesian_path
+    from autograsp.planning.planner import PANDA_MAX_ACC, PANDA_MAX_VEL
+    from autograsp.primitives.joint_motion import follow
+
+    q0 = robot.sim.arm_q()
+    X0 = robot.ik.fk(q0)
+    plan = cartesian_path(robot.ik, q0, X_target, step_m=step_m)
+    if not plan.success:
+        return Outcome.fail(plan.reason, moved_m=0.0)
+    traj = SplineTrajectory.fit(plan.path, 0.8 * PANDA_MAX_VEL, 0.8 * PANDA_MAX_ACC)
+    T = max(traj.duration, duration_for(X0, X_target, speed))
+    traj = SplineTrajectory(traj.times * (T / traj.duration), traj.waypoints)
+    out = follow(robot, traj, collision_force=collision_force, guard=guard)
+    X = robot.tcp()
+    tel = dict(out.telemetry, moved_m=float(np.linalg.norm(X.pos - X0.pos)),
+               error_mm=1000 * float(np.linalg.norm(X.pos - X_target.pos)))
+    return Outcome(out.success, out.reason, tel)

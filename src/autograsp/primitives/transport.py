@@ -5,24 +5,24 @@ from __future__ import annotations
 import numpy as np
 
 from autograsp.behaviors.outcome import Outcome
-from autograsp.primitives.cartesian_motion import move_linear
+from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.primitives.fingers import open_fingers
 from autograsp.primitives.joint_motion import follow
 from autograsp.spatial import Pose
 
 
-def lift(robot, height: float = 0.15, speed: float = 0.2) -> Outcome:
+def lift(robot, height: float = 0.15, speed: float = 0.3) -> Outcome:
     """Raise the tcp ``height`` [m] straight up, orientation kept."""
     X = robot.tcp()
-    return move_linear(robot, Pose(X.pos + [0.0, 0.0, height], X.quat), speed=speed, tol=0.005)
+    return move_straight(robot, Pose(X.pos + [0.0, 0.0, height], X.quat), speed=speed)
 
 
-def retreat(robot, distance: float = 0.1, direction: np.ndarray | None = None, speed: float = 0.2) -> Outcome:
+def retreat(robot, distance: float = 0.1, direction: np.ndarray | None = None, speed: float = 0.3) -> Outcome:
     """Back the tcp off ``distance`` [m] along ``direction`` (default: against its approach,
     the tcp's -z)."""
     X = robot.tcp()
     d = -X.rotation[:, 2] if direction is None else np.asarray(direction, dtype=float) / np.linalg.norm(direction)
-    return move_linear(robot, Pose(X.pos + distance * d, X.quat), speed=speed, tol=0.005)
+    return move_straight(robot, Pose(X.pos + distance * d, X.quat), speed=speed)
 
 
 def transport(robot, planner, q_goal: np.ndarray, speed: float = 0.6, method: str = "auto",
@@ -39,7 +39,7 @@ def transport(robot, planner, q_goal: np.ndarray, speed: float = 0.6, method: st
     return Outcome(out.success, out.reason, dict(out.telemetry, **tel))
 
 
-def place(robot, settle: float = 0.4) -> Outcome:
+def place(robot, settle: float = 0.3) -> Outcome:
     """Let go: open wide and wait for what was held to fall free."""
     out = open_fingers(robot, timeout=1.0, wide=True)
     robot.run(settle)
