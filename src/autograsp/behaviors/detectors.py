@@ -38,12 +38,14 @@ class HeldCheck:
     mass_kg: float
 
 
-def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMPTY_CLOSURE) -> HeldCheck:
+def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMPTY_CLOSURE,
+                   average: float = 0.1) -> HeldCheck:
     """Held = the fingers are stopped short of closing on nothing and the wrist carries a
-    mass above the noise (the tare was taken with the hand empty). Either alone is not
-    enough: fingers can jam on the table, and a light object weighs little."""
+    mass above the noise (the tare was taken with the hand empty; the reading is averaged
+    over ``average`` [s] of holding still). Either alone is not enough: fingers can jam
+    on the table, and a light object weighs little."""
+    m = robot.payload_mass(average)
     c = robot.hand.closure()
-    m = robot.payload_mass()
     if c > empty_closure:
         return HeldCheck(False, f"empty: the fingers closed on nothing (closure {c:.2f})", c, m)
     if m < min_mass:
@@ -69,18 +71,19 @@ class SlipMonitor:
         return ""
 
 
-def still_held(robot, mass: float, keep: float = 0.5) -> tuple[bool, str]:
+def still_held(robot, mass: float, keep: float = 0.3, average: float = 0.1) -> tuple[bool, str]:
     """With the arm at rest: does the wrist still carry at least ``keep`` of ``mass``?"""
-    m = robot.payload_mass()
+    m = robot.payload_mass(average)
     if m < max(MIN_MASS, keep * mass):
         return False, f"slipped: the wrist carries {1000 * m:.0f} g of the {1000 * mass:.0f} g it lifted"
     return True, ""
 
 
-def place_success(robot, mass_before: float, tol: float = 0.4) -> tuple[bool, str]:
-    """After letting go: the wrist no longer carries the object (less than ``tol`` of the
-    mass it held)."""
-    m = robot.payload_mass()
-    if m > max(MIN_MASS, tol * mass_before):
+def place_success(robot, mass_before: float, tol: float = 0.5, average: float = 0.15) -> tuple[bool, str]:
+    """After letting go and backing off: the wrist no longer carries the object (less than
+    ``tol`` of the mass it held, averaged over ``average`` [s]: the hand rings for a while
+    after a motion and an opening)."""
+    m = robot.payload_mass(average)
+    if m > max(2 * MIN_MASS, tol * mass_before):
         return False, f"stuck: the hand still carries {1000 * m:.0f} g after opening"
     return True, ""

@@ -34,6 +34,7 @@ from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate, ParseResult, obstacle_field
 from autograsp.planning.cartesian import cartesian_path
+from autograsp.planning.collision import FieldChecker
 from autograsp.planning.planner import MotionPlanner
 from autograsp.primitives import Robot, follow, force_grasp, lift, open_fingers, place, poke, retreat
 from autograsp.primitives.cartesian_motion import move_straight
@@ -145,7 +146,8 @@ class PickPlace:
         rng: seeds IK restarts and the planners.
         on_step: per-step hook (video).
         observer: ``observer(event, info)`` for benchmarks; events "lifted" (the
-            detector's verdict after the lift), "released" (after letting go).
+            detector's verdict after the lift), "opened" (the hand let go over the bin),
+            "released" (the verdict after backing off).
     """
 
     def __init__(self, sim, config: PickConfig | None = None, rng: np.random.Generator | None = None,
@@ -161,11 +163,15 @@ class PickPlace:
             raise ConfigError(f"camera: {camera!r} is not in this scene; it has {', '.join(world.cameras) or 'none'}")
         self.perceiver = Perceiver(sim, camera=camera)
         self.hand_spec = HandSpec.for_world(world)
-        self.grasp_planner = ParametricPlanner(self.hand_spec)
+        # The preshape opens 1 cm beyond the object; the parallel gripper's 8 cm would
+        # then leave out every object over 7 cm, so it takes 4 mm (perception is good to
+        # about 1 mm).
+        self.grasp_planner = ParametricPlanner(self.hand_spec, clearance=0.004 if self.hand_spec.kind == "parallel" else 0.01)
         self.hand_spheres = HandSpheres.open_hand(world)
         # Plans against the furniture (objects switched off in the exact checker) and the
         # perceived obstacle field (set per look).
         self.planner = MotionPlanner(world, allow=tuple(sim.object_names))
+        self._furniture = self.planner.checker
         self.home = np.array(world.robot.home)
         self.attempts: list[Attempt] = []
         self.label = ""
@@ -250,8 +256,7 @@ class PickPlace:
             return None, "no_grasp: the object is too big for the hand from above", 1000 * (time.perf_counter() - t0)
         k = next(i for i, o in enumerate(view.objects) if o is obj)
         # Other objects as obstacles; the table is touched on purpose (force control).
-        field_view = ParseResult(None, view.objects, view.obstacles)
-        sdf = obstacle_field(field_view, exclude=(k,))
+        sdf = self._field(view, exclude=(k,), table=False)
         free = collision_free(grasps, self.hand_spheres, sdf, margin=0.0)
         n_free = len(free)
         if not free:  # in clutter: the least-colliding ones
@@ -277,7 +282,7 @@ class PickPlace:
             r_up = ik.solve(Pose(g.X_WG.pos + [0, 0, self.cfg.lift_height], g.X_WG.quat), r_g.q, rng, restarts=0)
             if not (r_g.success and r_up.success) or np.max(np.abs(r_g.q - r_pre.q)) > 0.8:
                 continue
-            if self.planner.checker.in_collision(r_pre.q):
+            if self._furniture.in_collision(r_pre.q):
                 continue
             # The approach must be a continuous straight line in joint space too.
             if not cartesian_path(ik, r_pre.q, g.X_WG, step_m=0.01).success:
@@ -287,14 +292,50 @@ class PickPlace:
         return None, (f"unreachable: none of {checked} collision-checked grasps (of {n_cand}) has an IK solution "
                       "for pre-grasp, grasp and lift"), 1000 * (time.perf_counter() - t0)
 
+    def _field(self, view: ParseResult, exclude: tuple[int, ...] = (), table: bool = True):
+        """The obstacle field of a view (bounded to the arm's reach over the table)."""
+        base = self.planner.chain.base_p
+        z = -view.plane.offset / view.plane.normal[2] if view.plane is not None else base[2]
+        lo = (base[0] - 0.2, base[1] - 0.9, z - 0.06)
+        hi = (base[0] + 1.0, base[1] + 0.9, z + 0.7)
+        v = view if table else ParseResult(None, view.objects, view.obstacles)
+        return obstacle_field(v, exclude=exclude, lo=lo, hi=hi)
+
+    def _plan_with(self, sdf) -> None:
+        """Plan transfers against the furniture (exact) and ``sdf`` (what was seen)."""
+        p = self.planner
+        chk = FieldChecker(self._furniture, p.chain, p.spheres, sdf, margin=0.0)
+        p.sdf = p.stomp.sdf = sdf
+        p.checker = p.stomp.checker = chk
+        p.rrt.checker = chk
+
     # --- execution -----------------------------------------------------------------------
     def _goto(self, q_goal: np.ndarray, guard=None) -> Outcome:
         plan = self.planner.plan(self.sim.arm_q(), q_goal, method="auto", timeout=1.5)
+        if not plan.success and plan.reason.startswith(("start in collision", "goal in collision")) \
+                and "seen obstacle" in plan.reason:
+            # An end inside a voxel of what the hand touches there (the target it leaves, the
+            # bin's rim it reaches over at 2 cm resolution): plan against the furniture
+            # alone, whose exact geometry the checker knows.
+            p = self.planner
+            p.checker = p.stomp.checker = p.rrt.checker = self._furniture
+            plan = self.planner.plan(self.sim.arm_q(), q_goal, method="auto", timeout=1.5)
         if not plan.success:
             return Outcome.fail(f"no_path: {plan.reason}", planning_ms=plan.planning_ms)
         traj = self.planner.timed(plan.path, speed=self.cfg.speed)
         out = follow(self.robot, traj, guard=guard)
         return Outcome(out.success, out.reason, dict(out.telemetry, planning_ms=plan.planning_ms))
+
+    def _to_pregrasp(self, gp: GraspPlan, view: ParseResult) -> Outcome:
+        """Transfer around everything seen, the target included; if the pre-grasp itself is
+        too close to the target's voxels for that, around the others only."""
+        self._plan_with(self._field(view))
+        out = self._goto(gp.q_pre)
+        if not out.success and out.reason.startswith("no_path: goal"):
+            k = next(i for i, o in enumerate(view.objects) if o is gp.target)
+            self._plan_with(self._field(view, exclude=(k,)))
+            out = self._goto(gp.q_pre)
+        return out
 
     def _preshape(self) -> Outcome:
         """Open the hand; the fingers open while the arm moves to the pre-grasp."""
@@ -328,7 +369,6 @@ class PickPlace:
 
     def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
         out = lift(self.robot, self.cfg.lift_height, speed=self.cfg.lift_speed)
-        self.robot.run(0.1)  # let the reading settle
         chk = object_in_hand(self.robot)
         held.update(closure=round(chk.closure, 3), mass_kg=round(chk.mass_kg, 4), held=chk.held)
         self.observer("lifted", dict(held=chk.held, mass_kg=chk.mass_kg))
@@ -346,7 +386,7 @@ class PickPlace:
         # Drop spots take turns over the bin's quarters, so that objects spread out
         # instead of stacking on the first.
         k = sum(a.success for a in self.attempts)
-        quarter = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * (np.array(b.size[:2]) / 4 - 0.01)
+        quarter = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * (np.array(b.size[:2]) / 4 - 0.02)
         pos = np.array([b.center[0] + quarter[0], b.center[1] + quarter[1], top + 0.12])
         q0 = self.sim.arm_q()
         # Any yaw about the vertical will do: keep the grasp's, else try others.
@@ -354,7 +394,7 @@ class PickPlace:
             c, s = np.cos(yaw), np.sin(yaw)
             R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ like.rotation
             r = self.robot.ik.solve(Pose.from_pos_mat(pos, R), q0, self.rng, restarts=10)
-            if r.success and not self.planner.checker.in_collision(r.q):
+            if r.success and not self._furniture.in_collision(r.q):
                 return r.q
         return None
 
@@ -364,22 +404,48 @@ class PickPlace:
         if q_drop is None:
             return Outcome.fail("unreachable: no pose above the bin (or no bin)" if self.scene.bin is not None
                                 else "no_bin: the scene has no bin to place into", final=True)
+        # Around everything seen except the object now in the hand.
+        k = next(i for i, o in enumerate(self.last_view.objects) if o is gp.target)
+        self._plan_with(self._field(self.last_view, exclude=(k,)))
         out = self._goto(q_drop, guard=SlipMonitor(r))
         if not out.success:
             return out
-        r.run(0.1)
         ok, why = still_held(r, held["mass_kg"])
         if not ok:
             return Outcome.fail(why, **out.telemetry)
-        mass = r.payload_mass()
+        mass = held["mass_kg"]
+        self._lower(gp)
         place(r)
+        self.observer("opened", {})
+        # Judged with the hand free in the air again: an object caught on a finger comes
+        # up with it.
+        retreat(r, 0.1, direction=np.array([0.0, 0.0, 1.0]))
         ok, why = place_success(r, mass)
         held["released"] = ok
         self.observer("released", dict(released=ok))
-        retreat(r, 0.08, direction=np.array([0.0, 0.0, 1.0]))
         if not ok:
             return Outcome.fail(why, **out.telemetry)
         return Outcome.ok(**out.telemetry)
+
+    def _lower(self, gp: GraspPlan) -> Outcome:
+        """Lower the object into the bin until it nearly touches the floor (the object
+        hangs as far below the tcp as the grasp was above the table) or touches anything
+        first, so that it is set down rather than dropped and bounces out."""
+        r = self.robot
+        view = self.last_view
+        table_z = -view.plane.offset / view.plane.normal[2]
+        hang = float(gp.grasp.X_WG.pos[2] - table_z)
+        X = r.tcp()
+        z = table_z + hang + 0.03
+        if X.pos[2] - z < 0.01:
+            return Outcome.ok()
+        w0 = r.wrench()[:3].copy()
+
+        def touched(sim) -> str:
+            f = float(np.linalg.norm(r.wrench()[:3] - w0))
+            return f"contact: {f:.1f} N" if f > self.cfg.contact_threshold else ""
+
+        return move_straight(r, Pose(np.array([X.pos[0], X.pos[1], z]), X.quat), speed=0.3, guard=touched)
 
     def _recover(self) -> None:
         """After a failure: let go, back up, return to the looking pose."""
@@ -423,7 +489,7 @@ class PickPlace:
         wall = time.perf_counter()
         steps = Sequence(
             ("open", self._preshape),
-            ("to_pregrasp", lambda: self._goto(gp.q_pre)),
+            ("to_pregrasp", lambda: self._to_pregrasp(gp, view)),
             ("approach", lambda: self._approach(gp)),
             ("close", lambda: self._close(gp)),
             ("lift", lambda: self._lift_and_check(gp, held)),

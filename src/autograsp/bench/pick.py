@@ -88,10 +88,12 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
         if event == "lifted":
             z = sim.object_pose(name).pos[2]
             row["truly_held"] = bool(z - z0["z"] > 0.05)
+        if event == "opened" and "t" not in done:  # the cycle ends when the hand lets go in the bin
+            done["t"], done["wall"] = sim.t, time.perf_counter()
         if event == "released":
             row["in_bin"] = object_in_bin(sim, name)
-            if row["in_bin"] and "t" not in done:  # the cycle ends with the object in the bin
-                done["t"], done["wall"] = sim.t, time.perf_counter()
+            if not row["in_bin"]:
+                done.clear()
         events.append(row)
 
     try:

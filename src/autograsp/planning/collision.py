@@ -135,3 +135,23 @@ class CollisionChecker:
                 if hit:
                     return f"segment {i}: {hit}"
         return None
+
+
+class FieldChecker(CollisionChecker):
+    """The exact checker plus the robot's spheres against an obstacle field: for worlds
+    whose objects are known only through perception (the field holds what the camera
+    saw; the exact part keeps the furniture). Shares the wrapped checker's model."""
+
+    def __init__(self, checker: CollisionChecker, chain, spheres, sdf, margin: float = 0.0) -> None:
+        self.__dict__.update(checker.__dict__)
+        self.exact, self.chain, self.spheres, self.sdf, self.field_margin = checker, chain, spheres, sdf, margin
+
+    def collision(self, q: np.ndarray) -> str | None:
+        c = self.spheres.centres(self.chain.fk(np.asarray(q)[None], frames=True))[0]
+        d, _ = self.sdf.query(c, gradient=False)
+        gap = d - self.spheres.radius
+        i = int(np.argmin(gap))
+        if gap[i] < self.field_margin:
+            self.checks += 1
+            return f"robot sphere {i} - seen obstacle ({1000 * gap[i]:.0f} mm)"
+        return CollisionChecker.collision(self, q)

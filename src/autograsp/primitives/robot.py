@@ -78,6 +78,11 @@ class Robot:
         frame, since the last ``tare``."""
         return hand_wrench_W(self.sim, self.model) - self._bias
 
-    def payload_mass(self) -> float:
-        """Mass [kg] hanging from the hand since the last tare (from the vertical force)."""
-        return float(self.wrench()[2] / G)
+    def payload_mass(self, average: float = 0.0) -> float:
+        """Mass [kg] hanging from the hand since the last tare (from the vertical force),
+        averaged over ``average`` [s] of holding still (the arm keeps its controller)."""
+        if average <= 0:
+            return float(self.wrench()[2] / G)
+        readings = []
+        self.run(average, until=lambda sim: readings.append(self.wrench()[2]) and False)
+        return float(np.mean(readings) / G)
