@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from autograsp.behaviors.detectors import SlipMonitor, object_in_hand, place_success, still_held
+from autograsp.behaviors.detectors import ContactDetector, SlipMonitor, object_in_hand, place_success, still_held
 from autograsp.behaviors.fsm import Retry, Sequence
 from autograsp.behaviors.outcome import Outcome
 from autograsp.errors import ConfigError
@@ -50,6 +50,7 @@ class PickConfig:
             presses with the sum of the two it opposes).
         gripper_force: closing force of the parallel gripper [N].
         approach_speed: peak speed of the final approach [m/s].
+        poke_speed: peak speed of the last 2 cm down onto the table (flat recipe) [m/s].
         lift_height: lift after the grasp [m] (seed 003's 15 cm).
         lift_speed: peak speed of the lift [m/s].
         contact_threshold: wrist force that counts as a touch [N].
@@ -66,6 +67,7 @@ class PickConfig:
     finger_force: float = 8.0
     gripper_force: float = 20.0
     approach_speed: float = 0.25
+    poke_speed: float = 0.04
     lift_height: float = 0.15
     lift_speed: float = 0.5
     contact_threshold: float = 4.0
@@ -79,7 +81,7 @@ class PickConfig:
     ik_checks: int = 40
 
     def __post_init__(self) -> None:
-        for name in ("finger_force", "gripper_force", "approach_speed", "lift_height", "lift_speed", "contact_threshold",
+        for name in ("finger_force", "gripper_force", "approach_speed", "poke_speed", "lift_height", "lift_speed", "contact_threshold",
                      "flat_height", "press_force", "speed", "max_tilt", "side_grasp_height"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
@@ -345,14 +347,18 @@ class PickPlace:
     def _approach(self, gp: GraspPlan) -> Outcome:
         r = self.robot
         r.tare()  # the hand is free and still at the pre-grasp
-        if gp.flat:
-            # Down along the approach until the fingers touch the table (or the object).
-            reach = float(np.linalg.norm(gp.grasp.X_WG.pos - gp.X_pre.pos)) + 0.04
-            out = poke(r, gp.grasp.approach, reach, speed=self.cfg.approach_speed, threshold=self.cfg.contact_threshold)
-            return out
-        from autograsp.behaviors.detectors import ContactDetector
-
         touch = ContactDetector(r, self.cfg.contact_threshold)
+        if gp.flat:
+            # Quickly to 2 cm short of the grasp, then poke slowly along the approach until
+            # the fingers touch the table (or the object): a fast touch bounces off.
+            X = gp.grasp.X_WG
+            near = Pose(X.pos - 0.02 * gp.grasp.approach, X.quat)
+            out = move_straight(r, near, speed=self.cfg.approach_speed, guard=touch)
+            if not out.success and not out.reason.startswith("contact"):
+                return out
+            if out.success:
+                out = poke(r, gp.grasp.approach, 0.05, speed=self.cfg.poke_speed, threshold=self.cfg.contact_threshold)
+            return out
         out = move_straight(r, gp.grasp.X_WG, speed=self.cfg.approach_speed, guard=touch)
         if out.reason.startswith("contact"):
             # Touched the object (or the table) early: grasp from here, as seed 001 does.
