@@ -207,3 +207,16 @@ def test_cli_pick_bad_input_is_one_line(tmp_path):
                         "--out", str(tmp_path / "o")], capture_output=True, text=True)
     assert r.returncode == 2 and "autonomous, oracle" in r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_an_object_too_heavy_for_the_grip_is_named():
+    from autograsp.behaviors.pick_place import PickConfig, PickPlace
+
+    heavy = SceneSpec(objects=[ObjectSpec("box", name="b", mass=8.0, place=PlacementHint(x=0.55, y=0.1, yaw=0.0))],
+                      robot=RobotSpec(hand="parallel"), seed=4)
+    sim = Simulator(build_world(heavy))
+    pp = PickPlace(sim, PickConfig(attempts_per_object=1), np.random.default_rng(0))
+    settle(sim, pp.robot.joint)
+    attempts = pp.clear()
+    sim.close()
+    assert len(attempts) == 1 and attempts[0].reason.startswith("too_heavy"), attempts[0].reason

@@ -378,11 +378,19 @@ class PickPlace:
         chk = object_in_hand(self.robot)
         held.update(closure=round(chk.closure, 3), mass_kg=round(chk.mass_kg, 4), held=chk.held)
         self.observer("lifted", dict(held=chk.held, mass_kg=chk.mass_kg))
+        peak = out.telemetry.get("peak_mass_kg", 0.0)
+        if not chk.held and peak > max(0.2, 3 * chk.mass_kg):
+            return Outcome.fail(f"too_heavy: the wrist carried up to {peak:.2f} kg while lifting, then the object "
+                                f"slipped out of a {self._grip_n():.0f} N grip", **out.telemetry)
         if not chk.held:
             return Outcome.fail(chk.reason, **out.telemetry)
         if not out.success:
             return Outcome.fail(out.reason, **out.telemetry)
         return Outcome.ok(**out.telemetry)
+
+    def _grip_n(self) -> float:
+        """The closing force of the grasp [N] (the three-finger thumb's)."""
+        return self.cfg.gripper_force if self.hand_spec.kind == "parallel" else 1.5 * self.cfg.finger_force
 
     def _drop_q(self, like: Pose) -> np.ndarray | None:
         b = self.scene.bin

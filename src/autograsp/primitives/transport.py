@@ -12,9 +12,20 @@ from autograsp.spatial import Pose
 
 
 def lift(robot, height: float = 0.15, speed: float = 0.3) -> Outcome:
-    """Raise the tcp ``height`` [m] straight up, orientation kept."""
+    """Raise the tcp ``height`` [m] straight up, orientation kept. Telemetry
+    ``peak_mass_kg``: the most the wrist carried on the way (a load too heavy for the grip
+    pulls hard and then slips out)."""
     X = robot.tcp()
-    return move_straight(robot, Pose(X.pos + [0.0, 0.0, height], X.quat), speed=speed)
+    peak = [0.0]
+
+    def watch(sim) -> str:
+        peak[0] = max(peak[0], robot.payload_mass())
+        return ""
+
+    # A load is expected here: no collision stop on the wrist force (its weight would trip it).
+    out = move_straight(robot, Pose(X.pos + [0.0, 0.0, height], X.quat), speed=speed, guard=watch,
+                        collision_force=float("inf"))
+    return Outcome(out.success, out.reason, dict(out.telemetry, peak_mass_kg=peak[0]))
 
 
 def retreat(robot, distance: float = 0.1, direction: np.ndarray | None = None, speed: float = 0.3) -> Outcome:
