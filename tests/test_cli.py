@@ -21,9 +21,20 @@ def test_demo_runs_on_a_small_scene(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert rc == 0 and summary["success"] is True
     assert summary["objects_total"] == 1 and summary["objects_in_bin"] == 1
-    assert summary["perception"] == "oracle" and summary["sim_time_s"] > 1
+    assert summary["perception"] == "autonomous" and summary["sim_time_s"] > 1
     assert (out / "video.mp4").stat().st_size > 1000 and (out / "scene.png").stat().st_size > 1000
+    trials = [json.loads(x) for x in (out / "trials.jsonl").read_text().splitlines()]
+    assert trials and trials[-1]["success"] and trials[-1]["grasp"]["provenance"].startswith("parametric/")
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # nothing left half-written
+
+
+def test_oracle_baseline_stays_available(tmp_path):
+    scene = tmp_path / "one.yaml"
+    scene.write_text("objects:\n  - {kind: box, place: {x: 0.45, y: 0.1, yaw: 0.2}}\nrobot: {hand: parallel}\n")
+    out = tmp_path / "out"
+    rc = main(["pick", "--scene", str(scene), "--perception", "oracle", "--no-video", "--out", str(out)])
+    summary = json.loads((out / "summary.json").read_text())
+    assert rc == 0 and summary["perception"] == "oracle" and summary["objects_in_bin"] == 1
 
 
 @pytest.mark.parametrize(
