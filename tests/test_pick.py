@@ -169,7 +169,7 @@ def test_retry_takes_the_next_grasp_after_an_injected_failure():
         if len(calls) == 1:  # the first close "misses"
             robot.hand.close_with_force(force)
             robot.run(0.3)
-            return Outcome.fail("empty: injected failure")
+            return Outcome.fail("jammed: injected failure")
         return real(robot, force, press=press, timeout=timeout)
 
     pick_place.force_grasp = flaky
@@ -178,7 +178,7 @@ def test_retry_takes_the_next_grasp_after_an_injected_failure():
     finally:
         pick_place.force_grasp = real
     sim.close()
-    assert attempts[0].reason == "empty: injected failure"
+    assert attempts[0].reason == "jammed: injected failure"
     assert attempts[1].success, attempts[1].reason
     assert attempts[0].grasp["position"] != attempts[1].grasp["position"] or \
         attempts[0].grasp["quat"] != attempts[1].grasp["quat"]

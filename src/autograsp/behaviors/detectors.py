@@ -13,6 +13,7 @@ import numpy as np
 
 EMPTY_CLOSURE = 0.985  # closure above this: the fingers met nothing (a 1.6 cm brick leaves 0.96)
 MIN_MASS = 0.003  # [kg] below this the wrist cannot tell a held object from noise
+THIN_MASS = 0.03  # [kg] with the fingers closed as on nothing, only this much weight says held
 
 
 class ContactDetector:
@@ -46,7 +47,8 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
     on the table, and a light object weighs little."""
     m = robot.payload_mass(average)
     c = robot.hand.closure()
-    if c > empty_closure:
+    if c > empty_closure and m < THIN_MASS:
+        # (A thin handle also closes the fingers fully: then a clear weight tells.)
         return HeldCheck(False, f"empty: the fingers closed on nothing (closure {c:.2f})", c, m)
     if m < min_mass:
         return HeldCheck(False, f"no_weight: the wrist senses {1000 * m:.0f} g (fingers at closure {c:.2f})", c, m)
@@ -54,7 +56,8 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
 
 
 class SlipMonitor:
-    """Slip while carrying, from the fingers: they close onto nothing. Call once per step.
+    """Slip while carrying, from the fingers: they close onto nothing (further than they
+    were after the lift: a thin handle already leaves them nearly closed). Call per step.
     (A force-closed three-finger hand keeps wrapping round what it holds, so a smaller
     closing is no sign of slip; and the wrist mass is checked once the arm is still again,
     since during a fast motion the hand's own inertia swings the reading by more than a
@@ -66,7 +69,7 @@ class SlipMonitor:
 
     def __call__(self, sim) -> str:
         c = self.robot.hand.closure()
-        if c > EMPTY_CLOSURE:
+        if c > max(EMPTY_CLOSURE, self.closure0 + 0.03):
             return f"slipped: the fingers closed from {self.closure0:.2f} to {c:.2f} while carrying"
         return ""
 

@@ -369,21 +369,25 @@ class PickPlace:
         force = self.cfg.finger_force if self.hand_spec.kind == "three_finger" else self.cfg.gripper_force
         press = self.cfg.press_force if gp.flat else 0.0
         out = force_grasp(self.robot, force, press=press)
-        if not out.success and out.reason.startswith("timed_out"):
-            return Outcome.ok(**out.telemetry)  # still creeping round the object: judged after the lift
+        if not out.success and out.reason.startswith(("timed_out", "empty")):
+            # Still creeping round the object, or closed as far as on nothing (which a thin
+            # handle allows too): the lift and the wrist's weight decide.
+            return Outcome.ok(closed=out.reason.split(":")[0], **out.telemetry)
         return out
 
     def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
         out = lift(self.robot, self.cfg.lift_height, speed=self.cfg.lift_speed)
         chk = object_in_hand(self.robot)
-        held.update(closure=round(chk.closure, 3), mass_kg=round(chk.mass_kg, 4), held=chk.held)
-        self.observer("lifted", dict(held=chk.held, mass_kg=chk.mass_kg))
         peak = out.telemetry.get("peak_mass_kg", 0.0)
-        if not chk.held and peak > max(0.2, 3 * chk.mass_kg):
-            return Outcome.fail(f"too_heavy: the wrist carried up to {peak:.2f} kg while lifting, then the object "
-                                f"slipped out of a {self._grip_n():.0f} N grip", **out.telemetry)
-        if not chk.held:
-            return Outcome.fail(chk.reason, **out.telemetry)
+        verdict, why = chk.held, chk.reason
+        if peak > 0.2 and chk.mass_kg < 0.3 * peak:  # pulled hard, then lost: too heavy to hold
+            verdict = False
+            why = (f"too_heavy: the wrist carried up to {peak:.2f} kg while lifting, then the object slipped "
+                   f"out of a {self._grip_n():.0f} N grip")
+        held.update(closure=round(chk.closure, 3), mass_kg=round(chk.mass_kg, 4), held=verdict)
+        self.observer("lifted", dict(held=verdict, mass_kg=chk.mass_kg))
+        if not verdict:
+            return Outcome.fail(why, **out.telemetry)
         if not out.success:
             return Outcome.fail(out.reason, **out.telemetry)
         return Outcome.ok(**out.telemetry)

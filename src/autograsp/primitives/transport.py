@@ -8,18 +8,27 @@ from autograsp.behaviors.outcome import Outcome
 from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.primitives.fingers import open_fingers
 from autograsp.primitives.joint_motion import follow
+from autograsp.primitives.robot import G
 from autograsp.spatial import Pose
 
 
 def lift(robot, height: float = 0.15, speed: float = 0.3) -> Outcome:
     """Raise the tcp ``height`` [m] straight up, orientation kept. Telemetry
-    ``peak_mass_kg``: the most the wrist carried on the way (a load too heavy for the grip
-    pulls hard and then slips out)."""
+    ``peak_mass_kg``: the most the wrist carried on the way, the hand's own inertia taken
+    out (a load too heavy for the grip pulls hard and then slips out)."""
     X = robot.tcp()
     peak = [0.0]
+    z: list[float] = []
+    m_hand = robot.model.hand_mass()
 
     def watch(sim) -> str:
-        peak[0] = max(peak[0], robot.payload_mass())
+        # The hand's own inertia shows at the wrist as m_hand a / g of apparent mass (the
+        # tcp's vertical acceleration from the encoders, over 5 steps).
+        z.append(robot.tcp().pos[2])
+        if len(z) >= 7:
+            dt = sim.dt
+            a = (z[-1] - z[-4] - z[-4] + z[-7]) / (3 * dt) ** 2
+            peak[0] = max(peak[0], robot.payload_mass() - m_hand * a / G)
         return ""
 
     # A load is expected here: no collision stop on the wrist force (its weight would trip it).
