@@ -82,10 +82,12 @@ def still_held(robot, mass: float, keep: float = 0.3, average: float = 0.1) -> t
     return True, ""
 
 
-def place_success(robot, mass_before: float, tol: float = 0.5, average: float = 0.15) -> tuple[bool, str]:
+def place_success(robot, mass_before: float, tol: float = 0.5, average: float = 0.15,
+                  settle: float = 0.2) -> tuple[bool, str]:
     """After letting go and backing off: the wrist no longer carries the object (less than
-    ``tol`` of the mass it held, averaged over ``average`` [s]: the hand rings for a while
-    after a motion and an opening)."""
+    ``tol`` of the mass it held, averaged over ``average`` [s] after ``settle`` [s]: the
+    arm rings for a while after a motion, enough to read as 30 g)."""
+    robot.run(settle)
     m = robot.payload_mass(average)
     if m > max(2 * MIN_MASS, tol * mass_before):
         return False, f"stuck: the hand still carries {1000 * m:.0f} g after opening"

@@ -396,7 +396,13 @@ class PickPlace:
         """The closing force of the grasp [N] (the three-finger thumb's)."""
         return self.cfg.gripper_force if self.hand_spec.kind == "parallel" else 1.5 * self.cfg.finger_force
 
-    def _drop_q(self, like: Pose) -> np.ndarray | None:
+    def _hang(self, gp: GraspPlan) -> float:
+        """How far the held object reaches below the tcp [m]: as far as the grasp was above
+        the table it stood on."""
+        view = self.last_view
+        return float(gp.grasp.X_WG.pos[2] + view.plane.offset / view.plane.normal[2])
+
+    def _drop_q(self, like: Pose, hang: float = 0.0) -> np.ndarray | None:
         b = self.scene.bin
         if b is None:
             return None
@@ -405,7 +411,8 @@ class PickPlace:
         # instead of stacking on the first.
         k = sum(a.success for a in self.attempts)
         quarter = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * (np.array(b.size[:2]) / 4 - 0.02)
-        pos = np.array([b.center[0] + quarter[0], b.center[1] + quarter[1], top + 0.12])
+        # High enough that what hangs below the hand clears the rim.
+        pos = np.array([b.center[0] + quarter[0], b.center[1] + quarter[1], top + max(0.12, hang + 0.05)])
         q0 = self.sim.arm_q()
         # Any yaw about the vertical will do: keep the grasp's, else try others.
         for yaw in (0.0, np.pi / 2, -np.pi / 2, np.pi):
@@ -418,7 +425,7 @@ class PickPlace:
 
     def _carry_and_place(self, gp: GraspPlan, held: dict) -> Outcome:
         r = self.robot
-        q_drop = self._drop_q(r.tcp())
+        q_drop = self._drop_q(r.tcp(), self._hang(gp))
         if q_drop is None:
             return Outcome.fail("unreachable: no pose above the bin (or no bin)" if self.scene.bin is not None
                                 else "no_bin: the scene has no bin to place into", final=True)
@@ -452,7 +459,7 @@ class PickPlace:
         r = self.robot
         view = self.last_view
         table_z = -view.plane.offset / view.plane.normal[2]
-        hang = float(gp.grasp.X_WG.pos[2] - table_z)
+        hang = self._hang(gp)
         X = r.tcp()
         z = table_z + hang + 0.03
         if X.pos[2] - z < 0.01:
@@ -550,7 +557,11 @@ class PickPlace:
             rec = self.attempt(obj, state["view"], state["ms"], skip)
             if rec.success:
                 return Outcome.ok(attempt=rec.index)
-            return Outcome.fail(rec.reason, final=rec.reason.startswith(("no_bin", "unreachable: no pose above")))
+            # No grasp planned on an unchanged view: trying again would plan the same; the
+            # caller takes another object first.
+            planned = bool(rec.grasp)
+            return Outcome.fail(rec.reason, planned=planned,
+                                final=not planned or rec.reason.startswith(("no_bin", "unreachable: no pose above")))
 
         def between(out: Outcome) -> None:
             self._recover()
@@ -565,6 +576,11 @@ class PickPlace:
         self.on_attempt = on_attempt
         self.go_home()
         given_up: list[np.ndarray] = []
+        deferred: list[np.ndarray] = []  # no grasp planned on them since the scene last changed
+
+        def near(o, places) -> bool:
+            return any(np.linalg.norm(o.pose.pos[:2] - p[:2]) < 0.05 for p in places)
+
         picked = 0
         while len(self.attempts) < self.cfg.max_attempts:
             objs, view, ms = self.perceive()
@@ -575,14 +591,21 @@ class PickPlace:
                 self.attempts.append(rec)
                 self._report(rec)
                 break
-            objs = [o for o in objs if all(np.linalg.norm(o.pose.pos[:2] - p[:2]) > 0.05 for p in given_up)]
+            objs = [o for o in objs if not near(o, given_up)]
             if not objs or (max_objects is not None and picked >= max_objects):
                 break
-            out = self.pick_one(objs, view, ms)
+            fresh = [o for o in objs if not near(o, deferred)]
+            if not fresh:  # every object left defeated the planner in this same scene
+                break
+            order = fresh + [o for o in objs if near(o, deferred)]
+            out = self.pick_one(order, view, ms)
             if out.success:
                 picked += 1
+                deferred.clear()  # the scene changed: worth planning on those again
+            elif not out.telemetry.get("planned", True):
+                deferred.append(order[0].pose.pos.copy())
             else:
-                given_up.append(objs[0].pose.pos.copy())
+                given_up.append(order[0].pose.pos.copy())
                 if out.reason.startswith(("no_bin", "unreachable: no pose above")):
                     self._recover()
                     break
