@@ -13,7 +13,7 @@ from autograsp.primitives.cartesian_force import force_gains
 from autograsp.primitives.fingers import _wait_stalled
 
 
-def force_grasp(robot, force: float, press: float = 0.0, timeout: float = 2.0) -> Outcome:
+def force_grasp(robot, force: float, press: float = 0.0, timeout: float = 1.3) -> Outcome:
     """Close with ``force`` [N] per finger; with ``press`` > 0 [N], push the hand down the
     task frame's z (the approach) with that force while closing.
 

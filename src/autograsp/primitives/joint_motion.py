@@ -26,10 +26,11 @@ def follow(robot, traj, collision_force: float = 25.0, tol: float = 0.02, settle
         # The force may fall (leaving a surface the hand pressed on); a collision raises it.
         f = float(np.linalg.norm(robot.wrench()[:3])) - f0
         peak[0] = max(peak[0], f)
-        if f > collision_force:
-            why[0] = f"collision: the wrist sensed {f:.0f} N during the motion"
-        elif guard is not None:
+        # The caller's guard first: a touch it expects (a poke) is not a collision.
+        if guard is not None:
             why[0] = guard(sim)
+        if not why[0] and f > collision_force:
+            why[0] = f"collision: the wrist sensed {f:.0f} N during the motion"
         return bool(why[0])
 
     robot.joint.follow(traj, robot.t)

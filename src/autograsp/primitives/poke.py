@@ -7,7 +7,7 @@ import numpy as np
 
 from autograsp.behaviors.detectors import ContactDetector
 from autograsp.behaviors.outcome import Outcome
-from autograsp.primitives.cartesian_motion import move_linear
+from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.spatial import Pose
 
 
@@ -22,8 +22,9 @@ def poke(robot, direction: np.ndarray, max_distance: float, speed: float = 0.05,
     d = d / np.linalg.norm(d)
     robot.tare()
     detector = ContactDetector(robot, threshold)
-    X0 = robot.cartesian().pose()
-    out = move_linear(robot, Pose(X0.pos + max_distance * d, X0.quat), speed=speed, guard=detector, tol=0.003)
+    X0 = robot.tcp()
+    out = move_straight(robot, Pose(X0.pos + max_distance * d, X0.quat), speed=speed, guard=detector,
+                        collision_force=float("inf"))
     tel = dict(out.telemetry, force_n=detector.peak)
     if out.reason.startswith("contact"):
         return Outcome.ok(**tel)
