@@ -45,6 +45,15 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
     mass above the noise (the tare was taken with the hand empty; the reading is averaged
     over ``average`` [s] of holding still). Either alone is not enough: fingers can jam
     on the table, and a light object weighs little."""
+    # Fingers still closing (freed from the table they pressed on) shake the wrist reading
+    # by tens of grams: wait until they stop, at most half a second.
+    still = [0]
+
+    def stopped(sim) -> bool:
+        still[0] = still[0] + 1 if robot.hand.stalled() else 0
+        return still[0] * sim.dt >= 0.05
+
+    robot.run(0.5, until=stopped)
     m = robot.payload_mass(average)
     c = robot.hand.closure()
     if c > empty_closure and m < THIN_MASS:

@@ -72,7 +72,7 @@ class PickConfig:
     lift_speed: float = 0.5
     contact_threshold: float = 4.0
     flat_height: float = 0.026
-    press_force: float = 4.0
+    press_force: float = 15.0
     attempts_per_object: int = 3
     max_attempts: int = 30
     speed: float = 0.9
