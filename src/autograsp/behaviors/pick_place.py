@@ -346,7 +346,7 @@ class PickPlace:
 
     def _approach(self, gp: GraspPlan) -> Outcome:
         r = self.robot
-        r.tare()  # the hand is free and still at the pre-grasp
+        r.tare(settle=0.1, average=0.05)  # the hand is free at the pre-grasp
         touch = ContactDetector(r, self.cfg.contact_threshold)
         if gp.flat:
             # Quickly to 2 cm short of the grasp, then poke slowly along the approach until
@@ -357,7 +357,8 @@ class PickPlace:
             if not out.success and not out.reason.startswith("contact"):
                 return out
             if out.success:
-                out = poke(r, gp.grasp.approach, 0.05, speed=self.cfg.poke_speed, threshold=self.cfg.contact_threshold)
+                out = poke(r, gp.grasp.approach, 0.05, speed=self.cfg.poke_speed, threshold=self.cfg.contact_threshold,
+                           tare=False)
             return out
         out = move_straight(r, gp.grasp.X_WG, speed=self.cfg.approach_speed, guard=touch)
         if out.reason.startswith("contact"):

@@ -11,16 +11,19 @@ from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.spatial import Pose
 
 
-def poke(robot, direction: np.ndarray, max_distance: float, speed: float = 0.05, threshold: float = 3.0) -> Outcome:
+def poke(robot, direction: np.ndarray, max_distance: float, speed: float = 0.05, threshold: float = 3.0,
+         tare: bool = True) -> Outcome:
     """Move the task frame along ``direction`` (world) until contact or ``max_distance`` [m].
 
     Succeeds on contact (telemetry: ``moved_m``, ``force_n``); fails ``no_contact`` when the
     full distance passes without touching. The sensor is zeroed first (seed 001's answer
-    to its drift), so the hand must be free when it starts.
+    to its drift; ``tare=False`` keeps a zero the caller just took), so the hand must be
+    free when it starts.
     """
     d = np.asarray(direction, dtype=float)
     d = d / np.linalg.norm(d)
-    robot.tare()
+    if tare:
+        robot.tare(settle=0.1, average=0.05)
     detector = ContactDetector(robot, threshold)
     X0 = robot.tcp()
     out = move_straight(robot, Pose(X0.pos + max_distance * d, X0.quat), speed=speed, guard=detector,

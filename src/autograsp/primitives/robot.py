@@ -69,9 +69,19 @@ class Robot:
         """The tcp's pose from the joint encoders."""
         return self.sim.tcp_pose()
 
-    def tare(self) -> None:
-        """Zero the wrist force reading (with the hand's own weight removed)."""
-        self._bias = hand_wrench_W(self.sim, self.model)
+    def tare(self, settle: float = 0.0, average: float = 0.0) -> None:
+        """Zero the wrist force reading (with the hand's own weight removed), after holding
+        still for ``settle`` [s] and averaged over ``average`` [s]: an arm that has just
+        stopped still rings for a while, enough to read as 30 g, and a tare taken then
+        carries that offset into every later reading."""
+        if settle > 0:
+            self.run(settle)
+        if average <= 0:
+            self._bias = hand_wrench_W(self.sim, self.model)
+            return
+        readings = []
+        self.run(average, until=lambda sim: readings.append(hand_wrench_W(sim, self.model)) and False)
+        self._bias = np.mean(readings, axis=0)
 
     def wrench(self) -> np.ndarray:
         """(6,) force [N] and torque [N m] the hand applies to its surroundings, world
