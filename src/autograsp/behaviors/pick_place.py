@@ -313,7 +313,7 @@ class PickPlace:
 
     # --- execution -----------------------------------------------------------------------
     def _goto(self, q_goal: np.ndarray, guard=None) -> Outcome:
-        plan = self.planner.plan(self.sim.arm_q(), q_goal, method="auto", timeout=1.5)
+        plan = self.planner.plan(self.robot.q(), q_goal, method="auto", timeout=1.5)
         if not plan.success and plan.reason.startswith(("start in collision", "goal in collision")) \
                 and "seen obstacle" in plan.reason:
             # An end inside a voxel of what the hand touches there (the target it leaves, the
@@ -321,7 +321,7 @@ class PickPlace:
             # alone, whose exact geometry the checker knows.
             p = self.planner
             p.checker = p.stomp.checker = p.rrt.checker = self._furniture
-            plan = self.planner.plan(self.sim.arm_q(), q_goal, method="auto", timeout=1.5)
+            plan = self.planner.plan(self.robot.q(), q_goal, method="auto", timeout=1.5)
         if not plan.success:
             return Outcome.fail(f"no_path: {plan.reason}", planning_ms=plan.planning_ms)
         traj = self.planner.timed(plan.path, speed=self.cfg.speed)
@@ -414,7 +414,7 @@ class PickPlace:
         quarter = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * (np.array(b.size[:2]) / 4 - 0.02)
         # High enough that what hangs below the hand clears the rim.
         pos = np.array([b.center[0] + quarter[0], b.center[1] + quarter[1], top + max(0.12, hang + 0.05)])
-        q0 = self.sim.arm_q()
+        q0 = self.robot.q()
         # Any yaw about the vertical will do: keep the grasp's, else try others.
         for yaw in (0.0, np.pi / 2, -np.pi / 2, np.pi):
             c, s = np.cos(yaw), np.sin(yaw)
@@ -488,7 +488,7 @@ class PickPlace:
         if not out.success:  # the way home is blocked in the model: go straight, slowly
             from autograsp.control.trajectory import JointTrajectory
 
-            traj = JointTrajectory.through(np.array([self.sim.arm_q(), self.home]), max_vel=0.5)
+            traj = JointTrajectory.through(np.array([self.robot.q(), self.home]), max_vel=0.5)
             out = follow(self.robot, traj, collision_force=60.0)
         return out
 

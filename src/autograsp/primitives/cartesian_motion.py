@@ -122,7 +122,7 @@ def move_straight(robot, X_target: Pose, speed: float = 0.15, guard=None, step_m
     from autograsp.planning.planner import PANDA_MAX_ACC, PANDA_MAX_VEL
     from autograsp.primitives.joint_motion import follow
 
-    q0 = robot.sim.arm_q()
+    q0 = robot.q()
     X0 = robot.ik.fk(q0)
     plan = cartesian_path(robot.ik, q0, X_target, step_m=step_m)
     if not plan.success:

@@ -65,6 +65,12 @@ class Robot:
         return cc
 
     # --- sensing -------------------------------------------------------------------------
+    def q(self) -> np.ndarray:
+        """Joint encoder reading, clipped into the joint ranges (an arm pushed against a
+        limit reads a hair beyond it, which planners and trajectories refuse)."""
+        lim = self.sim.arm_limits
+        return np.clip(self.sim.arm_q(), lim[:, 0], lim[:, 1])
+
     def tcp(self) -> Pose:
         """The tcp's pose from the joint encoders."""
         return self.sim.tcp_pose()

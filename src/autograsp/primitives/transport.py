@@ -49,7 +49,7 @@ def transport(robot, planner, q_goal: np.ndarray, speed: float = 0.6, method: st
               collision_force: float = 25.0, guard=None) -> Outcome:
     """Plan a collision-free joint path to ``q_goal`` and follow it (``guard``: see
     ``follow``)."""
-    q0 = robot.sim.arm_q()
+    q0 = robot.q()
     plan = planner.plan(q0, q_goal, method=method)
     tel = dict(planning_ms=plan.planning_ms)
     if not plan.success:
