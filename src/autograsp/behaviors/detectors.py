@@ -65,8 +65,8 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
 
 
 class SlipMonitor:
-    """Slip while carrying, from the fingers: they close onto nothing (further than they
-    were after the lift: a thin handle already leaves them nearly closed). Call per step.
+    """Slip while carrying, from the fingers: they close onto nothing (not judged for a
+    thin object, round which they may wrap on to full closure). Call once per step.
     (A force-closed three-finger hand keeps wrapping round what it holds, so a smaller
     closing is no sign of slip; and the wrist mass is checked once the arm is still again,
     since during a fast motion the hand's own inertia swings the reading by more than a
@@ -77,8 +77,10 @@ class SlipMonitor:
         self.closure0 = robot.hand.closure()
 
     def __call__(self, sim) -> str:
+        if self.closure0 > 0.8:  # a thin object: the fingers may wrap on to full closure
+            return ""
         c = self.robot.hand.closure()
-        if c > max(EMPTY_CLOSURE, self.closure0 + 0.03):
+        if c > EMPTY_CLOSURE:
             return f"slipped: the fingers closed from {self.closure0:.2f} to {c:.2f} while carrying"
         return ""
 

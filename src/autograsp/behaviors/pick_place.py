@@ -55,7 +55,10 @@ class PickConfig:
         lift_speed: peak speed of the lift [m/s].
         contact_threshold: wrist force that counts as a touch [N].
         flat_height: objects lower than this use the flat recipe [m].
-        press_force: downward force while closing on a flat object [N].
+        press_force: downward force while closing on a flat object [N]; None: per hand,
+            2 N for the three-finger hand (its fingertips must slide along the table as they
+            curl; 6 and 15 N held them back: screwdrivers 4/5 at 2 N, 0/5 at 15 N) and
+            15 N for the gripper (its pads slide freely; 4 N let them lift the hand).
         attempts_per_object: grasps tried on one object before giving up on it.
         max_attempts: attempts in one clearing run, at most.
         speed: fraction of the joint velocity / acceleration limits for transfers.
@@ -72,7 +75,7 @@ class PickConfig:
     lift_speed: float = 0.5
     contact_threshold: float = 4.0
     flat_height: float = 0.026
-    press_force: float = 15.0
+    press_force: float | None = None
     attempts_per_object: int = 3
     max_attempts: int = 30
     speed: float = 0.9
@@ -82,10 +85,12 @@ class PickConfig:
 
     def __post_init__(self) -> None:
         for name in ("finger_force", "gripper_force", "approach_speed", "poke_speed", "lift_height", "lift_speed", "contact_threshold",
-                     "flat_height", "press_force", "speed", "max_tilt", "side_grasp_height"):
+                     "flat_height", "speed", "max_tilt", "side_grasp_height"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"pick.{name}: got {v!r}; expected a number > 0")
+        if self.press_force is not None and not (np.isfinite(self.press_force) and self.press_force > 0):
+            raise ConfigError(f"pick.press_force: got {self.press_force!r}; expected a force > 0 N or None (per hand)")
         if self.speed > 1:
             raise ConfigError(f"pick.speed: got {self.speed}; expected a fraction in (0, 1] of the joint limits")
         if self.attempts_per_object < 1 or self.max_attempts < 1 or self.ik_checks < 1:
@@ -368,7 +373,8 @@ class PickPlace:
 
     def _close(self, gp: GraspPlan) -> Outcome:
         force = self.cfg.finger_force if self.hand_spec.kind == "three_finger" else self.cfg.gripper_force
-        press = self.cfg.press_force if gp.flat else 0.0
+        press = self.cfg.press_force or (2.0 if self.hand_spec.kind == "three_finger" else 15.0)
+        press = press if gp.flat else 0.0
         out = force_grasp(self.robot, force, press=press)
         if not out.success and out.reason.startswith(("timed_out", "empty")):
             # Still creeping round the object, or closed as far as on nothing (which a thin
@@ -403,30 +409,49 @@ class PickPlace:
         view = self.last_view
         return float(gp.grasp.X_WG.pos[2] + view.plane.offset / view.plane.normal[2])
 
-    def _drop_q(self, like: Pose, hang: float = 0.0) -> np.ndarray | None:
+    def _drop_q(self, gp: GraspPlan) -> np.ndarray | None:
+        """A configuration above the bin that puts the held object's centre over a drop
+        spot, its long axis along the bin's longer side, high enough that what hangs below
+        the hand clears the rim."""
         b = self.scene.bin
         if b is None:
             return None
         top = self.scene.table.top_z + b.size[2]
-        # Drop spots take turns over the bin's quarters, so that objects spread out
-        # instead of stacking on the first.
+        obj, X_WG = gp.target, gp.grasp.X_WG
+        R_now = self.robot.tcp().rotation
+        # Where the object is in the hand (from the estimate and the grasp it was taken by).
+        c_G = X_WG.rotation.T @ (obj.pose.pos - X_WG.pos)
+        ext = np.asarray(obj.extents, dtype=float)
+        a_G = X_WG.rotation.T @ obj.pose.rotation[:, int(np.argmax(ext[:2]))]
+        size = np.array(b.size[:2]) - 2 * b.wall
+        long_side = np.eye(3)[int(np.argmax(size))]
+        # Small objects take turns over the bin's quarters (they spread out instead of
+        # stacking); long ones go to the middle.
         k = sum(a.success for a in self.attempts)
-        quarter = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * (np.array(b.size[:2]) / 4 - 0.02)
-        # High enough that what hangs below the hand clears the rim.
-        pos = np.array([b.center[0] + quarter[0], b.center[1] + quarter[1], top + max(0.12, hang + 0.05)])
-        q0 = self.robot.q()
-        # Any yaw about the vertical will do: keep the grasp's, else try others.
-        for yaw in (0.0, np.pi / 2, -np.pi / 2, np.pi):
+        spread = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * np.maximum(size / 4 - ext.max() / 2, 0.0)
+        spot = np.array(b.center) + spread
+        z = top + max(0.12, self._hang(gp) + 0.05)
+
+        def rz(yaw):
             c, s = np.cos(yaw), np.sin(yaw)
-            R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ like.rotation
-            r = self.robot.ik.solve(Pose.from_pos_mat(pos, R), q0, self.rng, restarts=10)
+            return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+        yaws = np.radians(np.arange(0, 360, 45))
+        yaws = np.where(yaws > np.pi, yaws - 2 * np.pi, yaws)
+        # Long axis along the bin's longer side first, then the least wrist turn.
+        order = sorted(yaws, key=lambda y: (-round(abs((rz(y) @ R_now @ a_G) @ long_side), 1), abs(y)))
+        q0 = self.robot.q()
+        for yaw in order:
+            R = rz(yaw) @ R_now
+            xy = spot - (R @ c_G)[:2]
+            r = self.robot.ik.solve(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), R), q0, self.rng, restarts=6)
             if r.success and not self._furniture.in_collision(r.q):
                 return r.q
         return None
 
     def _carry_and_place(self, gp: GraspPlan, held: dict) -> Outcome:
         r = self.robot
-        q_drop = self._drop_q(r.tcp(), self._hang(gp))
+        q_drop = self._drop_q(gp)
         if q_drop is None:
             return Outcome.fail("unreachable: no pose above the bin (or no bin)" if self.scene.bin is not None
                                 else "no_bin: the scene has no bin to place into", final=True)

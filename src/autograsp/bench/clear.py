@@ -17,6 +17,7 @@ import numpy as np
 
 from autograsp.behaviors.oracle_pick import object_in_bin
 from autograsp.behaviors.pick_place import PickConfig, PickPlace
+from autograsp.bench.pick import BENCH_BIN
 from autograsp.errors import AutograspError, ConfigError
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
@@ -35,7 +36,8 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_
     rows = []
     for i in tqdm(range(n), desc=f"clear ({hand})", disable=not progress):
         s = seed * 100_003 + i
-        scene = SceneSpec(random_objects=RandomObjects(count=(2, 7), clutter=0.3), robot=RobotSpec(hand=hand), seed=s)
+        scene = SceneSpec(random_objects=RandomObjects(count=(2, 7), clutter=0.3), bin=BENCH_BIN,
+                          robot=RobotSpec(hand=hand), seed=s)
         try:
             world = build_world(scene)
         except AutograspError as err:
@@ -68,4 +70,5 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_
         "wall_s_per_object": sum(r["wall_s"] for r in rows) / max(total, 1),
         "failure_reasons": dict(Counter(x.split(":")[0] for r in rows for x in r["reasons"]).most_common()),
     }
-    return metrics, {"hand": hand, "objects_per_scene": [2, 7], "clutter": 0.3}, rows
+    return metrics, {"hand": hand, "objects_per_scene": [2, 7], "clutter": 0.3,
+                     "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)}}, rows

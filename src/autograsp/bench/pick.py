@@ -2,7 +2,8 @@
 
 Each trial is a fresh scene with one object drawn in turn from the object set (library
 presets at a random pose and size, seeded per trial; or a user's ``--objects`` YAML list
-placed at random), the robot at home, a bin. ``PickPlace`` runs from the first image
+placed at random), the robot at home, a bin of 34 x 28 cm (``BENCH_BIN``, which the
+longest library object fits). ``PickPlace`` runs from the first image
 until the table is clear or it gives up. Ground truth grades it, and only here: whether
 the object ended in the bin, and whether the held-object detector told the truth after
 each lift.
@@ -31,7 +32,7 @@ from autograsp.errors import ConfigError
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
 from autograsp.world.objects import PRESETS, ObjectSpec
-from autograsp.world.scene import HAND_KINDS, RandomObjects, RobotSpec, SceneSpec
+from autograsp.world.scene import HAND_KINDS, BinSpec, RandomObjects, RobotSpec, SceneSpec
 
 DEFAULT_N = 100
 GOALS = {"success_rate": ">= 0.99", "mean_cycle_s": "<= 6", "wall_s_per_trial": "<= 2",
@@ -40,6 +41,8 @@ FLAT_KINDS = ("screwdriver", "hammer", "book")
 # Library objects a hand of this size can take from above; the plate (22 cm) and the coin
 # (2 mm thick) need the dexterous skills of seed 004 and are left to that issue.
 BENCH_KINDS = tuple(k for k in sorted(PRESETS) if k not in ("plate", "coin"))
+# A bin that the library's longest object (a hammer, 30 cm +-15 %) fits in diagonally.
+BENCH_BIN = BinSpec(center=(0.43, -0.3), size=(0.34, 0.28, 0.08))
 
 
 def load_objects(path: str | Path) -> list[ObjectSpec]:
@@ -68,10 +71,11 @@ def _scene(i: int, seed: int, hand: str, objects: list[ObjectSpec] | None) -> tu
     s = seed * 100_003 + i
     if objects is None:
         kind = BENCH_KINDS[i % len(BENCH_KINDS)]
-        return SceneSpec(random_objects=RandomObjects(count=(1, 1), kinds=(kind,)), robot=RobotSpec(hand=hand), seed=s), kind
+        return SceneSpec(random_objects=RandomObjects(count=(1, 1), kinds=(kind,)), bin=BENCH_BIN,
+                         robot=RobotSpec(hand=hand), seed=s), kind
     spec = objects[i % len(objects)]
     label = spec.name or (Path(spec.mesh_file).stem if spec.mesh_file else spec.kind)
-    return SceneSpec(objects=[spec], robot=RobotSpec(hand=hand), seed=s), label
+    return SceneSpec(objects=[spec], bin=BENCH_BIN, robot=RobotSpec(hand=hand), seed=s), label
 
 
 def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
@@ -139,6 +143,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_
         rows.append(dict(row, case=i, object=label, scene_seed=scene.seed))
     metrics = summarise(rows)
     config = {"hand": hand, "objects": objects or "library", "kinds": list(BENCH_KINDS) if specs is None else None,
+              "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)},
               "pick": {k: (float(v) if isinstance(v, float) else v) for k, v in PickConfig().__dict__.items()}}
     return metrics, config, rows
 
