@@ -466,8 +466,7 @@ class PickPlace:
             return Outcome.fail(why, **out.telemetry)
         mass = held["mass_kg"]
         self._lower(gp)
-        place(r)
-        self.observer("opened", {})
+        place(r, on_open=lambda: self.observer("opened", {}))
         # Judged with the hand free in the air again: an object caught on a finger comes
         # up with it.
         retreat(r, 0.1, direction=np.array([0.0, 0.0, 1.0]))

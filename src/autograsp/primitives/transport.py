@@ -59,8 +59,11 @@ def transport(robot, planner, q_goal: np.ndarray, speed: float = 0.6, method: st
     return Outcome(out.success, out.reason, dict(out.telemetry, **tel))
 
 
-def place(robot, settle: float = 0.3) -> Outcome:
-    """Let go: open wide and wait for what was held to fall free."""
+def place(robot, settle: float = 0.3, on_open=None) -> Outcome:
+    """Let go: open wide (then ``on_open()``) and wait ``settle`` [s] for what was held to
+    fall free."""
     out = open_fingers(robot, timeout=1.0, wide=True)
+    if on_open is not None:
+        on_open()
     robot.run(settle)
     return out
