@@ -592,7 +592,9 @@ class PickPlace:
             self._recover()
             state["objs"], state["view"], state["ms"] = self.perceive()
 
-        return Retry(step, self.cfg.attempts_per_object, between)()
+        out = Retry(step, self.cfg.attempts_per_object, between)()
+        # Where the object was last seen: a failed grasp may have pushed it along.
+        return Outcome(out.success, out.reason, dict(out.telemetry, last_seen=state["target"]))
 
     def clear(self, max_objects: int | None = None, on_attempt=None) -> list[Attempt]:
         """Pick every object seen on the table into the bin, one by one, looking again after
@@ -603,8 +605,8 @@ class PickPlace:
         given_up: list[np.ndarray] = []
         deferred: list[np.ndarray] = []  # no grasp planned on them since the scene last changed
 
-        def near(o, places) -> bool:
-            return any(np.linalg.norm(o.pose.pos[:2] - p[:2]) < 0.05 for p in places)
+        def near(o, places, radius: float = 0.06) -> bool:
+            return any(np.linalg.norm(o.pose.pos[:2] - p[:2]) < radius for p in places)
 
         picked = 0
         while len(self.attempts) < self.cfg.max_attempts:
@@ -630,7 +632,7 @@ class PickPlace:
             elif not out.telemetry.get("planned", True):
                 deferred.append(order[0].pose.pos.copy())
             else:
-                given_up.append(order[0].pose.pos.copy())
+                given_up.append(out.telemetry.get("last_seen", order[0].pose.pos).copy())
                 if out.reason.startswith(("no_bin", "unreachable: no pose above")):
                     self._recover()
                     break
