@@ -14,7 +14,8 @@ the release over the bin, successful trials; goal <= 6), ``wall_s_per_trial`` (t
 span in wall-clock time, goal <= 2; scene building and settling not counted),
 ``flat_object_success_rate`` (screwdriver, hammer, book; goal >= 0.95),
 ``false_success_rate`` / ``false_failure_rate`` (the detector after the lift against the
-object's true height; goals <= 0.01 / 0.02), ``failure_reasons`` (counts by reason, every
+truth: the object up off the table, touching the hand and nothing else; goals <= 0.01 /
+0.02), ``failure_reasons`` (counts by reason, every
 failed attempt) and ``per_object_success``.
 """
 
@@ -90,8 +91,10 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
     def observer(event: str, info: dict) -> None:  # ground truth, for grading only
         row = dict(event=event, t=sim.t, **info)
         if event == "lifted":
+            # Held, in truth: up off the table, touching the hand and nothing else.
             z = sim.object_pose(name).pos[2]
-            row["truly_held"] = bool(z - z0["z"] > 0.05)
+            touching = {c.body2 if c.body1 == name else c.body1 for c in sim.contacts() if name in (c.body1, c.body2)}
+            row["truly_held"] = bool(z - z0["z"] > 0.05 and touching and touching <= sim.hand_body_names)
         if event == "opened" and "t" not in done:  # the cycle ends when the hand lets go in the bin
             done["t"], done["wall"] = sim.t, time.perf_counter()
         if event == "released":
