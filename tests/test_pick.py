@@ -220,3 +220,22 @@ def test_an_object_too_heavy_for_the_grip_is_named():
     attempts = pp.clear()
     sim.close()
     assert len(attempts) == 1 and attempts[0].reason.startswith("too_heavy"), attempts[0].reason
+
+
+def test_bench_object_file_resolves_meshes_and_rejects_bad_input(tmp_path):
+    from autograsp.bench.pick import _scene, load_objects
+    from autograsp.errors import ConfigError
+
+    (tmp_path / "meshes").mkdir()
+    f = tmp_path / "objs.yaml"
+    f.write_text("- {kind: box, size: [0.04, 0.05, 0.06]}\n- {kind: mesh, mesh_file: meshes/cup.obj, name: cup}\n")
+    specs = load_objects(f)
+    assert specs[0].kind == "box" and specs[1].mesh_file == str(tmp_path / "meshes" / "cup.obj")
+    scene, label = _scene(1, 0, "parallel", specs)
+    assert label == "cup" and scene.objects[0].name == "cup" and scene.robot.hand == "parallel"
+    f.write_text("{kind: box}\n")
+    with pytest.raises(ConfigError, match="expected a non-empty YAML list"):
+        load_objects(f)
+    f.write_text("- {kind: anvil}\n")
+    with pytest.raises(ConfigError, match="object 0: .*unknown object kind 'anvil'"):
+        load_objects(f)
