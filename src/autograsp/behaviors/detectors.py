@@ -46,14 +46,14 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
     over ``average`` [s] of holding still). Either alone is not enough: fingers can jam
     on the table, and a light object weighs little."""
     # Fingers still closing (freed from the table they pressed on) shake the wrist reading
-    # by tens of grams: wait until they stop, at most half a second.
+    # by tens of grams: wait until they stop, at most 0.3 s.
     still = [0]
 
     def stopped(sim) -> bool:
         still[0] = still[0] + 1 if robot.hand.stalled() else 0
         return still[0] * sim.dt >= 0.05
 
-    robot.run(0.5, until=stopped)
+    robot.run(0.3, until=stopped)
     m = robot.payload_mass(average)
     c = robot.hand.closure()
     if c > empty_closure and m < THIN_MASS:
@@ -65,8 +65,9 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
 
 
 class SlipMonitor:
-    """Slip while carrying, from the fingers: they close onto nothing (not judged for a
-    thin object, round which they may wrap on to full closure). Call once per step.
+    """Slip while carrying, from the gripper's fingers: they close onto nothing (not judged
+    for the three-finger hand or a thin object, round which fingers may wrap on to full
+    closure while holding). Call once per step.
     (A force-closed three-finger hand keeps wrapping round what it holds, so a smaller
     closing is no sign of slip; and the wrist mass is checked once the arm is still again,
     since during a fast motion the hand's own inertia swings the reading by more than a
@@ -77,7 +78,10 @@ class SlipMonitor:
         self.closure0 = robot.hand.closure()
 
     def __call__(self, sim) -> str:
-        if self.closure0 > 0.8:  # a thin object: the fingers may wrap on to full closure
+        # A force-closed three-finger hand keeps wrapping round a thin object until it reads
+        # as closed (a screwdriver from 0.65 to 0.99, still held); the gripper's width does
+        # not move while it holds.
+        if self.robot.hand.kind == "three_finger" or self.closure0 > 0.8:
             return ""
         c = self.robot.hand.closure()
         if c > EMPTY_CLOSURE:

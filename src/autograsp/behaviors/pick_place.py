@@ -495,7 +495,7 @@ class PickPlace:
             f = float(np.linalg.norm(r.wrench()[:3] - w0))
             return f"contact: {f:.1f} N" if f > self.cfg.contact_threshold else ""
 
-        return move_straight(r, Pose(np.array([X.pos[0], X.pos[1], z]), X.quat), speed=0.3, guard=touched)
+        return move_straight(r, Pose(np.array([X.pos[0], X.pos[1], z]), X.quat), speed=0.5, guard=touched)
 
     def _recover(self) -> None:
         """After a failure: let go, back up, return to the looking pose."""

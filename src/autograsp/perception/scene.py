@@ -552,10 +552,19 @@ def _estimate(shape, params, c, yaw, ext, R, n, d, world, pixels, rms, fits) -> 
 
 
 def _unknown(P, R, n, d, world, pixels) -> ObjectEstimate:
-    lo, hi = P.min(0), P.max(0)
-    lo[2] = 0.0
-    c = (lo + hi) / 2
-    return ObjectEstimate("unknown", {}, Pose.from_pos_mat(_to_world(c, R, n, d), R), hi - lo, world, pixels, float("nan"))
+    """No primitive fits: the oriented bounding box (the smallest rectangle round the
+    footprint, up to the highest point), which grasps and obstacles can still use; an
+    axis-aligned one made a diagonal screwdriver 12 x 17 cm wide."""
+    top = float(P[:, 2].max())
+    yaw, c2, size = 0.0, (P[:, :2].min(0) + P[:, :2].max(0)) / 2, P[:, :2].max(0) - P[:, :2].min(0)
+    if len(P) >= 3:
+        try:
+            yaw, c2, size = _min_area_rect(P[ConvexHull(P[:, :2]).vertices, :2])
+        except QhullError:  # collinear points: keep the axis-aligned box
+            pass
+    c = np.array([c2[0], c2[1], top / 2])
+    ext = np.array([size[0], size[1], top])
+    return _estimate("unknown", {}, c, yaw, ext, R, n, d, world, pixels, float("nan"), {})
 
 
 def obstacle_field(result: ParseResult, exclude: tuple[int, ...] = (), resolution: float = 0.02,
