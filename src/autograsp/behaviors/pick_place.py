@@ -31,6 +31,7 @@ from autograsp.behaviors.outcome import Outcome
 from autograsp.errors import ConfigError
 from autograsp.grasping.collision import HandSpheres, collision_free
 from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
+from autograsp.kinematics.ik import IKCosts
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate, ParseResult, obstacle_field
 from autograsp.planning.cartesian import cartesian_path
@@ -179,6 +180,7 @@ class PickPlace:
         # perceived obstacle field (set per look).
         self.planner = MotionPlanner(world, allow=tuple(sim.object_names))
         self._furniture = self.planner.checker
+        self._open_q = self.hand_spheres.open_q  # finger joints of the open hand
         self.home = np.array(world.robot.home)
         self.attempts: list[Attempt] = []
         self.label = ""
@@ -277,12 +279,14 @@ class PickPlace:
         away /= max(np.linalg.norm(away), 1e-9)
         free.sort(key=lambda g: -self._score(g, obj, away))
         ik, rng = self.robot.ik, self.rng
-        seed_q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
         checked = 0
         for g in free[: self.cfg.ik_checks]:
             checked += 1
             X_pre = g.pregrasp()
-            r_pre = ik.solve(X_pre, seed_q, rng, restarts=6)
+            # Seed 001's optimal IK for the pre-grasp: of many starts, the solution with the
+            # best manipulability, farthest from the joint limits and with the arm clear of
+            # the table; the grasp and lift follow from it by the fast solver.
+            r_pre = ik.solve_optimal(X_pre, rng, n=24, costs=IKCosts(table_z=table_z))
             if not r_pre.success:
                 continue
             r_g = ik.solve(g.X_WG, r_pre.q, rng, restarts=0)
@@ -317,7 +321,10 @@ class PickPlace:
         p.rrt.checker = chk
 
     # --- execution -----------------------------------------------------------------------
-    def _goto(self, q_goal: np.ndarray, guard=None) -> Outcome:
+    def _goto(self, q_goal: np.ndarray, guard=None, hand_q: np.ndarray | None = None) -> Outcome:
+        # The checker's fingers where the hand's are (or will be: open for the pre-grasp);
+        # its model's reference posture is closed, and an open gripper pad clipped the table.
+        self._furniture.data.qpos[self.sim.hand_qadr] = self.sim.hand_q() if hand_q is None else hand_q
         plan = self.planner.plan(self.robot.q(), q_goal, method="auto", timeout=1.5)
         if not plan.success and plan.reason.startswith(("start in collision", "goal in collision")) \
                 and "seen obstacle" in plan.reason:
@@ -337,11 +344,11 @@ class PickPlace:
         """Transfer around everything seen, the target included; if the pre-grasp itself is
         too close to the target's voxels for that, around the others only."""
         self._plan_with(self._field(view))
-        out = self._goto(gp.q_pre)
+        out = self._goto(gp.q_pre, hand_q=self._open_q)
         if not out.success and out.reason.startswith("no_path: goal"):
             k = next(i for i, o in enumerate(view.objects) if o is gp.target)
             self._plan_with(self._field(view, exclude=(k,)))
-            out = self._goto(gp.q_pre)
+            out = self._goto(gp.q_pre, hand_q=self._open_q)
         return out
 
     def _preshape(self) -> Outcome:

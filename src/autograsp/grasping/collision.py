@@ -19,6 +19,7 @@ from autograsp.spatial import Pose
 class HandSpheres:
     centres: np.ndarray  # (S, 3) in the tcp frame [m]
     radii: np.ndarray  # (S,)
+    open_q: np.ndarray | None = None  # the hand's joint positions when open
 
     @classmethod
     def open_hand(cls, world, settle_s: float = 0.6) -> HandSpheres:
@@ -58,8 +59,9 @@ class HandSpheres:
             for q in pts:
                 centres.append(X_WT.rotation.T @ (q - X_WT.pos))
                 radii.append(r)
+        open_q = sim.hand_q()
         sim.close()
-        return cls(np.array(centres), np.array(radii))
+        return cls(np.array(centres), np.array(radii), open_q)
 
     def clearance(self, X_WG: Pose, sdf: SignedDistanceField) -> float:
         """Smallest distance [m] between the hand's spheres and the obstacles (< 0: collision)."""

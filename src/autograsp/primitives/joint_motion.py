@@ -3,6 +3,8 @@ trajectory; a guard on the wrist force stops it on an unexpected collision."""
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from autograsp.behaviors.outcome import Outcome
@@ -12,8 +14,8 @@ def follow(robot, traj, collision_force: float = 25.0, tol: float = 0.02, settle
            guard=None) -> Outcome:
     """Follow ``traj`` (a ``SplineTrajectory`` or ``JointTrajectory``) then hold its end.
 
-    Stops and holds where it is when the wrist force grows by more than
-    ``collision_force`` [N] over its value at the start (``collision``) or ``guard(sim)``
+    Stops and holds where it is when the wrist force (the hand's inertia taken out) grows by
+    more than ``collision_force`` [N] over its value at the start (``collision``) or ``guard(sim)``
     returns a reason (a slip monitor), and fails ``timed_out`` when the arm is not within
     ``tol`` [rad] of the end after ``settle`` [s].
     """
@@ -21,10 +23,18 @@ def follow(robot, traj, collision_force: float = 25.0, tol: float = 0.02, settle
     f0 = float(np.linalg.norm(robot.wrench()[:3]))
     peak = [0.0]
     why = [""]
+    m_hand = robot.model.hand_mass()
+    p: deque = deque(maxlen=7)
 
     def hit(sim) -> bool:
+        # The hand's own inertia reads as m_hand a at the wrist (10 N and more in a fast
+        # transfer): take it out, with the tcp's acceleration from the encoders.
+        p.append(robot.tcp().pos)
+        w = robot.wrench()[:3]
+        if len(p) == 7:
+            w = w - m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * sim.dt) ** 2
         # The force may fall (leaving a surface the hand pressed on); a collision raises it.
-        f = float(np.linalg.norm(robot.wrench()[:3])) - f0
+        f = float(np.linalg.norm(w)) - f0
         peak[0] = max(peak[0], f)
         # The caller's guard first: a touch it expects (a poke) is not a collision.
         if guard is not None:
