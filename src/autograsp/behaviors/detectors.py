@@ -17,14 +17,16 @@ THIN_MASS = 0.03  # [kg] with the fingers closed as on nothing, only this much w
 
 
 class ContactDetector:
-    """Contact when the tared wrist force exceeds ``threshold`` [N]; call once per step
-    (returns a reason, "" while free). ``peak`` keeps the largest force seen."""
+    """Contact when the tared wrist force, the hand's inertia taken out, exceeds
+    ``threshold`` [N]; call once per step (returns a reason, "" while free). ``peak``
+    keeps the largest force seen."""
 
     def __init__(self, robot, threshold: float = 3.0) -> None:
         self.robot, self.threshold, self.peak = robot, float(threshold), 0.0
+        self.force = robot.contact_force()  # the hand's own inertia taken out
 
     def __call__(self, sim) -> str:
-        f = float(np.linalg.norm(self.robot.wrench()[:3]))
+        f = float(np.linalg.norm(self.force(sim)))
         self.peak = max(self.peak, f)
         if f > self.threshold:
             return f"contact: {f:.1f} N at the wrist"

@@ -31,7 +31,6 @@ from autograsp.behaviors.outcome import Outcome
 from autograsp.errors import ConfigError
 from autograsp.grasping.collision import HandSpheres, collision_free
 from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
-from autograsp.kinematics.ik import IKCosts
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate, ParseResult, obstacle_field
 from autograsp.planning.cartesian import cartesian_path
@@ -40,6 +39,8 @@ from autograsp.planning.planner import MotionPlanner
 from autograsp.primitives import Robot, follow, force_grasp, lift, open_fingers, place, poke, retreat
 from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.spatial import Pose
+
+READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])  # IK seed: the arm over the table
 
 
 @dataclass(frozen=True)
@@ -283,10 +284,10 @@ class PickPlace:
         for g in free[: self.cfg.ik_checks]:
             checked += 1
             X_pre = g.pregrasp()
-            # Seed 001's optimal IK for the pre-grasp: of many starts, the solution with the
-            # best manipulability, farthest from the joint limits and with the arm clear of
-            # the table; the grasp and lift follow from it by the fast solver.
-            r_pre = ik.solve_optimal(X_pre, rng, n=24, costs=IKCosts(table_z=table_z))
+            # (Seed 001's optimal IK here, best manipulability and clearance, put the arm in
+            # poses that rang longer after the transfer: the 5 g bricks fell below the
+            # wrist's resolution, 2/5 against 5/5. The first solution from a fixed seed.)
+            r_pre = ik.solve(X_pre, READY_Q, rng, restarts=6)
             if not r_pre.success:
                 continue
             r_g = ik.solve(g.X_WG, r_pre.q, rng, restarts=0)
@@ -366,16 +367,18 @@ class PickPlace:
             X = gp.grasp.X_WG
             near = Pose(X.pos - 0.02 * gp.grasp.approach, X.quat)
             out = move_straight(r, near, speed=self.cfg.approach_speed, guard=touch)
-            if not out.success and not out.reason.startswith("contact"):
+            if not out.success and not out.reason.startswith(("contact", "timed_out")):
                 return out
-            if out.success:
-                out = poke(r, gp.grasp.approach, 0.05, speed=self.cfg.poke_speed, threshold=self.cfg.contact_threshold,
-                           tare=False)
-            return out
+            if out.reason.startswith("contact"):
+                return Outcome.ok(touched=True, **out.telemetry)  # on the object or table already
+            # (Stopped a little short, "timed_out", is held against something too: poke on.)
+            return poke(r, gp.grasp.approach, 0.05, speed=self.cfg.poke_speed, threshold=self.cfg.contact_threshold,
+                        tare=False)
         out = move_straight(r, gp.grasp.X_WG, speed=self.cfg.approach_speed, guard=touch)
-        if out.reason.startswith("contact"):
-            # Touched the object (or the table) early: grasp from here, as seed 001 does.
-            return Outcome.ok(touched=True, **out.telemetry)
+        if out.reason.startswith(("contact", "timed_out")):
+            # Touched the object (or the table) early, or held a little short against it:
+            # grasp from here, as seed 001 does.
+            return Outcome.ok(touched=out.reason.split(":")[0], **out.telemetry)
         return out
 
     def _close(self, gp: GraspPlan) -> Outcome:

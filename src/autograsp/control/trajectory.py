@@ -59,7 +59,7 @@ class SplineTrajectory:
     timed so that no joint exceeds its velocity or acceleration limit.
 
     Knot times follow the joint-space distance between waypoints (chord length) through a
-    smooth trapezoidal time law; the whole trajectory is then slowed uniformly until the fastest sample of velocity and
+    minimum-jerk time law; the whole trajectory is then slowed uniformly until the fastest sample of velocity and
     acceleration is within the limits (uniform scaling by k divides velocities by k and
     accelerations by k^2, so one rescale is exact).
     """
@@ -82,13 +82,11 @@ class SplineTrajectory:
         if len(w) < 2:
             return cls(np.array([0.0, 1e-3]), np.stack([w[0], w[0]]))
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(w, axis=0), axis=1))])
-        # Knot times from a smooth trapezoidal law along the path (duration 1 s to start
-        # with): the arm gathers speed over the first quarter (a smoothstep ramp), cruises,
-        # and slows over the last, instead of leaving the first waypoint at cruise speed
-        # (an acceleration spike at each end). Its peak speed is 1.33x the mean, against
-        # 1.875x for a minimum-jerk law, so velocity-limited transfers take 30 % less time.
+        # Knot times from a minimum-jerk law along the path (duration 1 s to start with):
+        # the arm gathers speed over the first waypoints instead of leaving the first one
+        # at cruise speed, which would put an acceleration spike at each end.
         grid = np.linspace(0.0, 1.0, 2001)
-        times = np.interp(s / s[-1], _smooth_trapezoid(grid), grid)
+        times = np.interp(s / s[-1], grid**3 * (10 - 15 * grid + 6 * grid**2), grid)
         sp = _spline(times, w)
         t = np.linspace(0, 1, samples)
         v = np.max(np.abs(sp(t, 1)) / vmax)
@@ -112,17 +110,6 @@ class SplineTrajectory:
             sp = _spline(self.times, self.waypoints)
             object.__setattr__(self, "_cached", sp)
         return sp
-
-
-def _smooth_trapezoid(tau: np.ndarray, ramp: float = 0.25) -> np.ndarray:
-    """Path fraction s(tau) on [0, 1] of a velocity profile that rises as a smoothstep
-    over ``ramp``, stays constant, and falls symmetrically (zero speed and acceleration at
-    both ends)."""
-    u_up = np.clip(tau / ramp, 0.0, 1.0)
-    u_dn = np.clip((1.0 - tau) / ramp, 0.0, 1.0)
-    v = np.minimum(u_up**2 * (3 - 2 * u_up), u_dn**2 * (3 - 2 * u_dn))
-    s = np.concatenate([[0.0], np.cumsum((v[1:] + v[:-1]) / 2 * np.diff(tau))])
-    return s / s[-1]
 
 
 def _spline(times: np.ndarray, waypoints: np.ndarray):

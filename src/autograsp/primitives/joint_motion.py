@@ -3,8 +3,6 @@ trajectory; a guard on the wrist force stops it on an unexpected collision."""
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 
 from autograsp.behaviors.outcome import Outcome
@@ -23,16 +21,10 @@ def follow(robot, traj, collision_force: float = 25.0, tol: float = 0.02, settle
     f0 = float(np.linalg.norm(robot.wrench()[:3]))
     peak = [0.0]
     why = [""]
-    m_hand = robot.model.hand_mass()
-    p: deque = deque(maxlen=7)
+    contact = robot.contact_force()  # the hand's own inertia taken out
 
     def hit(sim) -> bool:
-        # The hand's own inertia reads as m_hand a at the wrist (10 N and more in a fast
-        # transfer): take it out, with the tcp's acceleration from the encoders.
-        p.append(robot.tcp().pos)
-        w = robot.wrench()[:3]
-        if len(p) == 7:
-            w = w - m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * sim.dt) ** 2
+        w = contact(sim)
         # The force may fall (leaving a surface the hand pressed on); a collision raises it.
         f = float(np.linalg.norm(w)) - f0
         peak[0] = max(peak[0], f)

@@ -9,6 +9,8 @@ wrist F/T sensor, finger tendons and knuckle/tactile sensing. Nothing reads obje
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from autograsp.control.cartesian import CartesianController, CartesianGains, hand_wrench_W
@@ -94,11 +96,35 @@ class Robot:
         frame, since the last ``tare``."""
         return hand_wrench_W(self.sim, self.model) - self._bias
 
+    def contact_force(self) -> ContactForce:
+        """A per-step reader of the contact force at the wrist with the hand's own inertia
+        taken out (see ``ContactForce``)."""
+        return ContactForce(self)
+
     def payload_mass(self, average: float = 0.0) -> float:
         """Mass [kg] hanging from the hand since the last tare (from the vertical force),
-        averaged over ``average`` [s] of holding still (the arm keeps its controller)."""
+        averaged over ``average`` [s] of holding still (the arm keeps its controller),."""
         if average <= 0:
             return float(self.wrench()[2] / G)
         readings = []
         self.run(average, until=lambda sim: readings.append(self.wrench()[2]) and False)
         return float(np.mean(readings) / G)
+
+
+class ContactForce:
+    """The tared wrist force less the hand's inertia, m_hand a, with the tcp's acceleration
+    from the encoders (a second difference over 6 steps): in a fast motion the inertia
+    alone reads 10 N and more, a touch that is not there. Call once per step."""
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self.m_hand = robot.model.hand_mass()
+        self._p: deque = deque(maxlen=7)
+
+    def __call__(self, sim) -> np.ndarray:
+        self._p.append(self.robot.tcp().pos)
+        w = self.robot.wrench()[:3]
+        p = self._p
+        if len(p) == 7:
+            w = w - self.m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * sim.dt) ** 2
+        return w
