@@ -280,6 +280,9 @@ class PickPlace:
         away /= max(np.linalg.norm(away), 1e-9)
         free.sort(key=lambda g: -self._score(g, obj, away))
         ik, rng = self.robot.ik, self.rng
+        # Pre-grasps are checked with the hand open as it will be there, whatever posture
+        # the checker's fingers were last given.
+        self._furniture.data.qpos[self.sim.hand_qadr] = self._open_q
         checked = 0
         for g in free[: self.cfg.ik_checks]:
             checked += 1
