@@ -44,6 +44,20 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+def slerp(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:
+    """Spherical interpolation from unit quaternion ``q0`` (u = 0) to ``q1`` (u = 1), the
+    short way round."""
+    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+    d = float(q0 @ q1)
+    if d < 0:
+        q1, d = -q1, -d
+    if d > 0.9995:
+        q = q0 + u * (q1 - q0)
+        return q / np.linalg.norm(q)
+    th = np.arccos(d)
+    return (np.sin((1 - u) * th) * q0 + np.sin(u * th) * q1) / np.sin(th)
+
+
 def rotation_error(R_target: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Axis-angle vector (world frame) that rotates ``R`` onto ``R_target`` [rad]."""
     q = mat_to_quat(R_target @ R.T)

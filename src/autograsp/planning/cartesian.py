@@ -11,19 +11,7 @@ import numpy as np
 
 from autograsp.kinematics.ik import IKSolver
 from autograsp.planning.stomp import PlanResult
-from autograsp.spatial import Pose, rotation_error
-
-
-def _slerp(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:
-    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
-    d = float(q0 @ q1)
-    if d < 0:
-        q1, d = -q1, -d
-    if d > 0.9995:
-        q = q0 + u * (q1 - q0)
-        return q / np.linalg.norm(q)
-    th = math.acos(d)
-    return (math.sin((1 - u) * th) * q0 + math.sin(u * th) * q1) / math.sin(th)
+from autograsp.spatial import Pose, rotation_error, slerp
 
 
 def cartesian_path(ik: IKSolver, q_start: np.ndarray, goal: Pose, step_m: float = 0.005,
@@ -40,7 +28,7 @@ def cartesian_path(ik: IKSolver, q_start: np.ndarray, goal: Pose, step_m: float 
     path = [q.copy()]
     for k in range(1, n + 1):
         u = k / n
-        X = Pose(X0.pos + u * (goal.pos - X0.pos), _slerp(X0.quat, goal.quat, u))
+        X = Pose(X0.pos + u * (goal.pos - X0.pos), slerp(X0.quat, goal.quat, u))
         r = ik.solve(X, q0=q, rng=None, restarts=0)
         if not r.success:
             return PlanResult(False, np.array(path), f"unreachable: waypoint {k} of {n} at "

@@ -8,18 +8,7 @@ import numpy as np
 
 from autograsp.behaviors.outcome import Outcome
 from autograsp.control.cartesian import CartesianGains
-from autograsp.spatial import Pose, rotation_error
-
-
-def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
-    d = float(q0 @ q1)
-    if d < 0:
-        q1, d = -q1, -d
-    if d > 0.9995:
-        q = q0 + s * (q1 - q0)
-        return q / np.linalg.norm(q)
-    th = np.arccos(d)
-    return (np.sin((1 - s) * th) * q0 + np.sin(s * th) * q1) / np.sin(th)
+from autograsp.spatial import Pose, rotation_error, slerp
 
 
 def min_jerk(tau: float) -> tuple[float, float]:
@@ -40,7 +29,7 @@ class LinearMotion:
     def target(self, t: float) -> tuple[Pose, np.ndarray]:
         s, ds = min_jerk((t - self.t0) / self.T)
         p = self.X0.pos + s * (self.X1.pos - self.X0.pos)
-        q = _slerp(self.X0.quat, self.X1.quat, s)
+        q = slerp(self.X0.quat, self.X1.quat, s)
         twist = np.concatenate([(self.X1.pos - self.X0.pos), self.axis]) * ds / self.T
         return Pose(p, q), twist
 

@@ -23,7 +23,7 @@ def _wait_stalled(robot, timeout: float, settle: float = 0.1) -> bool:
 
 def open_fingers(robot, timeout: float = 1.0, wide: bool = False) -> Outcome:
     """Open the hand (``wide``: the release opening, spread for the three-finger hand)."""
-    (robot.hand.release if wide else robot.hand.open)()
+    robot.hand.open(wide=wide)
     ok = _wait_stalled(robot, timeout)
     tel = dict(closure=robot.hand.closure())
     if not ok:

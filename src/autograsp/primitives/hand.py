@@ -37,23 +37,15 @@ class Hand:
         return cls(sim)
 
     # --- commands ------------------------------------------------------------------------
-    def open(self) -> None:
-        """Position-controlled open (preshape)."""
+    def open(self, wide: bool = False) -> None:
+        """Position-controlled open: the preshape, or ``wide`` to let go (a three-finger
+        hand then also spreads, freeing an object wedged between its side fingers)."""
         self.force = 0.0
         self.sim.hand_controller = None
         if self.gripper is not None:
             self.gripper.set(self.gripper.max_width, self.gripper.max_force)
         else:
-            self.sim.open_hand()
-
-    def release(self) -> None:
-        """Open wide to let go (a three-finger hand also spreads)."""
-        self.force = 0.0
-        self.sim.hand_controller = None
-        if self.gripper is not None:
-            self.gripper.set(self.gripper.max_width, self.gripper.max_force)
-        else:
-            self.sim.release_hand()
+            (self.sim.release_hand if wide else self.sim.open_hand)()
 
     def close_with_force(self, force: float) -> None:
         """Close until the fingers press with ``force`` [N] each (the contact force)."""
