@@ -239,3 +239,17 @@ def test_bench_object_file_resolves_meshes_and_rejects_bad_input(tmp_path):
     f.write_text("- {kind: anvil}\n")
     with pytest.raises(ConfigError, match="object 0: .*unknown object kind 'anvil'"):
         load_objects(f)
+
+
+def test_cartesian_force_primitive_presses_with_the_set_force():
+    from autograsp.primitives import apply_force
+
+    sim, robot = _one_box("parallel", x=0.55, y=-0.1)
+    table = sim.world.scene.table.top_z
+    _above(robot, sim, [0.45, 0.15, table + 0.06])
+    robot.tare(settle=0.2, average=0.05)
+    assert poke(robot, [0, 0, -1], 0.1, speed=0.04, tare=False).success
+    out = apply_force(robot, "z", 8.0, 1.5)  # the tcp's z points down, into the table
+    assert out.success
+    assert abs(out.telemetry["force_n"] - 8.0) < 1.5, out.telemetry
+    assert abs(sim.normal_force("table") - 8.0) < 2.0
