@@ -38,10 +38,11 @@ class Robot:
         self.arm = self.joint  # the controller that drives the arm now
         self.hand = Hand.for_sim(sim)
         self.ik = IKSolver.for_sim(sim)
+        # No tare yet (a robot is often made before its scene has settled): the reading is
+        # the contact wrench with the hand's modelled weight removed until the first tare.
         self._bias = np.zeros(6)
         self.frame = Pose(np.zeros(3), np.array([1.0, 0, 0, 0]))  # task frame X_ET
         self.schedule = None  # GainSchedule for the next Cartesian sequence
-        self.tare()
 
     # --- time ----------------------------------------------------------------------------
     @property
