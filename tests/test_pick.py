@@ -253,3 +253,18 @@ def test_cartesian_force_primitive_presses_with_the_set_force():
     assert out.success
     assert abs(out.telemetry["force_n"] - 8.0) < 1.5, out.telemetry
     assert abs(sim.normal_force("table") - 8.0) < 2.0
+
+
+def test_task_frame_and_gain_schedule_reach_the_next_cartesian_controller():
+    from autograsp.control.cartesian import CartesianGains
+    from autograsp.primitives import schedule_gains, set_task_frame
+
+    sim, robot = _one_box("parallel")
+    assert set_task_frame(robot, pos=(0.0, 0.0, 0.1)).success
+    soft = CartesianGains(k_pp=(100.0,) * 3 + (5.0,) * 3)
+    assert schedule_gains(robot, [(0.5, soft, 0.0)]).success
+    cc = robot.cartesian()
+    X = robot.tcp()
+    assert np.allclose(cc.pose().pos, X.pos + X.rotation @ [0.0, 0.0, 0.1], atol=1e-9)
+    assert cc.schedule.at(1.0, cc.gains)[1][0] == 100.0 and cc.schedule.at(0.0, cc.gains)[1][0] == 800.0
+    assert schedule_gains(robot, None).success and robot.cartesian().schedule.steps == []

@@ -32,10 +32,6 @@ class Hand:
         m = sim.model
         self._dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in sim.world.robot.hand.joints])
 
-    @classmethod
-    def for_sim(cls, sim) -> Hand:
-        return cls(sim)
-
     # --- commands ------------------------------------------------------------------------
     def open(self, wide: bool = False) -> None:
         """Position-controlled open: the preshape, or ``wide`` to let go (a three-finger
@@ -77,11 +73,6 @@ class Hand:
         if self.gripper is not None:
             return float(1.0 - self.gripper.width() / self.gripper.max_width)
         return float(np.max((self.fingers.position() - TF_OPEN) / (TF_CLOSED - TF_OPEN)))
-
-    def aperture(self) -> float:
-        """Distance between the opposing contact surfaces [m] (estimated for the three-finger
-        hand from the closure)."""
-        return float(self.max_opening * (1.0 - self.closure()))
 
     def touching(self, share: float = 0.5) -> bool:
         """Every finger's tactile pads sense at least ``share`` of the commanded force (False

@@ -36,7 +36,7 @@ class Robot:
         self.joint = JointPD(sim)
         self.joint.hold(sim.arm_q())
         self.arm = self.joint  # the controller that drives the arm now
-        self.hand = Hand.for_sim(sim)
+        self.hand = Hand(sim)
         self.ik = IKSolver.for_sim(sim)
         # No tare yet (a robot is often made before its scene has settled): the reading is
         # the contact wrench with the hand's modelled weight removed until the first tare.
