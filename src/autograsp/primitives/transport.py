@@ -18,17 +18,10 @@ def lift(robot, height: float = 0.15, speed: float = 0.3) -> Outcome:
     out (a load too heavy for the grip pulls hard and then slips out)."""
     X = robot.tcp()
     peak = [0.0]
-    z: list[float] = []
-    m_hand = robot.model.hand_mass()
+    contact = robot.contact_force()  # the hand's own inertia taken out
 
     def watch(sim) -> str:
-        # The hand's own inertia shows at the wrist as m_hand a / g of apparent mass (the
-        # tcp's vertical acceleration from the encoders, over 5 steps).
-        z.append(robot.tcp().pos[2])
-        if len(z) >= 7:
-            dt = sim.dt
-            a = (z[-1] - z[-4] - z[-4] + z[-7]) / (3 * dt) ** 2
-            peak[0] = max(peak[0], robot.payload_mass() - m_hand * a / G)
+        peak[0] = max(peak[0], float(contact(sim)[2]) / G)
         return ""
 
     # A load is expected here: no collision stop on the wrist force (its weight would trip it).
