@@ -225,24 +225,32 @@ def _plane_frame(n: np.ndarray) -> np.ndarray:
 
 def _circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
     """Circle fit: algebraic (Kasa) start, then Gauss-Newton on the geometric distances
-    (the algebraic fit shrinks the radius on a partial arc)."""
-    A = np.column_stack([2 * xy, np.ones(len(xy))])
-    b = np.sum(xy**2, 1)
+    (the algebraic fit shrinks the radius on a partial arc). Both by their 3x3 normal
+    equations written out: the clusters are small and numpy's per-call cost dominates."""
+    x, y = xy[:, 0], xy[:, 1]
+    n = len(xy)
+    sx, sy = x.sum(), y.sum()
+    z = x * x + y * y
+    A = np.array([[4 * (x @ x), 4 * (x @ y), 2 * sx], [4 * (x @ y), 4 * (y @ y), 2 * sy], [2 * sx, 2 * sy, n]])
+    b = np.array([2 * (x @ z), 2 * (y @ z), z.sum()])
     sol, *_ = np.linalg.lstsq(A, b, rcond=None)
-    c = sol[:2]
-    r = float(np.sqrt(max(sol[2] + c @ c, 0.0)))
+    cx, cy = float(sol[0]), float(sol[1])
+    r = float(np.sqrt(max(sol[2] + cx * cx + cy * cy, 0.0)))
     for _ in range(6):
-        d = xy - c
-        dist = np.sqrt(np.einsum("ij,ij->i", d, d)) + 1e-12
-        J = np.column_stack([-d / dist[:, None], -np.ones(len(xy))])
-        try:
-            step = np.linalg.solve(J.T @ J + 1e-12 * np.eye(3), -J.T @ (dist - r))
+        dx, dy = x - cx, y - cy
+        dist = np.sqrt(dx * dx + dy * dy) + 1e-12
+        ux, uy = dx / dist, dy / dist
+        res = dist - r
+        sux, suy, uxy = ux.sum(), uy.sum(), ux @ uy
+        JTJ = np.array([[ux @ ux + 1e-12, uxy, sux], [uxy, uy @ uy + 1e-12, suy], [sux, suy, n + 1e-12]])
+        try:  # J = -[u, 1]: (c, r) += (J^T J)^-1 [sum u res, sum res]
+            step = np.linalg.solve(JTJ, np.array([ux @ res, uy @ res, res.sum()]))
         except np.linalg.LinAlgError:
             break
-        c, r = c + step[:2], r + step[2]
+        cx, cy, r = cx + step[0], cy + step[1], r + step[2]
         if np.abs(step).max() < 1e-5:
             break
-    return c, abs(float(r))
+    return np.array([cx, cy]), abs(float(r))
 
 
 def _min_area_rect(hull: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
@@ -260,6 +268,18 @@ def _min_area_rect(hull: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
     return float(a[k]), R.T @ ((lo[k] + hi[k]) / 2), hi[k] - lo[k]
 
 
+def _percentiles(x: np.ndarray, qs: tuple[float, ...]) -> np.ndarray:
+    """``np.percentile(x, qs, axis=0)`` (linear interpolation) by one partial sort; numpy's
+    general version costs more than the fits it serves on clusters this small."""
+    n = len(x)
+    pos = np.asarray(qs, dtype=float) / 100.0 * (n - 1)
+    lo = np.floor(pos).astype(np.int64)
+    hi = np.minimum(lo + 1, n - 1)
+    part = np.partition(x, np.unique(np.concatenate([lo, hi])), axis=0)
+    w = (pos - lo).reshape((-1,) + (1,) * (x.ndim - 1))
+    return part[lo] + w * (part[hi] - part[lo])
+
+
 def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, dict, np.ndarray, float, np.ndarray]]:
     """Fit every allowed shape to points ``P`` in the plane frame (z = height above the
     plane). Returns (shape, rms, params, centre (plane frame), yaw, extents) per shape that
@@ -267,7 +287,7 @@ def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, 
     out = []
     h = P[:, 2]
     # The top: the median of the highest layer (a high percentile would carry the noise).
-    p99 = float(np.percentile(h, 99))
+    p99 = float(_percentiles(h, (99.0,))[0])
     hmax = float(np.median(h[h > p99 - 0.006]))
     specs = {s.kind: s for s in desc.shapes}
     if "sphere" in specs:
@@ -304,7 +324,7 @@ def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, 
         Rb = np.array([[cy, -sy], [sy, cy]])
         local = (P[:, :2] - c2) @ Rb
         # Robust sides: the extreme points carry the depth noise, so take near-extreme quantiles.
-        lo_q, hi_q = np.percentile(local, 0.5, axis=0), np.percentile(local, 99.5, axis=0)
+        lo_q, hi_q = _percentiles(local, (0.5, 99.5))
         c2 = c2 + Rb @ ((lo_q + hi_q) / 2)
         size = hi_q - lo_q
         local = (P[:, :2] - c2) @ Rb
@@ -482,12 +502,12 @@ def _merge_parts(P_all: np.ndarray, parts: list[np.ndarray], desc: SceneDescript
                 if gap > 2 * desc.cluster_distance:
                     continue
                 union = np.concatenate([parts[a], parts[b]])
-                u = best(union)
                 small = min(len(parts[a]), len(parts[b])) < desc.min_points
                 # A part standing within another's footprint is the same object (a bottle's
                 # neck, the inside of a mug): objects here rest on the plane side by side.
                 inner, outer = (pa, pb) if len(pa) < len(pb) else (pb, pa)
                 within = _inside_share(inner, outer) > 0.8
+                u = np.inf if within else best(union)  # the union's fit only where it decides
                 if within or (np.isfinite(u) and (small or u <= 1.25 * min(scores[a], scores[b]))):
                     parts[a] = union
                     del parts[b]
