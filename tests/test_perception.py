@@ -159,6 +159,32 @@ def test_icp_recovers_a_known_pose():
         assert min(err, period - err) < np.radians(5)
 
 
+def test_depth_template_search_gets_icp_out_of_a_local_minimum():
+    from autograsp.perception.models import ObjectCloud, register, template_search
+
+    # A mug turned 150 deg: ICP from 8 initial yaws settles with the handle on the wrong
+    # side (9 in 10 of its points still fit); the height-map template search finds the turn.
+    sim, per = _view([ObjectSpec(kind="mug", name="mug", place=PlacementHint(x=0.45, y=0.0, yaw=2.6))])
+    res, _ = per.look()
+    X = sim.object_pose("mug")
+    obs = _nearest(res, X.pos[:2])
+    cloud = ObjectCloud.from_model(sim.world.objects[0])
+
+    def yaw_err(R):
+        e = (np.arctan2(R[1, 0], R[0, 0]) - np.arctan2(X.rotation[1, 0], X.rotation[0, 0])) % (2 * np.pi)
+        return np.degrees(min(e, 2 * np.pi - e))
+
+    stuck = register(cloud, obs, res.plane, fallback_below=0.0)
+    assert yaw_err(stuck.pose.rotation) > 20
+    best = template_search(cloud, obs, res.plane)[0]
+    Rz = np.eye(3)
+    Rz[:2, :2] = [[np.cos(best[2]), -np.sin(best[2])], [np.sin(best[2]), np.cos(best[2])]]
+    assert yaw_err(Rz @ cloud.rests[best[1]][:3, :3]) < 6
+    f = register(cloud, obs, res.plane)
+    assert yaw_err(f.pose.rotation) < 5 and np.linalg.norm(f.pose.pos - X.pos) < 0.004
+    assert f.inlier_ratio >= stuck.inlier_ratio
+
+
 def test_an_object_against_a_wall_is_not_taken_for_the_wall():
     from autograsp.world.scene import WallSpec
 
@@ -193,3 +219,68 @@ def test_plane_under_heavy_clutter_and_small_clusters_are_explained():
     speck = np.array([0.45, 0.0, 0.78]) + rng.normal(0, 0.002, (8, 3))
     res = parse(np.vstack([table, speck]), np.arange(20008))
     assert res.objects == [] and len(res.rejected) == 1 and "too small to fit" in res.rejected[0]
+
+
+def test_fused_views_find_what_one_view_misses():
+    # A tall panel hides a ball from the head camera; the fixed top camera sees it. The two
+    # views fused (each back-projected with its own pose) find both, where they are.
+    objs = [ObjectSpec(kind="box", size=(0.04, 0.2, 0.3), name="panel", place=PlacementHint(x=0.5, y=0.0)),
+            ObjectSpec(kind="ball", size=(0.025,), name="ball", place=PlacementHint(x=0.565, y=0.0))]
+    scene = SceneSpec(objects=objs, bin=None, robot=RobotSpec(hand="parallel"),
+                      cameras=[CameraSpec(name="head", mount="head"), CameraSpec(name="top", mount="top")])
+    sim = Simulator(build_world(scene))
+    ctl = JointPD(sim)
+    ctl.hold(np.array(sim.world.robot.home))
+    settle(sim, ctl)
+    per = Perceiver(sim)
+    ball = sim.object_pose("ball").pos
+    alone, _ = per.look()
+    assert all(np.linalg.norm(o.pose.pos[:2] - ball[:2]) > 0.03 for o in alone.objects)
+    views = [per.capture("head"), per.capture("top")]
+    fused = per.look_views(views)
+    assert [v.offset for v in fused.views] == [0, views[0].size]
+    found = _nearest(fused, ball[:2])
+    assert found.shape == "sphere" and np.linalg.norm(found.pose.pos - ball) < 0.005
+    panel = _nearest(fused, sim.object_pose("panel").pos[:2])
+    assert panel.shape == "box" and np.linalg.norm(panel.pose.pos - sim.object_pose("panel").pos) < 0.005
+    # The ball's pixels lie in the top view only; the panel's in both.
+    i_ball, i_panel = fused.objects.index(found), fused.objects.index(panel)
+    assert not fused.mask(i_ball, view=0).any() and fused.mask(i_ball, view=1).any()
+    assert fused.mask(i_panel, view=0).any() and fused.mask(i_panel, view=1).any()
+
+
+def test_clouds_voxel_downsample_and_normals():
+    from autograsp.perception.clouds import estimate_normals, voxel_downsample
+
+    rng = np.random.default_rng(0)
+    # Points on a unit sphere's surface: normals are radial; oriented to a viewpoint outside.
+    P = rng.normal(size=(2000, 3))
+    P /= np.linalg.norm(P, axis=1, keepdims=True)
+    n = estimate_normals(P, k=12, viewpoint=np.array([0.0, 0.0, 10.0]))
+    up = P[:, 2] > 0.3
+    assert np.all(np.abs(np.sum(n * P, 1)) > 0.99)
+    assert np.all(np.sum(n[up] * P[up], 1) > 0.99)  # facing the viewpoint
+    # Downsampling keeps exactly one real point per occupied voxel.
+    Q = np.concatenate([P, P + 1e-4])
+    keep = voxel_downsample(Q, 0.05)
+    keys = np.floor((Q[keep] - Q.min(0)) / 0.05).astype(int)
+    assert len(np.unique(keys, axis=0)) == len(keep)
+    assert len(np.unique(np.floor((Q - Q.min(0)) / 0.05).astype(int), axis=0)) == len(keep)
+    with pytest.raises(ConfigError, match="voxel"):
+        voxel_downsample(P, 0.0)
+
+
+def test_head_scan_fuses_views_from_several_pan_angles(three):
+    sim, per, single, _ = three
+    ctl = JointPD(sim)
+    ctl.hold(sim.arm_q())
+    pan, tilt = sim.data.ctrl[sim.head_act]
+    views = per.scan([(pan + 0.25, tilt), (pan - 0.25, tilt)], ctl)
+    assert not np.allclose(views[0].X_WC.rotation, views[1].X_WC.rotation)
+    assert np.allclose(sim.data.ctrl[sim.head_act], (pan, tilt))
+    fused = per.look_views(views)
+    assert len(fused.views) == 2 and len(fused.objects) == 3
+    for name, shape in (("b", "box"), ("c", "cylinder"), ("s", "sphere")):
+        e = _nearest(fused, sim.object_pose(name).pos[:2])
+        assert e.shape == shape and np.linalg.norm(e.pose.pos - sim.object_pose(name).pos) < 0.005
+    assert abs(fused.plane.offset - single.plane.offset) < 0.001

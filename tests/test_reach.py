@@ -33,6 +33,18 @@ def test_queries_agree_with_a_slow_lookup(small_map):
     assert reach.any() and not reach.all()
 
 
+def test_direction_bins_match_the_exact_nearest_direction(small_map):
+    _, m = small_map
+    rng = np.random.default_rng(1)
+    A = rng.normal(size=(200_000, 3))
+    A[:1000] = np.round(A[:1000])  # on the cube map's edges and corners, and axis-aligned
+    A = A[np.linalg.norm(A, axis=1) > 0]
+    A = A / np.linalg.norm(A, axis=1)[:, None] * rng.uniform(0.5, 2.0, (len(A), 1))  # any length
+    exact = np.argmax(A @ m.dirs.T, axis=1)
+    np.testing.assert_array_equal(m.direction_bins(A), exact)
+    assert m._lut_ambiguous.mean() < 0.5  # the table answers most queries alone
+
+
 def test_sampled_poses_are_reachable_in_the_map(small_map):
     ik, m = small_map
     # Poses the arm really reaches (forward kinematics) fall in reachable voxels far more

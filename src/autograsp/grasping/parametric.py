@@ -14,6 +14,7 @@ world): z is the approach direction, y the closing direction (the fingers move a
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -72,16 +73,84 @@ class Grasp:
         return Pose(self.X_WG.pos - self.pregrasp_offset * self.approach, self.X_WG.quat)
 
 
-def _frame(z: np.ndarray, y: np.ndarray) -> np.ndarray:
-    z = z / np.linalg.norm(z)
-    y = y - (y @ z) * z
-    y /= np.linalg.norm(y)
-    return np.stack([np.cross(y, z), y, z], axis=1)
+def _frames(z: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Rotations (N, 3, 3) with columns (y x z, y, z): z the approach, y orthogonalised."""
+    z = z / np.linalg.norm(z, axis=1, keepdims=True)
+    y = y - np.einsum("ij,ij->i", y, z)[:, None] * z
+    y = y / np.linalg.norm(y, axis=1, keepdims=True)
+    return np.stack([np.cross(y, z), y, z], axis=2)
 
 
-def _roll(R: np.ndarray, angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return R @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+def _rolls(R: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Each R (N, 3, 3) rolled about its own z by angles (N,)."""
+    c, s = np.cos(angles), np.sin(angles)
+    out = R.copy()
+    out[:, :, 0] = c[:, None] * R[:, :, 0] + s[:, None] * R[:, :, 1]
+    out[:, :, 1] = -s[:, None] * R[:, :, 0] + c[:, None] * R[:, :, 1]
+    return out
+
+
+def _quats(R: np.ndarray) -> np.ndarray:
+    """wxyz unit quaternions (N, 4) of rotations (N, 3, 3), w >= 0 (Shepperd's method)."""
+    m = R
+    t = np.stack([m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2], m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]], 1)
+    k = np.argmax(t, axis=1)
+    q = np.empty((len(R), 4))
+    for case in range(4):
+        sel = k == case
+        if not sel.any():
+            continue
+        a = m[sel]
+        if case == 0:
+            r = np.sqrt(1.0 + t[sel, 0]) * 2
+            q[sel] = np.stack([0.25 * r, (a[:, 2, 1] - a[:, 1, 2]) / r, (a[:, 0, 2] - a[:, 2, 0]) / r,
+                               (a[:, 1, 0] - a[:, 0, 1]) / r], 1)
+        elif case == 1:
+            r = np.sqrt(1.0 + a[:, 0, 0] - a[:, 1, 1] - a[:, 2, 2]) * 2
+            q[sel] = np.stack([(a[:, 2, 1] - a[:, 1, 2]) / r, 0.25 * r, (a[:, 0, 1] + a[:, 1, 0]) / r,
+                               (a[:, 0, 2] + a[:, 2, 0]) / r], 1)
+        elif case == 2:
+            r = np.sqrt(1.0 + a[:, 1, 1] - a[:, 0, 0] - a[:, 2, 2]) * 2
+            q[sel] = np.stack([(a[:, 0, 2] - a[:, 2, 0]) / r, (a[:, 0, 1] + a[:, 1, 0]) / r, 0.25 * r,
+                               (a[:, 1, 2] + a[:, 2, 1]) / r], 1)
+        else:
+            r = np.sqrt(1.0 + a[:, 2, 2] - a[:, 0, 0] - a[:, 1, 1]) * 2
+            q[sel] = np.stack([(a[:, 1, 0] - a[:, 0, 1]) / r, (a[:, 0, 2] + a[:, 2, 0]) / r,
+                               (a[:, 1, 2] + a[:, 2, 1]) / r, 0.25 * r], 1)
+    q *= np.where(q[:, :1] < 0, -1.0, 1.0)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+@dataclass(frozen=True)
+class GraspBatch:
+    """Grasps as arrays (what the planner computes; ``grasps()`` makes the values).
+
+    Attributes:
+        R_OG, p_OG: (N, 3, 3), (N, 3) tcp poses in the object frame; R_WG, p_WG: in the world.
+        width: (N,) the object's extent across the closing direction [m].
+        names: (N,) provenance of each.
+    """
+
+    R_OG: np.ndarray
+    p_OG: np.ndarray
+    R_WG: np.ndarray
+    p_WG: np.ndarray
+    width: np.ndarray
+    names: list
+    hand: str
+
+    def __len__(self) -> int:
+        return len(self.width)
+
+    @property
+    def approach(self) -> np.ndarray:
+        return self.R_WG[:, :, 2]
+
+    def grasps(self) -> list[Grasp]:
+        q_O, q_W = _quats(self.R_OG), _quats(self.R_WG)
+        A = self.R_WG[:, :, 2].copy()
+        return [Grasp(Pose(self.p_OG[i], q_O[i]), Pose(self.p_WG[i], q_W[i]), A[i], float(self.width[i]), self.hand,
+                      provenance=self.names[i]) for i in range(len(self.width))]
 
 
 class ParametricPlanner:
@@ -116,73 +185,96 @@ class ParametricPlanner:
     def plan(self, shape: str, params: dict, X_WO: Pose) -> list[Grasp]:
         """Grasps on a primitive (``shape``, ``params`` as perception estimates them), in the
         object frame ``X_WO`` (z up along the plane normal)."""
+        return self.plan_batch(shape, params, X_WO).grasps()
+
+    def plan_batch(self, shape: str, params: dict, X_WO: Pose) -> GraspBatch:
+        """The same grasps as arrays (no per-grasp objects)."""
         if shape == "sphere":
-            g = self._sphere(params["radius"])
+            R, p, w, names = self._sphere(params["radius"])
         elif shape == "cylinder":
-            g = self._cylinder(params["radius"], params["height"])
+            R, p, w, names = self._cylinder(params["radius"], params["height"])
         elif shape == "box":
-            g = self._box(*params["size"])
+            R, p, w, names = self._box(*params["size"])
         else:
             raise ConfigError(f"parametric grasps: shape {shape!r} has no parametrisation; allowed: sphere, cylinder, box")
+        keep = w + self.clearance <= self.hand.max_opening  # else too big for the hand across this direction
+        R, p, w = R[keep], p[keep], w[keep]
+        if self.hand.roll:
+            R = _rolls(R, np.full(len(R), self.hand.roll))
+        R_WO = X_WO.rotation
+        R_W = np.einsum("ij,njk->nik", R_WO, R)
+        p_W = p @ R_WO.T + X_WO.pos
+        prefix = f"parametric/{shape}/"
+        return GraspBatch(R, p, R_W, p_W, w, [prefix + names[k] for k in np.flatnonzero(keep)], self.hand.kind)
+
+    # Object frame: origin at the primitive's centre, z up. Each returns (R_OG, p_OG, width, names).
+    # The rotations depend on the planner's settings only, so they are made once.
+    @functools.cached_property
+    def _sphere_frames(self) -> tuple[np.ndarray, list]:
+        n_roll = max(1, self.angles // 2)
+        rolls = [np.pi * np.arange(n_roll) / n_roll]
+        normals, bases, names = [np.tile([0.0, 0.0, 1.0], (n_roll, 1))], [np.tile([1.0, 0.0, 0.0], (n_roll, 1))], []
+        names += ["lat90"] * n_roll
+        az = 2 * np.pi * np.arange(self.angles) / self.angles
+        for lat in (np.pi / 3, np.pi / 6):
+            nrm = np.column_stack([np.cos(lat) * np.cos(az), np.cos(lat) * np.sin(az), np.full(len(az), np.sin(lat))])
+            nrm = np.repeat(nrm, 2, axis=0)  # rolls 0 and pi/2 at each azimuth
+            normals.append(nrm)
+            bases.append(np.cross([0.0, 0.0, 1.0], nrm))
+            rolls.append(np.tile([0.0, np.pi / 2], len(az)))
+            names += [f"lat{np.degrees(lat):.0f}"] * len(nrm)
+        return _rolls(_frames(-np.concatenate(normals), np.concatenate(bases)), np.concatenate(rolls)), names
+
+    @functools.cached_property
+    def _cylinder_frames(self) -> tuple[np.ndarray, np.ndarray]:
+        az = 2 * np.pi * np.arange(self.angles) / self.angles
+        nrm = np.column_stack([np.cos(az), np.sin(az), np.zeros(len(az))])
+        side = _frames(-nrm, np.cross([0.0, 0.0, 1.0], nrm))
+        n_top = max(1, self.angles // 2)
+        yaw = np.pi * np.arange(n_top) / n_top
+        top = _frames(np.tile([0.0, 0.0, -1.0], (n_top, 1)), np.column_stack([np.cos(yaw), np.sin(yaw), np.zeros(n_top)]))
+        return side, top
+
+    @functools.cached_property
+    def _box_frames(self) -> list[tuple[int, int, int, int, np.ndarray, str]]:
+        """(face axis, sign, closing axis, axis along, R_OG, name) for each face but the
+        bottom (on the table) and each of the two closing directions across it."""
+        axes = np.eye(3)
         out = []
-        for R_OG, p_OG, width, name in g:
-            if width + self.clearance > self.hand.max_opening:
-                continue  # too big for the hand across this direction
-            R_OG = _roll(R_OG, self.hand.roll)
-            X_OG = Pose.from_pos_mat(p_OG, R_OG)
-            X_WG = X_WO @ X_OG
-            out.append(Grasp(X_OG, X_WG, X_WG.rotation[:, 2].copy(), float(width), self.hand.kind,
-                             provenance=f"parametric/{shape}/{name}"))
+        for f, n in ((0, 1), (0, -1), (1, 1), (1, -1), (2, 1)):
+            others = [a for a in range(3) if a != f]
+            for close in others:
+                along = [a for a in others if a != close][0]
+                R = _frames(-n * axes[f][None], axes[close][None])[0]
+                out.append((f, n, close, along, R, f"face{'xyz'[f]}{'+' if n > 0 else '-'}/close{'xyz'[close]}"))
         return out
 
-    # Object frame: origin at the primitive's centre, z up. Each entry: (R_OG, p_OG, width, name).
     def _sphere(self, r: float):
         """From the pole and two latitudes of the upper half, tcp at the centre."""
-        out = []
-        for lat in (np.pi / 2, np.pi / 3, np.pi / 6):
-            pole = lat == np.pi / 2
-            for k in range(1 if pole else self.angles):
-                az = 2 * np.pi * k / self.angles
-                normal = np.array([np.cos(lat) * np.cos(az), np.cos(lat) * np.sin(az), np.sin(lat)])
-                base = np.array([1.0, 0.0, 0.0]) if pole else np.cross([0.0, 0.0, 1.0], normal)
-                rolls = np.pi * np.arange(max(1, self.angles // 2)) / max(1, self.angles // 2) if pole else (0.0, np.pi / 2)
-                for roll in rolls:
-                    R = _roll(_frame(-normal, base), roll)
-                    out.append((R, np.zeros(3), 2 * r, f"lat{np.degrees(lat):.0f}"))
-        return out
+        R, names = self._sphere_frames
+        return R, np.zeros((len(R), 3)), np.full(len(R), 2 * r), names
 
     def _cylinder(self, r: float, h: float):
         """Around the side (approach towards the axis, close across the diameter) at heights
         along the axis, and from the top at several yaws."""
-        out = []
-        up = np.array([0.0, 0.0, 1.0])
-        for z in self._linear(h / 2):
-            for k in range(self.angles):
-                az = 2 * np.pi * k / self.angles
-                normal = np.array([np.cos(az), np.sin(az), 0.0])
-                out.append((_frame(-normal, np.cross(up, normal)), np.array([0.0, 0.0, z]), 2 * r, "side"))
-        depth = min(self.hand.finger_depth, h / 2)
-        for k in range(max(1, self.angles // 2)):
-            az = np.pi * k / max(1, self.angles // 2)
-            R = _frame(-up, np.array([np.cos(az), np.sin(az), 0.0]))
-            out.append((R, np.array([0.0, 0.0, h / 2 - depth]), 2 * r, "top"))
-        return out
+        side, top = self._cylinder_frames
+        zs = self._linear(h / 2)
+        R = np.concatenate([np.tile(side, (len(zs), 1, 1)), top])
+        p = np.zeros((len(R), 3))
+        p[: len(zs) * len(side), 2] = np.repeat(zs, len(side))
+        p[len(zs) * len(side):, 2] = h / 2 - min(self.hand.finger_depth, h / 2)
+        return R, p, np.full(len(R), 2 * r), ["side"] * (len(zs) * len(side)) + ["top"] * len(top)
 
     def _box(self, sx: float, sy: float, sz: float):
-        out = []
         half = np.array([sx, sy, sz]) / 2
-        axes = np.eye(3)
-        # Approach along -n for each face normal n except the bottom (on the table).
-        for f, n in ((0, 1), (0, -1), (1, 1), (1, -1), (2, 1)):
-            normal = n * axes[f]
-            others = [a for a in range(3) if a != f]
-            depth = min(self.hand.finger_depth, half[f])
-            for close in others:  # close across one of the two other axes
-                along = [a for a in others if a != close][0]
-                width = 2 * half[close]
-                for t in self._linear(half[along]):
-                    p = normal * (half[f] - depth)
-                    p = p + axes[along] * t
-                    R = _frame(-normal, axes[close])
-                    out.append((R, p, width, f"face{'xyz'[f]}{'+' if n > 0 else '-'}/close{'xyz'[close]}"))
-        return out
+        Rs, ps, ws, names = [], [], [], []
+        for f, n, close, along, R, name in self._box_frames:
+            t = self._linear(half[along])
+            p = np.zeros((len(t), 3))
+            p[:, f] = n * (half[f] - min(self.hand.finger_depth, half[f]))
+            p[:, along] = t
+            ps.append(p)
+            Rs.append(np.broadcast_to(R, (len(t), 3, 3)))
+            ws.append(np.full(len(t), 2 * half[close]))
+            names += [name] * len(t)
+        return np.concatenate(Rs), np.concatenate(ps), np.concatenate(ws), names

@@ -13,9 +13,9 @@ import time
 import numpy as np
 
 from autograsp.kinematics.chain import Chain
+from autograsp.perception.clouds import View, fuse
 from autograsp.perception.scene import ParseResult, SceneDescription, parse, refit
 from autograsp.planning.sdf import ArmSpheres
-from autograsp.sim.camera import depth_to_points
 from autograsp.spatial import Pose
 
 
@@ -46,50 +46,103 @@ class Perceiver:
         self.stride = int(stride)
         self.refine_below = 400  # objects with fewer strided points are fitted on every pixel
 
+    def capture(self, camera: str | None = None) -> View:
+        """Render one depth view from ``camera`` (default: the perceiver's) at the current state."""
+        cam = self.camera if camera is None else self.sim.camera(camera)
+        return View(cam.name, cam.depth(), cam.intrinsics, cam.X_WC(), cam.max_depth)
+
+    def scan(self, aims: list[tuple[float, float]], controller, settle_s: float = 1.0,
+             camera: str | None = None) -> list[View]:
+        """Point the head at each (pan, tilt) [rad] in turn, wait for it to come to rest
+        (``controller`` holds the arm meanwhile), and capture a view; the head goes back
+        to where it was. Feed the views to ``look_views``."""
+        sim = self.sim
+        heads = sim.world.robot.head_joints
+        if not heads:
+            from autograsp.errors import CommandError
+
+            raise CommandError("scan: this robot has no head (robot.head: false)")
+        ids = [sim.model.joint(j).id for j in heads]
+        qadr, vadr = sim.model.jnt_qposadr[ids], sim.model.jnt_dofadr[ids]
+        start = sim.data.ctrl[sim.head_act].copy()
+
+        def turn(target) -> None:
+            sim.set_head(*target)
+            target = np.asarray(target, dtype=float)
+            sim.run(controller, settle_s, until=lambda s: np.abs(s.data.qpos[qadr] - target).max() < 2e-3
+                    and np.abs(s.data.qvel[vadr]).max() < 1e-2)
+
+        views = []
+        for aim in aims:
+            turn(aim)
+            views.append(self.capture(camera))
+        turn(start)
+        return views
+
     def look(self, depth: np.ndarray | None = None) -> tuple[ParseResult, np.ndarray]:
         """Parse the current view (or a given depth image); returns the result and the depth."""
         t0 = time.perf_counter()
-        depth = self.camera.depth() if depth is None else np.asarray(depth)
-        if depth.ndim != 2:
-            return ParseResult(None, [], np.zeros((0, 3)), f"depth image: shape {depth.shape}; expected (H, W)"), depth
-        t_render = time.perf_counter()
-        sub = np.zeros_like(depth)
-        sub[:: self.stride, :: self.stride] = depth[:: self.stride, :: self.stride]
-        pts_C, valid = depth_to_points(sub, self.camera.intrinsics, self.camera.max_depth)
-        if len(pts_C) == 0:
-            return ParseResult(None, [], np.zeros((0, 3)), "depth image has no valid pixels (all zero or NaN)"), depth
-        X = self.camera.X_WC()
-        pts = pts_C @ X.rotation.T + X.pos
-        pixels = np.flatnonzero(valid.reshape(-1))
+        if depth is None:
+            view = self.capture()
+        else:
+            view = View(self.camera.name, np.asarray(depth), self.camera.intrinsics, self.camera.X_WC(),
+                        self.camera.max_depth)
+        if view.depth.ndim != 2:
+            return ParseResult(None, [], np.zeros((0, 3)), f"depth image: shape {view.depth.shape}; expected (H, W)"), \
+                view.depth
+        result = self.look_views([view], _t0=t0)
+        return result, view.depth
+
+    def look_views(self, views: list[View], voxel: float | None = None, _t0: float | None = None) -> ParseResult:
+        """Parse several depth views fused into one cloud (the head at several pan/tilt
+        angles, the wrist camera, fixed cameras): each view is back-projected with the
+        pose it was taken from, points on the robot are dropped, and overlaps are thinned
+        to one point per ``voxel`` (default: 2 mm when there is more than one view).
+        ``result.views`` holds the views with their pixel offsets (``View.mask`` gives an
+        estimate's mask in each image)."""
+        t0 = time.perf_counter() if _t0 is None else _t0
+        if voxel is None and len(views) > 1:
+            voxel = 0.002
+        pts, pixels, placed = fuse(views, self.stride, voxel)
+        if len(pts) == 0:
+            return ParseResult(None, [], np.zeros((0, 3)), "depth image has no valid pixels (all zero or NaN)",
+                               views=placed)
         keep = self._off_robot(pts)
         t_parse = time.perf_counter()
         result = parse(pts[keep], pixels[keep], self.desc)
+        result.views = placed
         if self.stride > 1 and result.plane is not None:
-            self._refine(result, depth, X)
+            self._refine(result, placed)
         result.timings_ms["parse_and_fit"] = 1000 * (time.perf_counter() - t_parse)
-        result.timings_ms["render"] = 1000 * (t_render - t0)
         result.timings_ms["total_with_render"] = 1000 * (time.perf_counter() - t0)
-        return result, depth
+        return result
 
-    def _refine(self, result: ParseResult, depth: np.ndarray, X) -> None:
+    def _refine(self, result: ParseResult, views: list[View]) -> None:
         """Small objects have few strided pixels: fit them again on every pixel of their
-        image region."""
-        H, W = depth.shape
-        K = self.camera.intrinsics
+        image region, in every view that saw them."""
         for k, obj in enumerate(result.objects):
             if obj.shape == "unknown" or len(obj.pixels) > self.refine_below:
                 continue
-            v, u = np.divmod(obj.pixels, W)
-            v0, v1 = max(0, v.min() - self.stride), min(H, v.max() + self.stride + 1)
-            u0, u1 = max(0, u.min() - self.stride), min(W, u.max() + self.stride + 1)
-            z = depth[v0:v1, u0:u1]
-            vv, uu = np.nonzero((z > 0) & np.isfinite(z))
-            if len(vv) == 0:
-                continue
-            zz = z[vv, uu]
-            pc = np.stack([(uu + u0 - K.cx) * zz / K.fx, (vv + v0 - K.cy) * zz / K.fy, zz], 1)
-            pw = pc @ X.rotation.T + X.pos
-            result.objects[k] = refit(obj, pw, (vv + v0) * W + uu + u0, result.plane, self.desc)
+            pts, pix = [], []
+            for view in views:
+                own = obj.pixels[view.owns(obj.pixels)] - view.offset
+                if len(own) == 0:
+                    continue
+                H, W = view.shape
+                v, u = np.divmod(own, W)
+                v0, v1 = max(0, v.min() - self.stride), min(H, v.max() + self.stride + 1)
+                u0, u1 = max(0, u.min() - self.stride), min(W, u.max() + self.stride + 1)
+                z = view.depth[v0:v1, u0:u1]
+                vv, uu = np.nonzero((z > 0) & np.isfinite(z) & (z < view.max_depth))
+                if len(vv) == 0:
+                    continue
+                zz = z[vv, uu].astype(float)
+                K, X = view.intrinsics, view.X_WC
+                pc = np.stack([(uu + u0 - K.cx) * zz / K.fx, (vv + v0 - K.cy) * zz / K.fy, zz], 1)
+                pts.append(pc @ X.rotation.T + X.pos)
+                pix.append(view.offset + (vv + v0) * W + uu + u0)
+            if pts:
+                result.objects[k] = refit(obj, np.concatenate(pts), np.concatenate(pix), result.plane, self.desc)
 
     def _off_robot(self, pts: np.ndarray) -> np.ndarray:
         """Points farther than the margin from every sphere of the robot (placed by the

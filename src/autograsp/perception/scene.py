@@ -82,6 +82,10 @@ class SceneDescription:
     shapes: list[ShapeSpec] = field(default_factory=lambda: [ShapeSpec("sphere"), ShapeSpec("cylinder"), ShapeSpec("box")])
 
     def __post_init__(self) -> None:
+        if not (len(self.volume_lo) == len(self.volume_hi) == 3
+                and np.all(np.isfinite(self.volume_lo)) and np.all(np.isfinite(self.volume_hi))):
+            raise ConfigError(f"volume: volume_lo {self.volume_lo} and volume_hi {self.volume_hi} must be 3 finite "
+                              "numbers each [m]")
         if any(h <= lo for lo, h in zip(self.volume_lo, self.volume_hi)):
             raise ConfigError(f"volume: volume_lo {self.volume_lo} must be below volume_hi {self.volume_hi} on every axis")
         if not (0 < self.min_height < self.max_height):
@@ -142,10 +146,18 @@ class ParseResult:
     reason: str = ""  # why nothing was found, if so
     timings_ms: dict = field(default_factory=dict)
     rejected: list[str] = field(default_factory=list)  # clusters too small to fit, and why
+    views: list = field(default_factory=list)  # the ``clouds.View``s parsed, with their pixel offsets
 
-    def mask(self, index: int, shape: tuple[int, int]) -> np.ndarray:
+    def mask(self, index: int, shape: tuple[int, int] | None = None, view: int = 0) -> np.ndarray:
+        """(H, W) mask of object ``index`` in the ``view``-th image (``shape`` is needed
+        only for results of ``parse`` called on raw points, which have no views)."""
+        pixels = self.objects[index].pixels
+        if self.views:
+            return self.views[view].mask(pixels)
+        if shape is None:
+            raise ConfigError("mask: this result has no views; pass the image shape (H, W)")
         m = np.zeros(shape[0] * shape[1], dtype=bool)
-        m[self.objects[index].pixels] = True
+        m[pixels[pixels < m.size]] = True
         return m.reshape(shape)
 
 
@@ -268,6 +280,22 @@ def _min_area_rect(hull: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
     return float(a[k]), R.T @ ((lo[k] + hi[k]) / 2), hi[k] - lo[k]
 
 
+_HULL_DIRS = np.stack([np.cos(np.arange(128) * np.pi / 64), np.sin(np.arange(128) * np.pi / 64)], axis=1)
+
+
+def _outline(xy: np.ndarray) -> np.ndarray:
+    """Convex outline of 2-D points, counter-clockwise: the extreme point in each of 128
+    directions. Those are hull vertices in angular order, so no hull algorithm is needed;
+    the polygon lies inside the exact hull by at most r (1 - cos(pi / 128)) (0.01 mm at
+    r = 3 cm), and a box's corners, extreme over a range of directions, are all on it.
+    Qhull's call overhead alone was a fifth of a shape fit."""
+    k = np.argmax(_HULL_DIRS @ xy.T, axis=1)
+    k = k[np.r_[True, k[1:] != k[:-1]]]
+    if len(k) > 1 and k[0] == k[-1]:
+        k = k[:-1]
+    return xy[k]
+
+
 def _percentiles(x: np.ndarray, qs: tuple[float, ...]) -> np.ndarray:
     """``np.percentile(x, qs, axis=0)`` (linear interpolation) by one partial sort; numpy's
     general version costs more than the fits it serves on clusters this small."""
@@ -288,28 +316,32 @@ def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, 
     h = P[:, 2]
     # The top: the median of the highest layer (a high percentile would carry the noise).
     p99 = float(_percentiles(h, (99.0,))[0])
-    hmax = float(np.median(h[h > p99 - 0.006]))
+    hmax = float(_percentiles(h[h > p99 - 0.006], (50.0,))[0])
     specs = {s.kind: s for s in desc.shapes}
     if "sphere" in specs:
         s = specs["sphere"]
-        A = np.column_stack([2 * P, np.ones(len(P))])
-        sol, *_ = np.linalg.lstsq(A, np.sum(P**2, 1), rcond=None)
+        # Algebraic fit 2 c.p + k = |p|^2, by its 4x4 normal equations.
+        A = np.empty((len(P), 4))
+        A[:, :3], A[:, 3] = 2 * P, 1.0
+        try:
+            sol = np.linalg.solve(A.T @ A, A.T @ np.einsum("ij,ij->i", P, P))
+        except np.linalg.LinAlgError:  # coplanar points: no sphere
+            sol = np.full(4, np.nan)
         c = sol[:3]
         r = float(np.sqrt(max(sol[3] + c @ c, 0.0)))
-        rms = float(np.sqrt(np.mean((np.linalg.norm(P - c, axis=1) - r) ** 2)))
+        D = P - c
+        rms = float(np.sqrt(np.mean((np.sqrt(np.einsum("ij,ij->i", D, D)) - r) ** 2)))
         # Physically plausible: it rests on the plane (its bottom at height 0).
         if s.min_extent <= 2 * r <= min(s.max_extent, s.max_diameter) and abs(c[2] - r) < 0.2 * r + 0.005:
             out.append(("sphere", rms, {"radius": r}, c, 0.0, np.full(3, 2 * r)))
     side = (h < hmax - 0.006) & (h > 0.2 * hmax)
-    try:
-        outline = P[ConvexHull(P[:, :2]).vertices, :2]
-    except (QhullError, ValueError):
-        outline = P[:, :2]
+    outline = _outline(P[:, :2])
     if "cylinder" in specs and len(P) >= 10:
         s = specs["cylinder"]
         # The side wall's points when the wall is in view, else the footprint's outline.
         c, r = _circle(P[side, :2] if side.sum() >= max(10, 0.2 * len(P)) else outline)
-        radial = np.linalg.norm(P[:, :2] - c, axis=1)
+        D = P[:, :2] - c
+        radial = np.sqrt(np.einsum("ij,ij->i", D, D))
         # Distance to the nearest surface: the wall, or the top disc for points over it.
         d = np.minimum(np.abs(radial - r), np.where(radial <= r, np.abs(h - hmax), np.inf))
         rms = float(np.sqrt(np.mean(d**2)))
@@ -348,9 +380,12 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 3:
         raise ConfigError(f"points: shape {pts.shape}; expected (N, 3)")
-    ok = np.all(np.isfinite(pts), 1)
     lo, hi = np.asarray(desc.volume_lo), np.asarray(desc.volume_hi)
-    ok &= np.all((pts >= lo) & (pts <= hi), 1)
+    # Inside the volume (a NaN fails every comparison); column by column, several times
+    # faster than a reduction over the short axis of an (N, 3) array.
+    ok = np.ones(len(pts), dtype=bool)
+    for k in range(3):
+        ok &= (pts[:, k] >= lo[k]) & (pts[:, k] <= hi[k])
     pts, pixels = pts[ok], np.asarray(pixels)[ok]
     if len(pts) < 50:
         return ParseResult(None, [], np.zeros((0, 3)), "no valid depth in the working volume")
@@ -364,8 +399,8 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
     inlier = np.abs(height) < desc.plane_distance
     # Least-squares refinement on every inlier (RANSAC's plane is from three points).
     Q = pts[inlier]
-    centroid = Q.mean(0)
-    w, V = np.linalg.eigh(np.cov((Q - centroid).T))
+    centroid = np.ones(len(Q)) @ Q / len(Q)  # matrix products: numpy's axis-0 mean and cov are slower
+    w, V = np.linalg.eigh(Q.T @ Q / len(Q) - np.outer(centroid, centroid))
     n_ls = V[:, 0] if V[:, 0] @ n > 0 else -V[:, 0]
     n, d = n_ls, float(-n_ls @ centroid)
     R = _plane_frame(n)
@@ -577,11 +612,8 @@ def _unknown(P, R, n, d, world, pixels) -> ObjectEstimate:
     axis-aligned one made a diagonal screwdriver 12 x 17 cm wide."""
     top = float(P[:, 2].max())
     yaw, c2, size = 0.0, (P[:, :2].min(0) + P[:, :2].max(0)) / 2, P[:, :2].max(0) - P[:, :2].min(0)
-    if len(P) >= 3:
-        try:
-            yaw, c2, size = _min_area_rect(P[ConvexHull(P[:, :2]).vertices, :2])
-        except QhullError:  # collinear points: keep the axis-aligned box
-            pass
+    if len(P) >= 3 and len(outline := _outline(P[:, :2])) >= 3:  # else collinear: keep the axis-aligned box
+        yaw, c2, size = _min_area_rect(outline)
     c = np.array([c2[0], c2[1], top / 2])
     ext = np.array([size[0], size[1], top])
     return _estimate("unknown", {}, c, yaw, ext, R, n, d, world, pixels, float("nan"), {})
@@ -630,16 +662,15 @@ def obstacle_field(result: ParseResult, exclude: tuple[int, ...] = (), resolutio
     return SignedDistanceField.from_occupancy(occ, lo + 0.5 * resolution, resolution)
 
 
-def debug_image(rgb: np.ndarray, result: ParseResult, stride: int = 2) -> np.ndarray:
-    """The RGB frame with each estimate's pixels tinted by its shape (sphere red, cylinder
-    green, box blue, unknown yellow) and the plane's inliers left as they are."""
+def debug_image(rgb: np.ndarray, result: ParseResult, stride: int = 2, view: int = 0) -> np.ndarray:
+    """The RGB frame of the ``view``-th image with each estimate's pixels tinted by its
+    shape (sphere red, cylinder green, box blue, unknown yellow) and the plane's inliers
+    left as they are."""
     colours = {"sphere": (230, 40, 40), "cylinder": (40, 200, 60), "box": (50, 90, 230), "unknown": (240, 220, 40)}
     out = rgb.copy()
     H, W = rgb.shape[:2]
-    for o in result.objects:
-        m = np.zeros(H * W, dtype=bool)
-        m[o.pixels] = True
-        m = m.reshape(H, W)
+    for i, o in enumerate(result.objects):
+        m = result.mask(i, (H, W), view)
         m = ndimage.binary_dilation(m, iterations=max(1, stride // 2))  # strided pixels to a solid mask
         out[m] = (0.35 * out[m] + 0.65 * np.array(colours.get(o.shape, (255, 255, 255)))).astype(np.uint8)
     return out

@@ -56,22 +56,47 @@ class ReachMap:
     def capability(self) -> np.ndarray:
         return self.hits.mean(axis=3)
 
-    def _index(self, p_B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        ijk = np.floor((p_B - self.origin) / self.voxel).astype(np.int64)
-        inside = np.all((ijk >= 0) & (ijk < np.array(self.hits.shape[:3])), 1)
-        return np.where(inside[:, None], ijk, 0), inside
-
     def query(self, positions_B: np.ndarray, approaches_B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reachable (N,) and the voxel's capability index (N,) for tool positions and
         approach directions in the base frame."""
         p = np.atleast_2d(np.asarray(positions_B, dtype=float))
         a = np.atleast_2d(np.asarray(approaches_B, dtype=float))
-        ijk, inside = self._index(p)
-        d = np.argmax(a @ self.dirs.T, axis=1)
-        i, j, k = ijk.T
-        reach = self.hits[i, j, k, d] & inside
-        cap = np.where(inside, self._cap[i, j, k], 0.0)
+        shape = self.hits.shape
+        f = np.floor((p - self.origin) * (1.0 / self.voxel))
+        inside = np.ones(len(p), dtype=bool)
+        for ax in range(3):
+            inside &= (f[:, ax] >= 0) & (f[:, ax] < shape[ax])
+        cell = (f[:, 0] * shape[1] + f[:, 1]) * shape[2] + f[:, 2]
+        cell = np.where(inside, cell, 0).astype(np.int64)
+        reach = self._hits_flat[cell * shape[3] + self.direction_bins(a)] & inside
+        cap = np.where(inside, self._cap_flat[cell], 0.0)
         return reach, cap
+
+    def direction_bins(self, a: np.ndarray) -> np.ndarray:
+        """The nearest direction bin (N,) of each approach (N, 3), exactly as
+        ``argmax(a @ dirs.T)``, through a cube-map table: on each cube face the bins'
+        regions are convex polygons (great circles project to lines), so a table cell whose
+        four corners agree lies inside one region; only queries in the cells that a
+        boundary crosses take the dot products."""
+        ab = np.abs(a)
+        x, y, z = a[:, 0], a[:, 1], a[:, 2]
+        ax, ay, az = ab[:, 0], ab[:, 1], ab[:, 2]
+        on_x = (ax >= ay) & (ax >= az)
+        on_y = ~on_x & (ay >= az)
+        on_z = ~on_x & ~on_y
+        major = np.where(on_x, ax, np.where(on_y, ay, az))
+        face = np.where(on_x, 0, np.where(on_y, 2, 4)) + (np.where(on_x, x, np.where(on_y, y, z)) < 0)
+        u = np.where(on_x, y, np.where(on_y, z, x)) / major
+        v = np.where(on_x, z, np.where(on_y, x, y)) / major
+        n = self._lut_res
+        iu = np.clip(((u + 1.0) * (n / 2)).astype(np.int64), 0, n - 1)
+        iv = np.clip(((v + 1.0) * (n / 2)).astype(np.int64), 0, n - 1)
+        idx = (face * n + iu) * n + iv
+        d = self._lut[idx]
+        amb = np.flatnonzero(self._lut_ambiguous[idx])
+        if len(amb):
+            d[amb] = np.argmax(a[amb] @ self.dirs.T, axis=1)
+        return d
 
     def query_world(self, X_WB: Pose, positions_W: np.ndarray, approaches_W: np.ndarray):
         """The same for world-frame poses, the base at ``X_WB``."""
@@ -80,6 +105,27 @@ class ReachMap:
 
     def __post_init__(self) -> None:
         self._cap = self.hits.mean(axis=3)
+        self._cap_flat = self._cap.reshape(-1)
+        self._hits_flat = self.hits.reshape(-1)
+        self._build_lut(64)
+
+    def _build_lut(self, n: int) -> None:
+        """The cube-map table of ``direction_bins``: each face cell's bin, and whether its
+        corners disagree."""
+        g = np.linspace(-1.0, 1.0, n + 1)
+        U, V = np.meshgrid(g, g, indexing="ij")  # corners (n+1, n+1)
+        bins = []
+        for face in range(6):
+            axis, sign = face // 2, -1.0 if face % 2 else 1.0
+            D = np.empty(U.shape + (3,))
+            D[..., axis] = sign
+            D[..., (axis + 1) % 3] = U  # u and v as in direction_bins: (y, z), (z, x), (x, y)
+            D[..., (axis + 2) % 3] = V
+            bins.append(np.argmax(D.reshape(-1, 3) @ self.dirs.T, axis=1).reshape(U.shape))
+        B = np.stack(bins)  # (6, n+1, n+1) at the corners
+        c = B[:, :-1, :-1]
+        amb = (c != B[:, 1:, :-1]) | (c != B[:, :-1, 1:]) | (c != B[:, 1:, 1:])
+        self._lut_res, self._lut, self._lut_ambiguous = n, c.reshape(-1).copy(), amb.reshape(-1)
 
     # --- files ----------------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
