@@ -122,3 +122,80 @@ def test_selection_filters_unreachable_and_orders_by_score():
     with pytest.raises(ConfigError, match="known: "):
         select(grasps, m, X_WB, current, strategy="best_guess")
     assert set(STRATEGIES) >= {"random", "highest_score"}
+
+
+def test_antipodal_pairs_are_inside_the_friction_cone_and_the_opening():
+    import trimesh
+
+    from autograsp.grasping.antipodal import AntipodalSampler
+
+    mesh = trimesh.creation.box(extents=(0.05, 0.03, 0.1))
+    mesh.apply_translation([0.5, 0.0, 0.8])
+    pts, face = trimesh.sample.sample_surface(mesh, 1500, seed=0)
+    normals = mesh.face_normals[face]
+    for hand in (HandSpec("parallel", 0.08), HandSpec("three_finger", 0.12, 0.03)):
+        s = AntipodalSampler(hand, friction=0.4)
+        grasps = s.plan(pts, normals)
+        assert len(grasps) == 200
+        for g in grasps:
+            (p1, p2), (n1, n2) = g.info["contacts"], g.info["normals"]
+            u = (p2 - p1) / np.linalg.norm(p2 - p1)
+            assert -n1 @ u >= np.cos(s.cone_half_angle) - 1e-9 and n2 @ u >= np.cos(s.cone_half_angle) - 1e-9
+            assert g.width + s.clearance <= hand.max_opening + 1e-12
+            R = g.X_WG.rotation
+            np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-9)
+            np.testing.assert_allclose(R[:, 1], u, atol=1e-9)  # the fingers close along the pair
+            np.testing.assert_allclose(g.X_WG.pos, (p1 + p2) / 2, atol=1e-12)
+            assert g.approach[2] <= 1e-9  # from above or the side, never from under the table
+        # On a box the pairs span two parallel faces: 3 or 5 cm (10 cm is too wide for the gripper).
+        widths = np.array([g.width for g in grasps])
+        if hand.kind == "parallel":
+            assert np.all((np.abs(widths - 0.03) < 1e-3) | (np.abs(widths - 0.05) < 1e-3))
+    # Nothing antipodal fits an opening smaller than every pair.
+    assert AntipodalSampler(HandSpec("parallel", 0.02)).plan(pts, normals) == []
+    with pytest.raises(ConfigError, match="hand kind 'claw'"):
+        AntipodalSampler(HandSpec("claw", 0.08))
+
+
+def test_pregrasp_database_places_stored_grasps_and_rejects_infeasible_ones(tmp_path):
+    from autograsp.grasping.pregrasp import PregraspDB
+    from autograsp.world.objects import ObjectSpec, build_object
+
+    db = PregraspDB.default()
+    hammer = build_object(ObjectSpec(kind="hammer"), "h")
+    X = Pose(np.array([0.5, 0.1, 0.77]), (np.cos(0.4), 0.0, 0.0, np.sin(0.4)))  # yawed 0.8 rad
+    grasps, why = db.grasps("hammer", X, hammer.half_extents, HandSpec("parallel", 0.08), plane_height=0.75)
+    assert {g.provenance for g in grasps} == {"database/hammer/handle", "database/hammer/handle_by_head"}
+    for g in grasps:
+        np.testing.assert_allclose((X @ g.X_OG).pos, g.X_WG.pos, atol=1e-12)
+        np.testing.assert_allclose(g.approach, [0, 0, -1], atol=1e-9)
+        assert g.info["sequence"] == "flat" and g.width == pytest.approx(0.03, abs=1e-3)
+    # The handle entry sits on the handle: 53 % of the half length towards -x, yawed with the object.
+    h = next(g for g in grasps if g.provenance.endswith("/handle"))
+    np.testing.assert_allclose(h.X_WG.pos, X.pos + X.rotation @ np.array([-0.53 * hammer.half_extents[0], 0, 0]),
+                               atol=1e-12)
+    # A bottle lying on its side: the neck-from-above entry now approaches sideways; the
+    # mug is too wide for the gripper.
+    bottle = build_object(ObjectSpec(kind="bottle"), "b")
+    lying = Pose(np.array([0.5, 0.0, 0.8]), (np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0))
+    ok, why = db.grasps("bottle", lying, bottle.half_extents, HandSpec("parallel", 0.08), max_tilt_deg=35)
+    assert "database/bottle/neck_top" not in {g.provenance for g in ok}
+    assert any("neck_top" in w and "deg from straight down" in w for w in why)
+    mug = build_object(ObjectSpec(kind="mug"), "m")
+    ok, why = db.grasps("mug", X, mug.half_extents, HandSpec("three_finger", 0.07, 0.03))
+    assert ok == [] and all("opening" in w for w in why)
+    assert db.grasps("plum", X, mug.half_extents, HandSpec("parallel", 0.08))[0] == []
+    # A user's file: errors name the entry and what is allowed.
+    f = tmp_path / "mine.yaml"
+    f.write_text("cup:\n  - {name: a, hand: claw, pos: [0, 0, 0], approach: [0, 0, -1], closing: [0, 1, 0], "
+                 "width: 0.03, sequence: regular}\n")
+    with pytest.raises(ConfigError, match=r"cup\[0\]\.hand: unknown hand 'claw'"):
+        PregraspDB.load(f)
+    f.write_text("cup:\n  - {name: a, pos: [0, 0, 0], approach: [0, 0, -1], closing: [0, 0.5, 1], "
+                 "width: 0.03, sequence: regular}\n")
+    with pytest.raises(ConfigError, match="perpendicular"):
+        PregraspDB.load(f)
+    f.write_text("cup:\n  - {name: a, pos: [0, 0, 0], approach: [0, 0, -1], closing: [0, 1, 0], "
+                 "width: 0.03, sequence: jump}\n")
+    with pytest.raises(ConfigError, match="unknown sequence 'jump'"):
+        PregraspDB.load(f)

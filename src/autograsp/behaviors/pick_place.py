@@ -313,17 +313,7 @@ class PickPlace:
         z = -view.plane.offset / view.plane.normal[2] if view.plane is not None else base[2]
         lo = (base[0] - 0.2, base[1] - 0.9, z - 0.06)
         hi = (base[0] + 1.0, base[1] + 0.9, z + 0.7)
-        obstacles = view.obstacles
-        if exclude and len(obstacles):
-            # Points left unexplained inside an excluded object's footprint are its own (a
-            # bottle's neck, a handle): they go with it.
-            keep = np.ones(len(obstacles), dtype=bool)
-            for k in exclude:
-                o = view.objects[k]
-                local = (obstacles - o.pose.pos) @ o.pose.rotation
-                keep &= ~np.all(np.abs(local[:, :2]) <= np.asarray(o.extents[:2]) / 2 + 0.015, axis=1)
-            obstacles = obstacles[keep]
-        v = ParseResult(view.plane if table else None, view.objects, obstacles)
+        v = ParseResult(view.plane if table else None, view.objects, view.obstacles)
         return obstacle_field(v, exclude=exclude, lo=lo, hi=hi)
 
     def _plan_with(self, sdf) -> None:

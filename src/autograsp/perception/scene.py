@@ -79,6 +79,7 @@ class SceneDescription:
     wall_min_span: float = 0.25
     flat_slope: float = 0.6  # height-map slope [m/m] under which a cell is part of a top
     min_top_cells: int = 4  # smallest top (in voxel cells) that seeds an object
+    noise_points: int = 3  # clusters with fewer points are depth noise, dropped
     shapes: list[ShapeSpec] = field(default_factory=lambda: [ShapeSpec("sphere"), ShapeSpec("cylinder"), ShapeSpec("box")])
 
     def __post_init__(self) -> None:
@@ -95,6 +96,8 @@ class SceneDescription:
                 raise ConfigError(f"{name}: got {getattr(self, name)!r}; expected > 0 m")
         if self.min_points < 4:
             raise ConfigError(f"min_points: got {self.min_points}; a shape needs at least 4 points")
+        if not 1 <= self.noise_points <= self.min_points:
+            raise ConfigError(f"noise_points: got {self.noise_points}; expected 1 to min_points ({self.min_points})")
         if not self.shapes:
             raise ConfigError("shapes: empty; list at least one of sphere, cylinder, box")
 
@@ -436,6 +439,8 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
         segments, cache = [], {}
         for k in range(1, count + 1):
             sel = np.flatnonzero(lab == k)
+            if len(sel) < desc.noise_points:
+                continue  # isolated depth noise (far from the camera it reaches min_height)
             if len(sel) < desc.min_points:
                 c = P_all[sel].mean(0)
                 rejected.append(f"cluster of {len(sel)} points at height {100 * c[2]:.1f} cm: below min_points "
@@ -622,14 +627,25 @@ def _unknown(P, R, n, d, world, pixels) -> ObjectEstimate:
 def obstacle_field(result: ParseResult, exclude: tuple[int, ...] = (), resolution: float = 0.02,
                    lo=(-0.3, -0.9, 0.3), hi=(1.2, 0.9, 1.9), table_thickness: float = 0.04):
     """Signed distance field of what the camera saw, for planning: every object's points
-    except ``exclude`` (the target), the unexplained obstacle points, and the table as a
-    slab under its contour. Returns a ``planning.sdf.SignedDistanceField``."""
+    except ``exclude`` (the target, with the unexplained points inside its footprint), the
+    other unexplained obstacle points, and the table as a slab under its contour. Returns
+    a ``planning.sdf.SignedDistanceField``."""
     from autograsp.planning.sdf import SignedDistanceField
 
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     shape = np.maximum(2, np.ceil((hi - lo) / resolution).astype(int))
     occ = np.zeros(shape, dtype=bool)
-    clouds = [o.points for i, o in enumerate(result.objects) if i not in exclude] + [result.obstacles]
+    obstacles = result.obstacles
+    if exclude and len(obstacles):
+        # Points left unexplained inside an excluded object's footprint are its own (a
+        # bottle's neck, a handle, a rim): they go with it.
+        keep = np.ones(len(obstacles), dtype=bool)
+        for k in exclude:
+            o = result.objects[k]
+            local = (obstacles - o.pose.pos) @ o.pose.rotation
+            keep &= ~np.all(np.abs(local[:, :2]) <= np.asarray(o.extents[:2]) / 2 + 0.015, axis=1)
+        obstacles = obstacles[keep]
+    clouds = [o.points for i, o in enumerate(result.objects) if i not in exclude] + [obstacles]
     pts = np.concatenate([c for c in clouds if len(c)]) if any(len(c) for c in clouds) else np.zeros((0, 3))
     if result.plane is not None:
         # The table: a slab below the plane, inside its contour.

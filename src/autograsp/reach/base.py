@@ -75,3 +75,24 @@ def best_stances(reach_map, stances: np.ndarray, base_z: float, positions: np.nd
     order = np.argsort(-d, kind="stable")
     S = np.atleast_2d(stances)
     return [Stance(float(S[i, 0]), float(S[i, 1]), float(S[i, 2]), float(d[i])) for i in order]
+
+
+def table_stances(lo_xy, hi_xy, offset: float = 0.1, spacing: float = 0.1) -> np.ndarray:
+    """Stances (n, 3) along the edges of a rectangular table (corners ``lo_xy``, ``hi_xy``),
+    ``offset`` outside its edge, every ``spacing`` metres, each facing the table
+    (perpendicular to its edge): the semantic information a ring stands for around a
+    round table."""
+    lo, hi = np.asarray(lo_xy, dtype=float), np.asarray(hi_xy, dtype=float)
+    if not (np.all(hi > lo) and offset >= 0 and spacing > 0):
+        raise ConfigError(f"table stances: got lo {lo.tolist()}, hi {hi.tolist()}, offset {offset}, spacing {spacing}; "
+                          "expected hi > lo, offset >= 0, spacing > 0")
+    out = []
+    for axis, side, yaw in ((0, lo[0] - offset, 0.0), (0, hi[0] + offset, np.pi), (1, lo[1] - offset, np.pi / 2),
+                            (1, hi[1] + offset, -np.pi / 2)):
+        other = 1 - axis
+        n = max(1, int(np.floor((hi[other] - lo[other]) / spacing)) + 1)
+        ts = np.linspace(lo[other], hi[other], n + 2)[1:-1]  # not at the corners
+        for t in ts:
+            xy = [side, t] if axis == 0 else [t, side]
+            out.append((xy[0], xy[1], yaw))
+    return np.array(out)

@@ -62,37 +62,31 @@ class ReachMap:
         p = np.atleast_2d(np.asarray(positions_B, dtype=float))
         a = np.atleast_2d(np.asarray(approaches_B, dtype=float))
         shape = self.hits.shape
+        # Voxel coordinates; negative ones wrap to huge unsigned values and fail the bound.
         f = np.floor((p - self.origin) * (1.0 / self.voxel))
-        inside = np.ones(len(p), dtype=bool)
-        for ax in range(3):
-            inside &= (f[:, ax] >= 0) & (f[:, ax] < shape[ax])
-        cell = (f[:, 0] * shape[1] + f[:, 1]) * shape[2] + f[:, 2]
-        cell = np.where(inside, cell, 0).astype(np.int64)
-        reach = self._hits_flat[cell * shape[3] + self.direction_bins(a)] & inside
+        fu = f.astype(np.int64).view(np.uint64)
+        inside = (fu[:, 0] < shape[0]) & (fu[:, 1] < shape[1]) & (fu[:, 2] < shape[2])
+        cell = (f @ np.array([shape[1] * shape[2], shape[2], 1.0])).astype(np.int64)  # flat voxel index
+        cell[~inside] = 0
+        d = self.direction_bins(a)
+        if self._bits is not None:  # one 64-bit word per voxel: direction d is bit d
+            reach = ((self._bits[cell] >> d.astype(np.uint64)) & np.uint64(1)).astype(bool) & inside
+        else:
+            reach = self._hits_flat[cell * shape[3] + d] & inside
         cap = np.where(inside, self._cap_flat[cell], 0.0)
         return reach, cap
 
     def direction_bins(self, a: np.ndarray) -> np.ndarray:
         """The nearest direction bin (N,) of each approach (N, 3), exactly as
-        ``argmax(a @ dirs.T)``, through a cube-map table: on each cube face the bins'
-        regions are convex polygons (great circles project to lines), so a table cell whose
-        four corners agree lies inside one region; only queries in the cells that a
-        boundary crosses take the dot products."""
-        ab = np.abs(a)
-        x, y, z = a[:, 0], a[:, 1], a[:, 2]
-        ax, ay, az = ab[:, 0], ab[:, 1], ab[:, 2]
-        on_x = (ax >= ay) & (ax >= az)
-        on_y = ~on_x & (ay >= az)
-        on_z = ~on_x & ~on_y
-        major = np.where(on_x, ax, np.where(on_y, ay, az))
-        face = np.where(on_x, 0, np.where(on_y, 2, 4)) + (np.where(on_x, x, np.where(on_y, y, z)) < 0)
-        u = np.where(on_x, y, np.where(on_y, z, x)) / major
-        v = np.where(on_x, z, np.where(on_y, x, y)) / major
+        ``argmax(a @ dirs.T)``, through a table over a grid of the cube [-1, 1]^3: each
+        bin's region is a convex cone, so a grid cell whose eight corners fall in one bin
+        lies inside it; only the queries in cells a boundary crosses take the dot products."""
         n = self._lut_res
-        iu = np.clip(((u + 1.0) * (n / 2)).astype(np.int64), 0, n - 1)
-        iv = np.clip(((v + 1.0) * (n / 2)).astype(np.int64), 0, n - 1)
-        idx = (face * n + iu) * n + iv
-        d = self._lut[idx]
+        u = a * (1.0 / np.sqrt(np.einsum("ij,ij->i", a, a)))[:, None]
+        c = np.floor((u + 1.0) * (n / 2))
+        np.minimum(c, n - 1, out=c)
+        idx = (c @ np.array([n * n, n, 1.0])).astype(np.int64)  # flat cell index (exact: small integers)
+        d = self._lut[idx].astype(np.int64)
         amb = np.flatnonzero(self._lut_ambiguous[idx])
         if len(amb):
             d[amb] = np.argmax(a[amb] @ self.dirs.T, axis=1)
@@ -107,25 +101,34 @@ class ReachMap:
         self._cap = self.hits.mean(axis=3)
         self._cap_flat = self._cap.reshape(-1)
         self._hits_flat = self.hits.reshape(-1)
-        self._build_lut(64)
+        self._bits = None
+        if self.hits.shape[3] <= 64:
+            weights = np.left_shift(np.uint64(1), np.arange(self.hits.shape[3], dtype=np.uint64))
+            self._bits = (self.hits.reshape(-1, self.hits.shape[3]).astype(np.uint64) * weights).sum(1, dtype=np.uint64)
+        self._build_lut(256)
 
     def _build_lut(self, n: int) -> None:
-        """The cube-map table of ``direction_bins``: each face cell's bin, and whether its
-        corners disagree."""
+        """The table of ``direction_bins``: the bin at each grid cell's corner (0, 0, 0)
+        and whether the cell's corners disagree. Only the corners near the unit sphere are
+        computed (those of every cell a unit vector can fall in); the other cells are
+        marked ambiguous, so a query there still gets the exact answer."""
+        h = 2.0 / n
         g = np.linspace(-1.0, 1.0, n + 1)
-        U, V = np.meshgrid(g, g, indexing="ij")  # corners (n+1, n+1)
-        bins = []
-        for face in range(6):
-            axis, sign = face // 2, -1.0 if face % 2 else 1.0
-            D = np.empty(U.shape + (3,))
-            D[..., axis] = sign
-            D[..., (axis + 1) % 3] = U  # u and v as in direction_bins: (y, z), (z, x), (x, y)
-            D[..., (axis + 2) % 3] = V
-            bins.append(np.argmax(D.reshape(-1, 3) @ self.dirs.T, axis=1).reshape(U.shape))
-        B = np.stack(bins)  # (6, n+1, n+1) at the corners
-        c = B[:, :-1, :-1]
-        amb = (c != B[:, 1:, :-1]) | (c != B[:, :-1, 1:]) | (c != B[:, 1:, 1:])
-        self._lut_res, self._lut, self._lut_ambiguous = n, c.reshape(-1).copy(), amb.reshape(-1)
+        B = np.full((n + 1,) * 3, -1, dtype=np.int16)
+        for a in range(n + 1):  # one slab of corners at a time
+            Y, Z = np.meshgrid(g, g, indexing="ij")
+            r = np.sqrt(g[a] ** 2 + Y**2 + Z**2)
+            near = np.abs(r - 1.0) <= 1.8 * h
+            if near.any():
+                C = np.stack([np.full(near.sum(), g[a]), Y[near], Z[near]], 1)
+                B[a][near] = np.argmax(C @ self.dirs.T, axis=1)
+        c = B[:-1, :-1, :-1]
+        amb = c < 0
+        for dx in (0, 1):
+            for dy in (0, 1):
+                for dz in (0, 1):
+                    amb |= B[dx:n + dx, dy:n + dy, dz:n + dz] != c
+        self._lut_res, self._lut, self._lut_ambiguous = n, np.maximum(c, 0).reshape(-1), amb.reshape(-1)
 
     # --- files ----------------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:

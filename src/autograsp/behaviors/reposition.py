@@ -1,0 +1,209 @@
+"""Base repositioning (seed 002 §IV): when no grasp is reachable from where the mobile
+base stands, choose a better stance by Algorithm 1 over all candidate grasps, drive
+there (the base ends up with a positioning error), look again, and repeat if still none.
+
+Reachability from a stance is decided by the reachability map (Algorithm 1, fast) and
+confirmed by IK at the base pose the robot measures after the drive; collisions by the
+open hand's spheres against the perceived obstacle field. The base drives round the
+table along its stance path (never across it), holding the arm at home.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from autograsp.errors import ConfigError
+from autograsp.reach.base import best_stances, table_stances
+from autograsp.spatial import Pose
+
+
+@dataclass(frozen=True)
+class RepositionConfig:
+    """Args:
+        offset: stance distance outside the table's edge [m].
+        spacing: distance between candidate stances along the edges [m].
+        position_noise: std of the base's final position error [m] (simulated).
+        yaw_noise_deg: std of its final heading error [deg].
+        cube: side of each grasp's region in Algorithm 1 [m] (covers the positioning error).
+        max_moves: drives before giving up.
+        speed: base speed along its path [m/s].
+        ik_restarts: random restarts of the IK confirmation per grasp.
+    """
+
+    offset: float = 0.12
+    spacing: float = 0.1
+    position_noise: float = 0.02
+    yaw_noise_deg: float = 2.0
+    cube: float = 0.1
+    max_moves: int = 3
+    speed: float = 0.5
+    ik_restarts: int = 8
+    max_checked: int = 40  # grasps confirmed by IK per look, best map capability first
+
+    def __post_init__(self) -> None:
+        if self.offset < 0 or not self.spacing > 0 or self.position_noise < 0 or self.yaw_noise_deg < 0:
+            raise ConfigError("reposition: offset, position_noise and yaw_noise_deg must be >= 0, spacing > 0")
+        if self.max_moves < 0 or not self.speed > 0 or self.ik_restarts < 0 or self.max_checked < 1:
+            raise ConfigError("reposition: max_moves and ik_restarts >= 0, speed > 0, max_checked >= 1")
+
+
+@dataclass
+class RepositionResult:
+    success: bool
+    reason: str  # "" on success; else why (e.g. "unreachable after 3 moves")
+    moves: int
+    grasp: object | None = None  # the confirmed grasp
+    q: np.ndarray | None = None  # its IK solution
+    stances: list = field(default_factory=list)  # (commanded, reached) per move, (x, y, yaw)
+    log: list = field(default_factory=list)
+
+
+class BaseRepositioner:
+    """Args:
+        sim: the simulator (a mobile-base robot).
+        reach_map: the arm's ``ReachMap``.
+        ik: an ``IKSolver`` of the world.
+        grasps_for: callable(sim) -> (grasps, hand_spheres_or_None, sdf_or_None): perceives
+            and plans the candidate grasps (world frame) with what the collision filter needs.
+        controller: holds the arm while the base drives (e.g. ``JointPD`` holding home).
+    """
+
+    def __init__(self, sim, reach_map, ik, grasps_for, controller, config: RepositionConfig | None = None,
+                 rng: np.random.Generator | None = None) -> None:
+        if not sim.world.robot.base_joints:
+            raise ConfigError("base repositioning needs a mobile base (robot.base: mobile)")
+        self.sim, self.map, self.ik, self.grasps_for, self.controller = sim, reach_map, ik, grasps_for, controller
+        self.cfg = config or RepositionConfig()
+        self.rng = rng or np.random.default_rng(0)
+        m = sim.model
+        ids = [m.joint(j).id for j in sim.world.robot.base_joints]
+        self._qadr, self._vadr = m.jnt_qposadr[ids], m.jnt_dofadr[ids]
+        self._start = np.array(sim.world.scene.robot.base_pose, dtype=float)
+        lo, hi = sim.world.scene.table.xy_bounds()
+        self.stances = table_stances(lo, hi, self.cfg.offset, self.cfg.spacing)
+        self._mount_z = float(sim.world.scene.robot.mount_height or sim.world.scene.table.height)
+
+    # --- base pose -----------------------------------------------------------------------
+    def base_pose(self) -> np.ndarray:
+        """The base's measured (x, y, yaw) in the world (its joint encoders: odometry).
+        The slides move along the base's starting axes."""
+        q = self.sim.data.qpos[self._qadr]
+        c, s = np.cos(self._start[2]), np.sin(self._start[2])
+        return np.array([self._start[0] + c * q[0] - s * q[1], self._start[1] + s * q[0] + c * q[1],
+                         self._start[2] + q[2]])
+
+    def _command(self, pose: np.ndarray) -> None:
+        d = np.asarray(pose[:2]) - self._start[:2]
+        c, s = np.cos(self._start[2]), np.sin(self._start[2])
+        self.sim.set_base(c * d[0] + s * d[1], -s * d[0] + c * d[1], pose[2] - self._start[2])
+
+    def X_WB(self) -> Pose:
+        b = self.ik.chain._base_body
+        d = self.sim.data
+        return Pose.from_pos_mat(d.xpos[b].copy(), d.xmat[b].reshape(3, 3).copy())
+
+    # --- the behaviour -------------------------------------------------------------------
+    def run(self) -> RepositionResult:
+        res = RepositionResult(False, "", 0)
+        for move in range(self.cfg.max_moves + 1):
+            grasps, hand, sdf = self.grasps_for(self.sim)
+            if not grasps:
+                res.reason = "no grasp: perception found nothing graspable"
+                return res
+            if hand is not None and sdf is not None:
+                from autograsp.grasping.collision import collision_free
+
+                free = collision_free(grasps, hand, sdf)
+                if not free:
+                    res.reason = "no grasp: every candidate collides"
+                    return res
+                grasps = free
+            found = self.confirm(grasps)
+            res.log.append({"move": move, "base": self.base_pose().tolist(), "candidates": len(grasps),
+                            "confirmed": found is not None})
+            if found is not None:
+                res.success, res.grasp, res.q, res.moves = True, found[0], found[1], move
+                return res
+            if move == self.cfg.max_moves:
+                break
+            P = np.array([g.X_WG.pos for g in grasps])
+            A = np.array([g.approach for g in grasps])
+            ranked = best_stances(self.map, self.stances, self._mount_z, P, A, self.cfg.cube)
+            here = self.base_pose()
+            target = next((s for s in ranked if np.hypot(s.x - here[0], s.y - here[1]) > 0.05), None)
+            if target is None or target.dexterity <= 0:
+                res.reason = "unreachable: no stance around the table reaches any grasp"
+                return res
+            commanded = np.array([target.x, target.y, target.yaw])
+            reached = self.drive(commanded)
+            res.stances.append((commanded.tolist(), reached.tolist()))
+            res.moves = move + 1
+        res.reason = f"unreachable after {res.moves} moves"
+        return res
+
+    def confirm(self, grasps: list):
+        """The first grasp (by the map's capability at the measured base pose) that IK
+        reaches, with its solution; None when none does."""
+        X_WB = self.X_WB()
+        P = np.array([g.X_WG.pos for g in grasps])
+        A = np.array([g.approach for g in grasps])
+        reach, cap = self.map.query_world(X_WB, P, A)
+        order = np.argsort(-(cap + reach), kind="stable")[: self.cfg.max_checked]
+        self.ik.set_base(self.sim.data.qpos)
+        for i in order:
+            r = self.ik.solve(grasps[i].X_WG, rng=self.rng, restarts=self.cfg.ik_restarts)
+            if r.success:
+                return grasps[i], r.q
+        return None
+
+    def drive(self, target: np.ndarray) -> np.ndarray:
+        """Drive round the table to ``target`` (x, y, yaw); the base ends up off by the
+        simulated positioning error. Returns the measured final pose."""
+        sim, cfg = self.sim, self.cfg
+        end = target + np.array([*self.rng.normal(0, cfg.position_noise, 2), np.radians(self.rng.normal(0, cfg.yaw_noise_deg))])
+        path = self._path(self.base_pose(), end)
+        dt = sim.dt
+        for a, b in zip(path[:-1], path[1:]):
+            n = max(1, int(np.ceil(np.hypot(*(b[:2] - a[:2])) / (cfg.speed * dt))))
+            dyaw = (b[2] - a[2] + np.pi) % (2 * np.pi) - np.pi
+            for k in range(1, n + 1):
+                u = k / n
+                p = a + u * np.array([b[0] - a[0], b[1] - a[1], dyaw])
+                self._command(p)
+                sim.step(self.controller)
+        self._command(end)
+        sim.run(self.controller, 1.5, until=lambda s: np.abs(s.data.qvel[self._vadr]).max() < 1e-3)  # settle
+        return self.base_pose()
+
+    def _path(self, start: np.ndarray, end: np.ndarray) -> list[np.ndarray]:
+        """Waypoints round the table: out to the stance path's rectangle, along it the
+        shorter way, in to the target."""
+        lo, hi = self.sim.world.scene.table.xy_bounds()
+        lo, hi = lo - self.cfg.offset, hi + self.cfg.offset
+        corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
+
+        def perim(xy):  # position along the rectangle's perimeter [m] of the nearest point
+            w, h = hi - lo
+            x, y = np.clip(xy, lo, hi)
+            d = [abs(y - lo[1]), abs(x - hi[0]), abs(y - hi[1]), abs(x - lo[0])]
+            side = int(np.argmin(d))
+            return [x - lo[0], w + (y - lo[1]), w + h + (hi[0] - x), 2 * w + h + (hi[1] - y)][side], 2 * (w + h)
+
+        s0, L = perim(start[:2])
+        s1, _ = perim(end[:2])
+        fwd = (s1 - s0) % L
+        step = fwd if fwd <= L / 2 else fwd - L
+        edges = np.cumsum([0, *np.linalg.norm(np.diff(np.vstack([corners, corners[:1]]), axis=0), axis=1)])
+        pts = [start]
+        for c_s, c in zip(edges[:-1], corners):  # corners passed on the way
+            rel = (c_s - s0) % L if step >= 0 else (s0 - c_s) % L
+            if 0 < rel < abs(step):
+                pts.append((rel, c))
+        mids = sorted((p for p in pts[1:]), key=lambda t: t[0])
+        way = [start] + [np.array([c[0], c[1], start[2]]) for _, c in mids] + [end]
+        # Headings: keep the start's until the last leg, then turn to the target's.
+        for w in way[1:-1]:
+            w[2] = start[2]
+        return way

@@ -1,0 +1,79 @@
+"""Base repositioning: Algorithm 1 picks a stance, the base drives there with a
+positioning error, and a grasp that was out of reach is reachable (IK) afterwards."""
+
+import numpy as np
+import pytest
+
+from autograsp.behaviors.reposition import BaseRepositioner, RepositionConfig
+from autograsp.control.joint import JointPD
+from autograsp.errors import ConfigError
+from autograsp.grasping.parametric import HandSpec, ParametricPlanner
+from autograsp.kinematics.ik import IKSolver
+from autograsp.perception.pipeline import Perceiver
+from autograsp.reach.base import table_stances
+from autograsp.reach.maps import build
+from autograsp.sim.simulator import Simulator, settle
+from autograsp.world.build import build_world
+from autograsp.world.objects import ObjectSpec, PlacementHint
+from autograsp.world.scene import CameraSpec, RobotSpec, SceneSpec, TableSpec
+
+
+def _setup(base="mobile"):
+    scene = SceneSpec(objects=[ObjectSpec(kind="box", size=(0.05, 0.05, 0.08), name="o",
+                                          place=PlacementHint(x=1.15, y=0.5))], bin=None,
+                      table=TableSpec(size=(1.0, 1.4), center=(0.75, 0.0)),
+                      robot=RobotSpec(hand="parallel", base=base, base_pose=(-0.1, 0.0, 0.0)),
+                      cameras=[CameraSpec(name="head", mount="head")])
+    sim = Simulator(build_world(scene))
+    ctl = JointPD(sim)
+    ctl.hold(np.array(sim.world.robot.home))
+    settle(sim, ctl)
+    return sim, ctl
+
+
+def test_the_base_moves_to_where_the_out_of_reach_object_can_be_grasped():
+    sim, ctl = _setup()
+    ik = IKSolver(sim.world)
+    rmap = build(ik.chain, voxel=0.1, n_dirs=32, samples=400_000)
+    per, planner = Perceiver(sim), ParametricPlanner(HandSpec.for_world(sim.world))
+
+    def grasps_for(sim):  # sensors only: the head camera
+        res, _ = per.look()
+        return [g for o in res.objects if o.shape != "unknown" for g in planner.plan(o.shape, o.params, o.pose)], None, None
+
+    rep = BaseRepositioner(sim, rmap, ik, grasps_for, ctl, RepositionConfig(position_noise=0.02),
+                           rng=np.random.default_rng(0))
+    assert rep.confirm(grasps_for(sim)[0]) is None  # out of reach where it stands
+    start_obj = sim.object_pose("o").pos.copy()
+    r = rep.run()
+    assert r.success and r.reason == "" and r.moves >= 1
+    commanded, reached = r.stances[-1]
+    assert np.hypot(reached[0] - commanded[0], reached[1] - commanded[1]) < 0.12  # noise and tracking
+    assert np.allclose(rep.base_pose(), reached)
+    # The confirmed solution reaches the grasp from where the base really is, on the object.
+    ik.set_base(sim.data.qpos)
+    X = ik.fk(r.q)
+    assert np.linalg.norm(X.pos - r.grasp.X_WG.pos) < 2e-3
+    assert np.linalg.norm(r.grasp.X_WG.pos[:2] - start_obj[:2]) < 0.05
+    assert np.linalg.norm(sim.object_pose("o").pos - start_obj) < 1e-3  # the drive went round the table
+
+
+def test_reposition_bad_input_and_giving_up():
+    sim, ctl = _setup(base="fixed")
+    ik = IKSolver(sim.world)
+    with pytest.raises(ConfigError, match="mobile base"):
+        BaseRepositioner(sim, None, ik, lambda s: ([], None, None), ctl)
+    sim, ctl = _setup()
+    ik = IKSolver(sim.world)
+    rmap = build(ik.chain, voxel=0.1, n_dirs=16, samples=100_000)
+    r = BaseRepositioner(sim, rmap, ik, lambda s: ([], None, None), ctl).run()
+    assert not r.success and r.reason.startswith("no grasp")
+    with pytest.raises(ConfigError, match="spacing"):
+        RepositionConfig(spacing=0.0)
+    with pytest.raises(ConfigError, match="table stances"):
+        table_stances((1, 1), (0, 0))
+    S = table_stances((0.0, -0.5), (1.0, 0.5), offset=0.1, spacing=0.25)
+    assert np.all((S[:, 0] < 0) | (S[:, 0] > 1) | (S[:, 1] < -0.5) | (S[:, 1] > 0.5))  # all outside the table
+    for x, y, yaw in S:  # each faces the table
+        to_table = np.clip([x, y], [0.0, -0.5], [1.0, 0.5]) - [x, y]
+        assert np.dot([np.cos(yaw), np.sin(yaw)], to_table) > 0
