@@ -42,10 +42,11 @@ def test_direction_bins_match_the_exact_nearest_direction(small_map):
     A = A / np.linalg.norm(A, axis=1)[:, None] * rng.uniform(0.5, 2.0, (len(A), 1))  # any length
     exact = np.argmax(A @ m.dirs.T, axis=1)
     np.testing.assert_array_equal(m.direction_bins(A), exact)
-    n = m._lut_res  # the table alone answers most queries
+    t = m._table  # the table alone answers most queries
+    n = t._lut_res
     U = A / np.linalg.norm(A, axis=1)[:, None]
     c = np.minimum(((U + 1.0) * (n / 2)).astype(int), n - 1)
-    assert m._lut_ambiguous[(c[:, 0] * n + c[:, 1]) * n + c[:, 2]].mean() < 0.1
+    assert t._lut_ambiguous[(c[:, 0] * n + c[:, 1]) * n + c[:, 2]].mean() < 0.1
 
 
 def test_sampled_poses_are_reachable_in_the_map(small_map):

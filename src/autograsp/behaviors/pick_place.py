@@ -21,7 +21,7 @@ Grasp recipes (one per grasp, chosen by the object's estimated height):
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,6 +31,7 @@ from autograsp.behaviors.outcome import Outcome
 from autograsp.errors import ConfigError
 from autograsp.grasping.collision import HandSpheres, collision_free
 from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
+from autograsp.grasping.tabletop import candidates
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate, ParseResult, obstacle_field
 from autograsp.planning.cartesian import cartesian_path
@@ -138,14 +139,6 @@ def _describe(obj: ObjectEstimate) -> dict:
             "params": {k: np.round(np.asarray(v, dtype=float), 4).tolist() for k, v in obj.params.items()}}
 
 
-def _flip(g: Grasp) -> Grasp:
-    """The same grasp rotated half a turn about its approach (fingers swapped)."""
-    R = g.X_WG.rotation @ np.diag([-1.0, -1.0, 1.0])
-    X = Pose.from_pos_mat(g.X_WG.pos, R)
-    return replace(g, X_WG=X, X_OG=Pose.from_pos_mat(g.X_OG.pos, g.X_OG.rotation @ np.diag([-1.0, -1.0, 1.0])),
-                   provenance=g.provenance + "/flipped")
-
-
 class PickPlace:
     """The autonomous pick-and-place behaviour on one simulator.
 
@@ -211,41 +204,8 @@ class PickPlace:
 
     # --- grasp planning ------------------------------------------------------------------
     def _candidates(self, obj: ObjectEstimate, table_z: float) -> tuple[list[Grasp], bool]:
-        shape, params = obj.shape, obj.params
-        if shape == "unknown":  # no primitive fits: grasp its bounding box
-            shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
-        grasps = self.grasp_planner.plan(shape, params, obj.pose)
-        grasps = grasps + [_flip(g) for g in grasps]
-        height = float(obj.pose.pos[2] + obj.extents[2] / 2 - table_z)
-        flat = height < self.cfg.flat_height
-        top = obj.pose.pos[2] + obj.extents[2] / 2
-        out = []
-        cos_max = np.cos(self.cfg.max_tilt)
-        tall = height > self.cfg.side_grasp_height
-        for g in grasps:
-            side = abs(g.approach[2]) < 0.1
-            if -g.approach[2] < cos_max and not (tall and side):
-                continue
-            if side:
-                # From the side (tall objects): the fingers at the middle, above the table.
-                z = max(obj.pose.pos[2], table_z + 0.06)
-                pos = np.array([g.X_WG.pos[0], g.X_WG.pos[1], z])
-                out.append(replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.08))
-                continue
-            # The hand's grasp depth (its closure signature against the table): a parallel
-            # gripper's pads centred 2 cm under the top, their ends clear of the table; the
-            # three-finger hand's fingertip pads at the object's middle, the finger ends
-            # clear while they sweep closed, and the palm (8.3 cm behind the tcp) above
-            # the top. Flat objects: the poke finds the table.
-            if self.hand_spec.kind == "parallel":
-                z = max(top - 0.02, table_z + 0.026)
-            else:
-                z = max(obj.pose.pos[2], table_z + 0.022, top - 0.07)
-            dz = z - g.X_WG.pos[2]
-            pos = g.X_WG.pos + g.approach * (dz / g.approach[2])
-            offset = 0.05 + max(0.0, top - z)
-            out.append(replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=offset))
-        return out, flat
+        c = self.cfg
+        return candidates(self.grasp_planner, obj, table_z, c.max_tilt, c.side_grasp_height, c.flat_height)
 
     def _score(self, g: Grasp, obj: ObjectEstimate, q_now_yaw: np.ndarray) -> float:
         vertical = -g.approach[2]

@@ -18,8 +18,10 @@ Metrics (issue: grasps and reachability):
 - ``base_placement_success``: over seeded scenes where one object lies out of reach of the
   mobile base's starting stance (a 1 x 1.4 m table), the share in which the repositioning
   behaviour (perception from the head camera, Algorithm 1 over the table's stances, a
-  drive with 2 cm / 2 deg positioning noise, looking again) ends with an IK-confirmed,
-  collision-free grasp on the object (goal >= 0.98); ``base_moves_mean``.
+  drive with 2 cm / 2 deg positioning noise, looking again) ends with an IK-confirmed
+  grasp on the object, collision-free as the pick behaviour judges it (the open hand
+  against the other objects' voxels, at the hand's grasp depth over the table) (goal
+  >= 0.98); ``base_moves_mean``.
 """
 
 from __future__ import annotations
@@ -174,8 +176,9 @@ def _base_placement(rmap, n: int, seed: int, progress: bool) -> list[dict]:
     from autograsp.behaviors.reposition import BaseRepositioner
     from autograsp.control.joint import JointPD
     from autograsp.errors import PlacementError
+    from autograsp.grasping.tabletop import candidates
     from autograsp.perception.pipeline import Perceiver
-    from autograsp.perception.scene import obstacle_field
+    from autograsp.perception.scene import ParseResult, obstacle_field
     from autograsp.sim.simulator import Simulator, settle
     from autograsp.world.objects import ObjectSpec, PlacementHint
     from autograsp.world.scene import CameraSpec, TableSpec
@@ -222,14 +225,24 @@ def _base_placement(rmap, n: int, seed: int, progress: bool) -> list[dict]:
         per = Perceiver(sim)
         planner = ParametricPlanner(HandSpec.for_world(world), clearance=0.004)
 
-        def grasps_for(sim, per=per, planner=planner):
+        seen: list = []
+
+        def grasps_for(sim, per=per, planner=planner, seen=seen):
             res, _ = per.look()
-            grasps = []
+            grasps, planned = [], 0
             for k, o in enumerate(res.objects):  # each object's grasps against the others' voxels
                 if o.shape == "unknown":
                     continue
-                sdf = obstacle_field(res, exclude=(k,), lo=(lo[0] - 0.3, lo[1] - 0.3, 0.3), hi=(hi[0] + 0.3, hi[1] + 0.3, 1.5))
-                grasps += collision_free(planner.plan(o.shape, o.params, o.pose), hand_spheres, sdf)
+                # As the pick behaviour judges them: the hand against the other objects' voxels;
+                # the table is kept clear by the grasp depth (and touched on purpose by the
+                # force-controlled approach).
+                others = ParseResult(None, res.objects, res.obstacles)
+                sdf = obstacle_field(others, exclude=(k,), lo=(lo[0] - 0.3, lo[1] - 0.3, 0.3), hi=(hi[0] + 0.3, hi[1] + 0.3, 1.5))
+                g, _ = candidates(planner, o, -res.plane.offset / res.plane.normal[2])
+                planned += len(g)
+                grasps += collision_free(g, hand_spheres, sdf, margin=0.0)
+            seen.append({"objects": [(o.shape, np.round(o.pose.pos, 3).tolist()) for o in res.objects],
+                         "planned": planned, "collision_free": len(grasps), "reason": res.reason})
             return grasps, None, None
 
         rep = BaseRepositioner(sim, rmap, IKSolver(world), grasps_for, ctl, rng=np.random.default_rng([seed, 11, len(out)]))
@@ -238,7 +251,8 @@ def _base_placement(rmap, n: int, seed: int, progress: bool) -> list[dict]:
         on_object = r.grasp is not None and np.linalg.norm(r.grasp.X_WG.pos[:2] - truth[:2]) < 0.04
         reason = r.reason if not r.success else ("" if on_object else "the confirmed grasp is not on the object")
         out.append({"success": bool(r.success and on_object), "moves": r.moves, "reason": reason, "kind": kind,
-                    "object_xy": [float(xy[0]), float(xy[1])], "stances": r.stances})
+                    "size": [float(v) for v in size], "object_xy": [float(xy[0]), float(xy[1])], "stances": r.stances,
+                    "looks": seen})
         bar.update(1)
     bar.close()
     return out

@@ -80,6 +80,7 @@ class SceneDescription:
     flat_slope: float = 0.6  # height-map slope [m/m] under which a cell is part of a top
     min_top_cells: int = 4  # smallest top (in voxel cells) that seeds an object
     noise_points: int = 3  # clusters with fewer points are depth noise, dropped
+    noise_height: float = 0.015  # and too-small clusters lower than this [m]
     shapes: list[ShapeSpec] = field(default_factory=lambda: [ShapeSpec("sphere"), ShapeSpec("cylinder"), ShapeSpec("box")])
 
     def __post_init__(self) -> None:
@@ -439,8 +440,8 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
         segments, cache = [], {}
         for k in range(1, count + 1):
             sel = np.flatnonzero(lab == k)
-            if len(sel) < desc.noise_points:
-                continue  # isolated depth noise (far from the camera it reaches min_height)
+            if len(sel) < desc.noise_points or (len(sel) < desc.min_points and P_all[sel, 2].max() < desc.noise_height):
+                continue  # depth noise off the table (far from the camera it passes min_height)
             if len(sel) < desc.min_points:
                 c = P_all[sel].mean(0)
                 rejected.append(f"cluster of {len(sel)} points at height {100 * c[2]:.1f} cm: below min_points "
@@ -636,15 +637,22 @@ def obstacle_field(result: ParseResult, exclude: tuple[int, ...] = (), resolutio
     shape = np.maximum(2, np.ceil((hi - lo) / resolution).astype(int))
     occ = np.zeros(shape, dtype=bool)
     obstacles = result.obstacles
-    if exclude and len(obstacles):
-        # Points left unexplained inside an excluded object's footprint are its own (a
-        # bottle's neck, a handle, a rim): they go with it.
-        keep = np.ones(len(obstacles), dtype=bool)
-        for k in exclude:
-            o = result.objects[k]
-            local = (obstacles - o.pose.pos) @ o.pose.rotation
-            keep &= ~np.all(np.abs(local[:, :2]) <= np.asarray(o.extents[:2]) / 2 + 0.015, axis=1)
-        obstacles = obstacles[keep]
+
+    def inside(P, k):  # points within an excluded object's footprint (1.5 cm wider)
+        o = result.objects[k]
+        local = (np.atleast_2d(P) - o.pose.pos) @ o.pose.rotation
+        return np.all(np.abs(local[:, :2]) <= np.asarray(o.extents[:2]) / 2 + 0.015, axis=1)
+
+    if exclude:
+        # What lies inside an excluded object's footprint is its own: unexplained points (a
+        # bottle's neck, a handle, a rim) and estimates centred there (a second fit of it).
+        if len(obstacles):
+            keep = np.ones(len(obstacles), dtype=bool)
+            for k in exclude:
+                keep &= ~inside(obstacles, k)
+            obstacles = obstacles[keep]
+        exclude = tuple(exclude) + tuple(i for i, o in enumerate(result.objects) if i not in exclude
+                                         and any(inside(o.pose.pos, k)[0] for k in exclude))
     clouds = [o.points for i, o in enumerate(result.objects) if i not in exclude] + [obstacles]
     pts = np.concatenate([c for c in clouds if len(c)]) if any(len(c) for c in clouds) else np.zeros((0, 3))
     if result.plane is not None:

@@ -43,72 +43,30 @@ def arm_hash(chain) -> str:
     return h.hexdigest()[:16]
 
 
-@dataclass
-class ReachMap:
-    origin: np.ndarray  # base-frame position of voxel (0, 0, 0)'s corner [m]
-    voxel: float
-    hits: np.ndarray  # (nx, ny, nz, D) bool: direction d reachable in the voxel
-    dirs: np.ndarray  # (D, 3) approach-direction bins (base frame)
-    arm: str  # arm_hash
-    samples: int
+class DirectionTable:
+    """Nearest of a set of unit directions, exactly as ``argmax(a @ dirs.T)``, through a
+    table over a grid of the cube [-1, 1]^3: each direction's region is a convex cone, so
+    a grid cell whose eight corners fall in one region lies inside it; only the queries in
+    cells that a boundary crosses take the dot products."""
 
-    @property
-    def capability(self) -> np.ndarray:
-        return self.hits.mean(axis=3)
+    def __init__(self, dirs: np.ndarray, n: int = 192) -> None:
+        self.dirs = np.asarray(dirs, dtype=float)
+        self._build_lut(n)
 
-    def query(self, positions_B: np.ndarray, approaches_B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Reachable (N,) and the voxel's capability index (N,) for tool positions and
-        approach directions in the base frame."""
-        p = np.atleast_2d(np.asarray(positions_B, dtype=float))
-        a = np.atleast_2d(np.asarray(approaches_B, dtype=float))
-        shape = self.hits.shape
-        # Voxel coordinates; negative ones wrap to huge unsigned values and fail the bound.
-        f = np.floor((p - self.origin) * (1.0 / self.voxel))
-        fu = f.astype(np.int64).view(np.uint64)
-        inside = (fu[:, 0] < shape[0]) & (fu[:, 1] < shape[1]) & (fu[:, 2] < shape[2])
-        cell = (f @ np.array([shape[1] * shape[2], shape[2], 1.0])).astype(np.int64)  # flat voxel index
-        cell[~inside] = 0
-        d = self.direction_bins(a)
-        if self._bits is not None:  # one 64-bit word per voxel: direction d is bit d
-            reach = ((self._bits[cell] >> d.astype(np.uint64)) & np.uint64(1)).astype(bool) & inside
-        else:
-            reach = self._hits_flat[cell * shape[3] + d] & inside
-        cap = np.where(inside, self._cap_flat[cell], 0.0)
-        return reach, cap
-
-    def direction_bins(self, a: np.ndarray) -> np.ndarray:
-        """The nearest direction bin (N,) of each approach (N, 3), exactly as
-        ``argmax(a @ dirs.T)``, through a table over a grid of the cube [-1, 1]^3: each
-        bin's region is a convex cone, so a grid cell whose eight corners fall in one bin
-        lies inside it; only the queries in cells a boundary crosses take the dot products."""
+    def __call__(self, a: np.ndarray) -> np.ndarray:
         n = self._lut_res
         u = a * (1.0 / np.sqrt(np.einsum("ij,ij->i", a, a)))[:, None]
         c = np.floor((u + 1.0) * (n / 2))
         np.minimum(c, n - 1, out=c)
         idx = (c @ np.array([n * n, n, 1.0])).astype(np.int64)  # flat cell index (exact: small integers)
         d = self._lut[idx].astype(np.int64)
-        amb = np.flatnonzero(self._lut_ambiguous[idx])
+        amb = np.flatnonzero(d == self._AMBIGUOUS)
         if len(amb):
             d[amb] = np.argmax(a[amb] @ self.dirs.T, axis=1)
         return d
 
-    def query_world(self, X_WB: Pose, positions_W: np.ndarray, approaches_W: np.ndarray):
-        """The same for world-frame poses, the base at ``X_WB``."""
-        R = X_WB.rotation
-        return self.query((np.atleast_2d(positions_W) - X_WB.pos) @ R, np.atleast_2d(approaches_W) @ R)
-
-    def __post_init__(self) -> None:
-        self._cap = self.hits.mean(axis=3)
-        self._cap_flat = self._cap.reshape(-1)
-        self._hits_flat = self.hits.reshape(-1)
-        self._bits = None
-        if self.hits.shape[3] <= 64:
-            weights = np.left_shift(np.uint64(1), np.arange(self.hits.shape[3], dtype=np.uint64))
-            self._bits = (self.hits.reshape(-1, self.hits.shape[3]).astype(np.uint64) * weights).sum(1, dtype=np.uint64)
-        self._build_lut(256)
-
     def _build_lut(self, n: int) -> None:
-        """The table of ``direction_bins``: the bin at each grid cell's corner (0, 0, 0)
+        """The table of the table: the bin at each grid cell's corner (0, 0, 0)
         and whether the cell's corners disagree. Only the corners near the unit sphere are
         computed (those of every cell a unit vector can fall in); the other cells are
         marked ambiguous, so a query there still gets the exact answer."""
@@ -128,7 +86,71 @@ class ReachMap:
             for dy in (0, 1):
                 for dz in (0, 1):
                     amb |= B[dx:n + dx, dy:n + dy, dz:n + dz] != c
-        self._lut_res, self._lut, self._lut_ambiguous = n, np.maximum(c, 0).reshape(-1), amb.reshape(-1)
+        # One small table (cache-friendly): the bin, or the marker where the corners disagree.
+        dtype = np.uint8 if len(self.dirs) < 255 else np.uint16
+        self._AMBIGUOUS = np.iinfo(dtype).max
+        lut = np.where(amb, self._AMBIGUOUS, np.maximum(c, 0)).astype(dtype)
+        self._lut_res, self._lut = n, lut.reshape(-1)
+
+    @property
+    def _lut_ambiguous(self) -> np.ndarray:
+        return self._lut == self._AMBIGUOUS
+
+
+@dataclass
+class ReachMap:
+    origin: np.ndarray  # base-frame position of voxel (0, 0, 0)'s corner [m]
+    voxel: float
+    hits: np.ndarray  # (nx, ny, nz, D) bool: direction d reachable in the voxel
+    dirs: np.ndarray  # (D, 3) approach-direction bins (base frame)
+    arm: str  # arm_hash
+    samples: int
+
+    @property
+    def capability(self) -> np.ndarray:
+        return self.hits.mean(axis=3)
+
+    def query(self, positions_B: np.ndarray, approaches_B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Reachable (N,) and the voxel's capability index (N,) for tool positions and
+        approach directions in the base frame."""
+        p = np.atleast_2d(np.asarray(positions_B, dtype=float))
+        a = np.atleast_2d(np.asarray(approaches_B, dtype=float))
+        # Voxel coordinates in the padded grid; anything outside lands on its empty border.
+        f = np.floor((p - self._pad_origin) * (1.0 / self.voxel))
+        np.maximum(f, 0.0, out=f)
+        np.minimum(f, self._pad_max, out=f)
+        cell = (f @ self._pad_strides).astype(np.int64)
+        d = self.direction_bins(a)
+        if self._bits is not None:  # one 64-bit word per voxel: direction d is bit d
+            reach = ((self._bits[cell] >> d.astype(np.uint64)) & np.uint64(1)).astype(bool)
+        else:
+            reach = self._hits_flat[cell * self.hits.shape[3] + d]
+        return reach, self._cap_flat[cell]
+
+    def direction_bins(self, a: np.ndarray) -> np.ndarray:
+        """The nearest direction bin (N,) of each approach (N, 3): ``argmax(a @ dirs.T)``."""
+        return self._table(a)
+
+    def query_world(self, X_WB: Pose, positions_W: np.ndarray, approaches_W: np.ndarray):
+        """The same for world-frame poses, the base at ``X_WB``."""
+        R = X_WB.rotation
+        return self.query((np.atleast_2d(positions_W) - X_WB.pos) @ R, np.atleast_2d(approaches_W) @ R)
+
+    def __post_init__(self) -> None:
+        self._cap = self.hits.mean(axis=3)
+        # The query tables carry a one-voxel border of nothing, so that a clipped index of
+        # a position outside the map needs no separate test.
+        padded = np.pad(self.hits, ((1, 1), (1, 1), (1, 1), (0, 0)))
+        self._pad_origin = np.asarray(self.origin, dtype=float) - self.voxel
+        self._pad_max = np.array(padded.shape[:3], dtype=float) - 1
+        self._pad_strides = np.array([padded.shape[1] * padded.shape[2], padded.shape[2], 1.0])
+        self._cap_flat = padded.mean(axis=3).reshape(-1)
+        self._hits_flat = padded.reshape(-1)
+        self._bits = None
+        if self.hits.shape[3] <= 64:
+            weights = np.left_shift(np.uint64(1), np.arange(self.hits.shape[3], dtype=np.uint64))
+            self._bits = (padded.reshape(-1, padded.shape[3]).astype(np.uint64) * weights).sum(1, dtype=np.uint64)
+        self._table = DirectionTable(self.dirs)
 
     # --- files ----------------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
@@ -157,7 +179,7 @@ class ReachMap:
         return cls(f["origin"], float(f["voxel"]), hits, f["dirs"], arm, int(f["samples"]))
 
 
-def build(chain, voxel: float = 0.05, n_dirs: int = 64, samples: int = 2_000_000, seed: int = 0,
+def build(chain, voxel: float = 0.05, n_dirs: int = 64, samples: int = 16_000_000, seed: int = 0,
           batch: int = 50_000, progress: bool = False) -> ReachMap:
     """Forward-sample a map of ``chain`` in its base frame (the chain's base set to identity)."""
     if not voxel > 0 or n_dirs < 6 or samples < batch // 10:
@@ -172,13 +194,14 @@ def build(chain, voxel: float = 0.05, n_dirs: int = 64, samples: int = 2_000_000
         origin = -np.full(3, np.ceil(reach / voxel) * voxel)
         shape = (int(2 * np.ceil(reach / voxel)),) * 3
         dirs = fibonacci_sphere(n_dirs)
+        table = DirectionTable(dirs)
         hits = np.zeros(shape + (n_dirs,), dtype=bool)
         rng = np.random.default_rng(seed)
         for _ in tqdm(range(max(1, samples // batch)), desc="reach map", disable=not progress):
             f = chain.fk(chain.random(rng, batch))
             ijk = np.floor((f.p - origin) / voxel).astype(np.int64)
             ok = np.all((ijk >= 0) & (ijk < np.array(shape)), 1)
-            d = np.argmax(f.R[:, :, 2] @ dirs.T, axis=1)
+            d = table(f.R[:, :, 2])
             i, j, k = ijk[ok].T
             hits[i, j, k, d[ok]] = True
     finally:
@@ -186,14 +209,15 @@ def build(chain, voxel: float = 0.05, n_dirs: int = 64, samples: int = 2_000_000
     return ReachMap(origin, voxel, hits, dirs, arm_hash(chain), samples)
 
 
-def cache_path(chain, voxel: float, n_dirs: int) -> Path:
+def cache_path(chain, voxel: float, n_dirs: int, samples: int = 16_000_000) -> Path:
     root = Path(os.environ.get("AUTOGRASP_CACHE", Path.home() / ".cache" / "autograsp"))
-    return root / "reach" / f"{arm_hash(chain)}_v{int(round(voxel * 1000))}mm_d{n_dirs}.npz"
+    return root / "reach" / f"{arm_hash(chain)}_v{int(round(voxel * 1000))}mm_d{n_dirs}_s{samples // 1000}k.npz"
 
 
-def load_or_build(chain, voxel: float = 0.05, n_dirs: int = 64, samples: int = 2_000_000, progress: bool = False) -> ReachMap:
+def load_or_build(chain, voxel: float = 0.05, n_dirs: int = 64, samples: int = 16_000_000,
+                  progress: bool = False) -> ReachMap:
     """The cached map of this arm, built (and cached) the first time."""
-    path = cache_path(chain, voxel, n_dirs)
+    path = cache_path(chain, voxel, n_dirs, samples)
     if path.exists():
         return ReachMap.load(path, arm_hash(chain))
     m = build(chain, voxel, n_dirs, samples, progress=progress)
