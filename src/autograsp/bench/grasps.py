@@ -231,8 +231,8 @@ def _base_placement(rmap, n: int, seed: int, progress: bool) -> list[dict]:
             res, _ = per.look()
             grasps, planned = [], 0
             for k, o in enumerate(res.objects):  # each object's grasps against the others' voxels
-                if o.shape == "unknown":
-                    continue
+                if o.shape == "unknown" and float(np.max(o.extents)) <= 0.02:
+                    continue  # as the pick behaviour: an unknown shape gets its box when big enough
                 # As the pick behaviour judges them: the hand against the other objects' voxels;
                 # the table is kept clear by the grasp depth (and touched on purpose by the
                 # force-controlled approach).
@@ -246,12 +246,16 @@ def _base_placement(rmap, n: int, seed: int, progress: bool) -> list[dict]:
             return grasps, None, None
 
         rep = BaseRepositioner(sim, rmap, IKSolver(world), grasps_for, ctl, rng=np.random.default_rng([seed, 11, len(out)]))
-        r = rep.run()
-        truth = sim.object_pose("target").pos
+        try:
+            r = rep.run()
+            truth = sim.object_pose("target").pos
+        finally:
+            sim.close()  # its renderers: GL contexts left to the garbage collector crash the process
         on_object = r.grasp is not None and np.linalg.norm(r.grasp.X_WG.pos[:2] - truth[:2]) < 0.04
         reason = r.reason if not r.success else ("" if on_object else "the confirmed grasp is not on the object")
         out.append({"success": bool(r.success and on_object), "moves": r.moves, "reason": reason, "kind": kind,
-                    "size": [float(v) for v in size], "object_xy": [float(xy[0]), float(xy[1])], "stances": r.stances,
+                    "size": [float(v) for v in size], "object_xy": [float(xy[0]), float(xy[1])],
+                    "object_final": np.round(truth, 4).tolist(), "stances": r.stances,
                     "looks": seen})
         bar.update(1)
     bar.close()

@@ -449,10 +449,15 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
                 obstacles.append(pts[idx[sel]])
                 continue
             parts = [sel[part] for part in split_touching(P_all[sel], desc) if len(part) >= 4]
-            rest = np.setdiff1d(sel, np.concatenate(parts)) if parts else sel
+            merged = [m for m in _merge_parts(P_all, parts, desc, cache) if len(m) >= desc.min_points]
+            if not merged:
+                # The split left nothing big enough to fit (a far, sparsely seen object cut
+                # into crumbs by its noisy height map): the cluster is one object.
+                parts = merged = [sel]
+            rest = np.setdiff1d(sel, np.concatenate(merged))
             if len(rest):
                 obstacles.append(pts[idx[rest]])
-            segments += [m for m in _merge_parts(P_all, parts, desc, cache) if len(m) >= desc.min_points]
+            segments += merged
         for sel in segments:
             P = _voxel_mean(P_all[sel], desc.voxel)
             fits = _fits(P_all, sel, desc, cache)
