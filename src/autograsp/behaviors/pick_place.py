@@ -25,7 +25,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from autograsp.behaviors.detectors import ContactDetector, SlipMonitor, object_in_hand, place_success, still_held
+from autograsp.behaviors.detectors import (
+    THIN_MASS,
+    ContactDetector,
+    SlipMonitor,
+    object_in_hand,
+    place_success,
+    still_held,
+)
 from autograsp.behaviors.fsm import Retry, Sequence
 from autograsp.behaviors.outcome import Outcome
 from autograsp.errors import ConfigError
@@ -360,7 +367,9 @@ class PickPlace:
         chk = object_in_hand(self.robot)
         peak = out.telemetry.get("peak_mass_kg", 0.0)
         verdict, why = chk.held, chk.reason
-        if peak > 0.2 and chk.mass_kg < 0.3 * peak:  # pulled hard, then lost: too heavy to hold
+        # Pulled hard, then lost: too heavy to hold. (A light object lifted briskly also
+        # peaks at several times its weight, so a clear weight left in the hand is held.)
+        if peak > 0.2 and chk.mass_kg < min(0.3 * peak, THIN_MASS):
             verdict = False
             why = (f"too_heavy: the wrist carried up to {peak:.2f} kg while lifting, then the object slipped "
                    f"out of a {self._grip_n():.0f} N grip")
