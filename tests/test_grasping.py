@@ -65,6 +65,10 @@ def test_bad_shape_and_parameters_are_named():
         _planner().plan("torus", {}, X_WO)
     with pytest.raises(ConfigError, match="count"):
         _planner(count=0)
+    with pytest.raises(ConfigError, match="unknown hand kind 'claw'"):
+        HandSpec("claw", 0.08)
+    with pytest.raises(ConfigError, match="max_opening"):
+        HandSpec("parallel", 0.0)
 
 
 def test_collision_filter_drops_grasps_into_the_table_and_neighbours():
@@ -153,8 +157,6 @@ def test_antipodal_pairs_are_inside_the_friction_cone_and_the_opening():
             assert np.all((np.abs(widths - 0.03) < 1e-3) | (np.abs(widths - 0.05) < 1e-3))
     # Nothing antipodal fits an opening smaller than every pair.
     assert AntipodalSampler(HandSpec("parallel", 0.02)).plan(pts, normals) == []
-    with pytest.raises(ConfigError, match="hand kind 'claw'"):
-        AntipodalSampler(HandSpec("claw", 0.08))
 
 
 def test_pregrasp_database_places_stored_grasps_and_rejects_infeasible_ones(tmp_path):

@@ -77,3 +77,18 @@ def test_reposition_bad_input_and_giving_up():
     for x, y, yaw in S:  # each faces the table
         to_table = np.clip([x, y], [0.0, -0.5], [1.0, 0.5]) - [x, y]
         assert np.dot([np.cos(yaw), np.sin(yaw)], to_table) > 0
+
+
+def test_the_drive_goes_round_the_table_never_across():
+    sim, ctl = _setup()
+    ik = IKSolver(sim.world)
+    rep = BaseRepositioner(sim, None, ik, lambda s: ([], None, None), ctl)
+    lo, hi = sim.world.scene.table.xy_bounds()
+    for start, end in (((-0.1, 0.0, 0.0), (1.37, 0.5, np.pi)), ((0.5, -0.82, np.pi / 2), (0.6, 0.82, -np.pi / 2)),
+                       ((1.37, -0.3, np.pi), (0.1, -0.82, np.pi / 2))):
+        way = rep._path(np.array(start), np.array(end))
+        assert np.allclose(way[0], start) and np.allclose(way[-1], end)
+        for a, b in zip(way[:-1], way[1:]):
+            for u in np.linspace(0, 1, 50):
+                x, y = (1 - u) * a[:2] + u * b[:2]
+                assert not (lo[0] + 1e-6 < x < hi[0] - 1e-6 and lo[1] + 1e-6 < y < hi[1] - 1e-6), (start, end, x, y)

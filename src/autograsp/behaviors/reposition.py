@@ -194,16 +194,9 @@ class BaseRepositioner:
         s0, L = perim(start[:2])
         s1, _ = perim(end[:2])
         fwd = (s1 - s0) % L
-        step = fwd if fwd <= L / 2 else fwd - L
-        edges = np.cumsum([0, *np.linalg.norm(np.diff(np.vstack([corners, corners[:1]]), axis=0), axis=1)])
-        pts = [start]
-        for c_s, c in zip(edges[:-1], corners):  # corners passed on the way
-            rel = (c_s - s0) % L if step >= 0 else (s0 - c_s) % L
-            if 0 < rel < abs(step):
-                pts.append((rel, c))
-        mids = sorted((p for p in pts[1:]), key=lambda t: t[0])
-        way = [start] + [np.array([c[0], c[1], start[2]]) for _, c in mids] + [end]
-        # Headings: keep the start's until the last leg, then turn to the target's.
-        for w in way[1:-1]:
-            w[2] = start[2]
-        return way
+        step = fwd if fwd <= L / 2 else fwd - L  # signed: the shorter way round
+        at = np.cumsum([0, *np.linalg.norm(np.diff(np.vstack([corners, corners[:1]]), axis=0), axis=1)])[:-1]
+        ahead = (at - s0) % L if step >= 0 else (s0 - at) % L  # each corner's distance along the way
+        passed = [k for k in np.argsort(ahead) if 0 < ahead[k] < abs(step)]
+        # The heading stays the start's until the last leg, which turns to the target's.
+        return [start] + [np.array([*corners[k], start[2]]) for k in passed] + [end]

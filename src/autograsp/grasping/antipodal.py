@@ -39,8 +39,6 @@ class AntipodalSampler:
     def __init__(self, hand: HandSpec, friction: float = 0.5, samples: int = 400, approaches: int = 5,
                  clearance: float = 0.005, min_width: float = 0.005, finger_spacing: float = 0.04,
                  seed: int = 0) -> None:
-        if hand.kind not in ("parallel", "three_finger"):
-            raise ConfigError(f"antipodal grasps: unknown hand kind {hand.kind!r}; allowed: parallel, three_finger")
         if not friction > 0 or samples < 1 or approaches < 1 or clearance < 0 or min_width < 0 or finger_spacing < 0:
             raise ConfigError("antipodal grasps: friction must be > 0, samples and approaches >= 1, "
                               "clearance, min_width and finger_spacing >= 0")

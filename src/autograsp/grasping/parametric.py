@@ -41,6 +41,13 @@ class HandSpec:
     finger_depth: float = 0.02
     roll: float = 0.0
 
+    def __post_init__(self) -> None:
+        if self.kind not in ("parallel", "three_finger"):
+            raise ConfigError(f"hand: unknown hand kind {self.kind!r}; allowed: parallel, three_finger")
+        if not (self.max_opening > 0 and self.finger_depth >= 0 and np.isfinite(self.roll)):
+            raise ConfigError(f"hand: max_opening {self.max_opening!r} must be > 0 m, finger_depth "
+                              f"{self.finger_depth!r} >= 0 m and roll finite")
+
     @classmethod
     def for_world(cls, world) -> HandSpec:
         h = world.robot.hand
