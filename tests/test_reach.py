@@ -15,21 +15,26 @@ def small_map():
     return ik, build(ik.chain, voxel=0.1, n_dirs=16, samples=100_000, batch=50_000)
 
 
-def test_queries_agree_with_a_slow_lookup(small_map):
-    _, m = small_map
+@pytest.mark.parametrize("dirs", [16, 80])  # one 64-bit word per voxel, or the general path
+def test_queries_agree_with_a_slow_lookup(small_map, dirs):
+    ik, m = small_map
+    if dirs != len(m.dirs):
+        m = build(ik.chain, voxel=0.15, n_dirs=dirs, samples=60_000, batch=30_000)
     rng = np.random.default_rng(0)
-    P = rng.uniform(-1.0, 1.0, (500, 3))
-    A = rng.normal(size=(500, 3))
+    P = np.concatenate([rng.uniform(-1.0, 1.0, (300, 3)), rng.uniform(-0.5, 0.5, (700, 3))])
+    A = rng.normal(size=(1000, 3))
     A /= np.linalg.norm(A, axis=1)[:, None]
     reach, cap = m.query(P, A)
+    own = [np.argsort([-(u @ v) for v in m.dirs])[: m.NEAREST] for u in m.dirs]
     for p, a, r, c in zip(P, A, reach, cap):
         ijk = np.floor((p - m.origin) / m.voxel).astype(int)
         if np.any(ijk < 0) or np.any(ijk >= m.hits.shape[:3]):
             assert not r and c == 0.0
             continue
-        d = int(np.argmax([a @ v for v in m.dirs]))
-        assert r == m.hits[tuple(ijk)][d]
-        assert c == pytest.approx(m.hits[tuple(ijk)].mean())
+        # Reachable: the voxel's hits in each of the 3 bins nearest to the approach.
+        near = np.argsort([-(a @ v) for v in m.dirs])[: m.NEAREST]
+        assert r == all(m.hits[tuple(ijk)][near])
+        assert c == pytest.approx(np.mean([all(m.hits[tuple(ijk)][o]) for o in own]))
     assert reach.any() and not reach.all()
 
 
@@ -57,7 +62,15 @@ def test_sampled_poses_are_reachable_in_the_map(small_map):
     base = ik.chain.base_p
     f = ik.chain.fk(Q)
     reach, _ = m.query((f.p - base) @ ik.chain.base_R, f.R[:, :, 2] @ ik.chain.base_R)
-    assert reach.mean() > 0.9
+    rng = np.random.default_rng(6)
+    A = rng.normal(size=(2000, 3))
+    random, _ = m.query(rng.uniform(-1.0, 1.0, (2000, 3)), A / np.linalg.norm(A, axis=1)[:, None])
+    assert reach.mean() > 0.6 and reach.mean() > 4 * random.mean()
+    # The rule asks for a pose's three nearest direction bins: a sparse map has holes that
+    # a denser one fills (the default map takes 16 million samples).
+    dense = build(ik.chain, voxel=0.1, n_dirs=16, samples=800_000, batch=50_000)
+    r2, _ = dense.query((f.p - base) @ ik.chain.base_R, f.R[:, :, 2] @ ik.chain.base_R)
+    assert r2.mean() > 0.9 and r2.mean() > reach.mean()
 
 
 def test_file_round_trip_and_a_changed_arm_is_refused(small_map, tmp_path):

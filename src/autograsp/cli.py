@@ -196,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
     mb = msub.add_parser("build", help="build and cache the arm's map (forward sampling, progress bar)")
     mb.add_argument("--voxel", type=float, default=0.05, help="voxel edge [m] (default 0.05)")
     mb.add_argument("--dirs", type=int, default=64, help="approach-direction bins (default 64)")
-    mb.add_argument("--samples", type=int, default=16_000_000, help="random configurations (default 16,000,000)")
+    mb.add_argument("--samples", type=int, default=32_000_000, help="random configurations (default 32,000,000)")
     mb.add_argument("--out", default=None, help="map file (default: the cache, where planners look)")
     mb.set_defaults(func=_cmd_reach_build)
 
