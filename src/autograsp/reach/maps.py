@@ -3,9 +3,10 @@
 Built offline by forward sampling: many seeded random configurations within the joint
 limits go through the batched kinematics; each tool pose marks its voxel (default 5 cm)
 and the bin of its approach direction (the tool's z, binned on a Fibonacci sphere). A
-voxel-direction pair is reachable when some sample hit it; a voxel's capability index is
-the share of directions reachable there. Maps are versioned ``.npz`` files that carry a
-hash of the arm's description, so a map of another arm is refused; queries are batched.
+pose is reachable when its voxel was hit in each of the bins nearest its approach
+(``ReachMap.NEAREST``); a voxel's capability index is the share of the bins' directions
+reachable there. Maps are versioned ``.npz`` files of the hits that carry a hash of the
+arm's description, so a map of another arm is refused; queries are batched.
 """
 
 from __future__ import annotations
