@@ -64,19 +64,22 @@ class View:
         return m.reshape(self.shape)
 
 
-def depth_to_world(view: View, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
+def depth_to_world(view: View, stride: int = 1, region: tuple[int, int, int, int] | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """World points (N, 3) [m] and global pixel indices (N,) of a view's valid pixels
-    (every ``stride``-th pixel in each direction)."""
+    (every ``stride``-th pixel in each direction; only rows v0:v1 and columns u0:u1 for
+    ``region`` = (v0, v1, u0, u1))."""
     d = np.asarray(view.depth)
     if d.ndim != 2:
         raise ConfigError(f"view {view.camera!r}: depth shape {d.shape}; expected (H, W)")
     H, W = d.shape
+    v0, v1, u0, u1 = region if region is not None else (0, H, 0, W)
     K = view.intrinsics
-    sub = d[::stride, ::stride]
+    sub = d[v0:v1:stride, u0:u1:stride]
     valid = np.isfinite(sub) & (sub > 0) & (sub < view.max_depth)
     vs, us = np.nonzero(valid)
     z = sub[vs, us].astype(float)
-    v, u = vs * stride, us * stride
+    v, u = v0 + vs * stride, u0 + us * stride
     pts_C = np.stack([(u - K.cx) * z / K.fx, (v - K.cy) * z / K.fy, z], axis=1)
     X = view.X_WC
     return pts_C @ X.rotation.T + X.pos, view.offset + v * W + u

@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from autograsp.kinematics.chain import Chain
-from autograsp.perception.clouds import View, fuse
+from autograsp.perception.clouds import View, depth_to_world, fuse
 from autograsp.perception.scene import ParseResult, SceneDescription, parse, refit
 from autograsp.planning.sdf import ArmSpheres
 from autograsp.spatial import Pose
@@ -132,16 +132,10 @@ class Perceiver:
                 v, u = np.divmod(own, W)
                 v0, v1 = max(0, v.min() - self.stride), min(H, v.max() + self.stride + 1)
                 u0, u1 = max(0, u.min() - self.stride), min(W, u.max() + self.stride + 1)
-                z = view.depth[v0:v1, u0:u1]
-                vv, uu = np.nonzero((z > 0) & np.isfinite(z) & (z < view.max_depth))
-                if len(vv) == 0:
-                    continue
-                zz = z[vv, uu].astype(float)
-                K, X = view.intrinsics, view.X_WC
-                pc = np.stack([(uu + u0 - K.cx) * zz / K.fx, (vv + v0 - K.cy) * zz / K.fy, zz], 1)
-                pts.append(pc @ X.rotation.T + X.pos)
-                pix.append(view.offset + (vv + v0) * W + uu + u0)
-            if pts:
+                p, px = depth_to_world(view, region=(v0, v1, u0, u1))
+                pts.append(p)
+                pix.append(px)
+            if sum(len(p) for p in pts):
                 result.objects[k] = refit(obj, np.concatenate(pts), np.concatenate(pix), result.plane, self.desc)
 
     def _off_robot(self, pts: np.ndarray) -> np.ndarray:
