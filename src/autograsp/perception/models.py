@@ -13,6 +13,7 @@ fit, a coarse-to-fine depth-template search on orthographic height maps
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,6 +74,15 @@ class ObjectCloud:
             rests.append(t)
             probs.append(float(pr))
         return cls(model.spec.kind, np.asarray(pts), rests, probs)
+
+    @functools.cached_property
+    def resting(self) -> list[tuple[np.ndarray, cKDTree]]:
+        """The points in each resting pose (on the plane, model xy origin) with their tree."""
+        out = []
+        for T in self.rests:
+            M = self.points @ T[:3, :3].T + T[:3, 3]
+            out.append((M, cKDTree(M)))
+        return out
 
 
 @dataclass(frozen=True)
@@ -152,7 +162,7 @@ def template_search(cloud: ObjectCloud, obs: ObjectEstimate, plane: Plane, cell:
     Q = _plane_points(obs, plane, max_points)
     if len(Q) < 6:
         return []
-    rests = [cloud.points @ T[:3, :3].T + T[:3, 3] for T in cloud.rests]
+    rests = [M for M, _ in cloud.resting]
     reach = max(float(np.max(np.linalg.norm(M[:, :2], axis=1))) for M in rests)
     lo = Q[:, :2].min(0) - margin
 
@@ -192,14 +202,12 @@ def register(cloud: ObjectCloud, obs: ObjectEstimate, plane: Plane, inlier_dista
     Q = _plane_points(obs, plane, max_points)
     centre = Q[:, :2].mean(0)
     best = None
-    models = []
-    for r, T in enumerate(cloud.rests):
-        M = cloud.points @ T[:3, :3].T + T[:3, 3]  # resting on the plane, model xy origin
-        models.append((M, cKDTree(M)))
+    models = cloud.resting
+    for r, (M, tree) in enumerate(models):
         mc = M[:, :2].mean(0)
         for k in range(yaws):
             th = 2 * np.pi * k / yaws
-            ratio, rms, th, t = _icp(Q, M, models[r][1], th, centre - _rot2(th) @ mc, iterations, inlier_distance)
+            ratio, rms, th, t = _icp(Q, M, tree, th, centre - _rot2(th) @ mc, iterations, inlier_distance)
             if best is None or (ratio, -rms) > (best[0], -best[1]):
                 best = (ratio, rms, r, th, t)
     if best is None or best[0] < fallback_below:
