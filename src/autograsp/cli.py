@@ -145,12 +145,12 @@ def _cmd_reach_build(args: argparse.Namespace) -> int:
     from autograsp.world.build import build_world
     from autograsp.world.scene import RobotSpec, SceneSpec
 
-    world = build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(head=False), cameras=[]))
+    world = build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(hand=args.hand, head=False), cameras=[]))
     chain = Chain(world.model, world.robot.arm_joints, world.robot.tcp_site)
     m = build(chain, args.voxel, args.dirs, args.samples, progress=True)
     path = m.save(args.out or cache_path(chain, args.voxel, args.dirs, args.samples))
-    print(f"reach map: {m.hits.shape[:3]} voxels of {args.voxel} m x {args.dirs} directions, "
-          f"{100 * m.hits.any(axis=3).mean():.1f} % of voxels reachable, arm {m.arm}; wrote {path}")
+    print(f"reach map ({args.hand} hand): {m.hits.shape[:3]} voxels of {args.voxel} m x {args.dirs} directions, "
+          f"{100 * m.hits.any(axis=3).mean():.1f} % of wrist voxels hit, arm {m.arm}; wrote {path}")
     return 0
 
 
@@ -196,7 +196,8 @@ def build_parser() -> argparse.ArgumentParser:
     mb = msub.add_parser("build", help="build and cache the arm's map (forward sampling, progress bar)")
     mb.add_argument("--voxel", type=float, default=0.05, help="voxel edge [m] (default 0.05)")
     mb.add_argument("--dirs", type=int, default=64, help="approach-direction bins (default 64)")
-    mb.add_argument("--samples", type=int, default=32_000_000, help="random configurations (default 32,000,000)")
+    mb.add_argument("--samples", type=int, default=64_000_000, help="random configurations (default 64,000,000)")
+    mb.add_argument("--hand", default="parallel", help="parallel | three_finger: the tool the map is of (default parallel)")
     mb.add_argument("--out", default=None, help="map file (default: the cache, where planners look)")
     mb.set_defaults(func=_cmd_reach_build)
 

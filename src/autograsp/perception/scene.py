@@ -312,6 +312,9 @@ def _percentiles(x: np.ndarray, qs: tuple[float, ...]) -> np.ndarray:
     return part[lo] + w * (part[hi] - part[lo])
 
 
+_DIRS8 = np.stack([np.cos(np.arange(8) * np.pi / 8), np.sin(np.arange(8) * np.pi / 8)], 1)  # for a 2-D spread
+
+
 def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, dict, np.ndarray, float, np.ndarray]]:
     """Fit every allowed shape to points ``P`` in the plane frame (z = height above the
     plane). Returns (shape, rms, params, centre (plane frame), yaw, extents) per shape that
@@ -350,7 +353,11 @@ def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, 
         d = np.minimum(np.abs(radial - r), np.where(radial <= r, np.abs(h - hmax), np.inf))
         rms = float(np.sqrt(np.mean(d**2)))
         dims = (2 * r, hmax)
-        if all(s.min_extent <= v <= s.max_extent for v in dims) and np.hypot(2 * r, hmax) <= s.max_diameter:
+        # The points must span an arc of the circle (a chord of at least r, 60 deg): a flat
+        # face fits a circle of any large radius (a box's side seen alone).
+        span = float(np.max(np.ptp(outline @ _DIRS8.T, axis=0))) if len(outline) > 1 else 0.0
+        if all(s.min_extent <= v <= s.max_extent for v in dims) and np.hypot(2 * r, hmax) <= s.max_diameter \
+                and span >= r:
             out.append(("cylinder", rms, {"radius": r, "height": hmax}, np.array([c[0], c[1], hmax / 2]), 0.0,
                         np.array([2 * r, 2 * r, hmax])))
     if "box" in specs:
@@ -531,7 +538,11 @@ def _fits(P_all: np.ndarray, idx: np.ndarray, desc: SceneDescription, cache: dic
 def _merge_parts(P_all: np.ndarray, parts: list[np.ndarray], desc: SceneDescription, cache: dict) -> list[np.ndarray]:
     """Undo over-splitting: two touching parts become one when one primitive explains their
     union about as well as the better part alone (a ball split at a noisy plateau), and
-    stay apart when it does not (a box beside a book)."""
+    stay apart when it does not (a box beside a book). "About as well": within 25 % of
+    the part's RMS, or within half the shape's accepted RMS (a far object's few points cut
+    into plateaus by the noise fit each part to a fraction of a millimetre)."""
+    floor = {s.kind: 0.5 * s.max_rms for s in desc.shapes}
+
     def best(idx):
         f = _fits(P_all, idx, desc, cache)
         return f[0][1] if f else np.inf
@@ -553,8 +564,9 @@ def _merge_parts(P_all: np.ndarray, parts: list[np.ndarray], desc: SceneDescript
                 # neck, the inside of a mug): objects here rest on the plane side by side.
                 inner, outer = (pa, pb) if len(pa) < len(pb) else (pb, pa)
                 within = _inside_share(inner, outer) > 0.8
-                u = np.inf if within else best(union)  # the union's fit only where it decides
-                if within or (np.isfinite(u) and (small or u <= 1.25 * min(scores[a], scores[b]))):
+                f = [] if within else _fits(P_all, union, desc, cache)  # the union's fit only where it decides
+                good = bool(f) and f[0][1] <= max(1.25 * min(scores[a], scores[b]), floor[f[0][0]])
+                if within or (f and small) or good:
                     parts[a] = union
                     del parts[b]
                     changed = True
