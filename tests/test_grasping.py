@@ -201,3 +201,36 @@ def test_pregrasp_database_places_stored_grasps_and_rejects_infeasible_ones(tmp_
                  "width: 0.03, sequence: jump}\n")
     with pytest.raises(ConfigError, match="unknown sequence 'jump'"):
         PregraspDB.load(f)
+
+
+def _box_estimate(size, pos, yaw):
+    from autograsp.perception.scene import ObjectEstimate
+
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return ObjectEstimate("box", {"size": tuple(size)}, Pose.from_pos_mat(np.asarray(pos, dtype=float), R),
+                          np.asarray(size, dtype=float), np.zeros((0, 3)), np.zeros(0, dtype=int), 0.001)
+
+
+def test_small_flat_objects_get_the_two_finger_pinch():
+    from autograsp.grasping.tabletop import candidates
+
+    table = 0.75
+    brick = _box_estimate((0.032, 0.016, 0.0115), (0.5, 0.1, table + 0.00575), 0.4)
+    tf = ParametricPlanner(HandSpec("three_finger", 0.12, 0.03, pinch_offset=0.042), clearance=0.01)
+    grasps, flat = candidates(tf, brick, table)
+    assert flat and grasps and all(g.info.get("pinch") for g in grasps)
+    short = brick.pose.rotation[:, 1]  # the brick's 1.6 cm side
+    for g in grasps:
+        R = g.X_WG.rotation
+        # The pinching fingers close along the tcp's x, across the narrow side, and meet
+        # where the grasp centre is: 4.2 cm along the tcp's y, on the object.
+        assert abs(R[:, 0] @ short) > 0.99 and g.approach[2] < -0.99
+        meet = g.X_WG.pos + 0.042 * R[:, 1]
+        np.testing.assert_allclose(meet, g.info["centre_W"], atol=1e-9)
+        assert np.linalg.norm(meet[:2] - brick.pose.pos[:2]) < 0.02
+    # The gripper has no pinch; a long flat tool keeps the three-finger grasp.
+    par = ParametricPlanner(HandSpec("parallel", 0.08), clearance=0.004)
+    assert not any(g.info.get("pinch") for g in candidates(par, brick, table)[0])
+    tool = _box_estimate((0.18, 0.02, 0.02), (0.5, 0.1, table + 0.01), 0.0)
+    assert not any(g.info.get("pinch") for g in candidates(tf, tool, table)[0])

@@ -164,13 +164,13 @@ def test_retry_takes_the_next_grasp_after_an_injected_failure():
     real = pick_place.force_grasp
     calls = []
 
-    def flaky(robot, force, press=0.0, timeout=2.0):
+    def flaky(robot, force, press=0.0, timeout=2.0, pinch=False):
         calls.append(1)
         if len(calls) == 1:  # the first close "misses"
-            robot.hand.close_with_force(force)
+            robot.hand.close_with_force(force, pinch=pinch)
             robot.run(0.3)
             return Outcome.fail("jammed: injected failure")
-        return real(robot, force, press=press, timeout=timeout)
+        return real(robot, force, press=press, timeout=timeout, pinch=pinch)
 
     pick_place.force_grasp = flaky
     try:
@@ -268,3 +268,29 @@ def test_task_frame_and_gain_schedule_reach_the_next_cartesian_controller():
     assert np.allclose(cc.pose().pos, X.pos + X.rotation @ [0.0, 0.0, 0.1], atol=1e-9)
     assert cc.schedule.at(1.0, cc.gains)[1][0] == 100.0 and cc.schedule.at(0.0, cc.gains)[1][0] == 800.0
     assert schedule_gains(robot, None).success and robot.cartesian().schedule.steps == []
+
+
+def test_a_small_brick_is_pinched_and_judged_by_the_finger_pads():
+    from autograsp.behaviors.oracle_pick import object_in_bin
+    from autograsp.behaviors.pick_place import PickPlace
+
+    # A 4 g brick: below the wrist's resolution, and narrow enough to slip between the
+    # three-finger hand's side fingers when the thumb pushes it.
+    scene = SceneSpec(objects=[ObjectSpec("flat_brick", name="brick", place=PlacementHint(x=0.55, y=0.12, yaw=0.5))],
+                      robot=RobotSpec(hand="three_finger"), seed=4)
+    sim = Simulator(build_world(scene))
+    pp = PickPlace(sim, rng=np.random.default_rng(0))
+    settle(sim, pp.robot.joint)
+    attempts = pp.clear()
+    try:
+        assert object_in_bin(sim, "brick"), [a.to_json() for a in attempts]
+        ok = [a for a in attempts if a.success]
+        assert ok and ok[0].grasp["provenance"].endswith("/pinch") and ok[0].detector["light"]
+        # The same check on the empty hand, lifted: the pads say nothing is held.
+        pp.robot.hand.open(pinch=True)
+        pp.robot.run(0.5)
+        force_grasp(pp.robot, 8.0, pinch=True)
+        chk = object_in_hand(pp.robot, light=True)
+        assert not chk.held and chk.reason.startswith(("empty", "no_touch")), chk.reason
+    finally:
+        sim.close()

@@ -14,6 +14,12 @@ import numpy as np
 EMPTY_CLOSURE = 0.985  # closure above this: the fingers met nothing (a 1.6 cm brick leaves 0.96)
 MIN_MASS = 0.003  # [kg] below this the wrist cannot tell a held object from noise
 THIN_MASS = 0.03  # [kg] with the fingers closed as on nothing, only this much weight says held
+LIGHT_MASS = 0.012  # [kg] an object expected to weigh less is judged by the finger pads
+LIGHT_TOUCH = 0.33  # share of its commanded force each closing finger's pads must sense
+
+
+def _touch_text(robot) -> str:
+    return "/".join(f"{f:.1f}" for f in robot.sim.finger_touch())
 
 
 class ContactDetector:
@@ -42,11 +48,15 @@ class HeldCheck:
 
 
 def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMPTY_CLOSURE,
-                   average: float = 0.1) -> HeldCheck:
+                   average: float = 0.1, light: bool = False) -> HeldCheck:
     """Held = the fingers are stopped short of closing on nothing and the wrist carries a
     mass above the noise (the tare was taken with the hand empty; the reading is averaged
     over ``average`` [s] of holding still). Either alone is not enough: fingers can jam
-    on the table, and a light object weighs little."""
+    on the table, and a light object weighs little. ``light``: the object is expected to
+    weigh less than the wrist can tell (a 4 g brick reads between -7 and 2 g) and the
+    hand is lifted clear of the table: then the tactile pads tell, each closing finger
+    pressing with at least a third of its force (fingers freed from the table after a
+    press also stop short for a moment, on nothing)."""
     # Fingers still closing (freed from the table they pressed on) shake the wrist reading
     # by tens of grams: wait until they stop, at most 0.3 s.
     still = [0]
@@ -61,6 +71,11 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
     if c > empty_closure and m < THIN_MASS:
         # (A thin handle also closes the fingers fully: then a clear weight tells.)
         return HeldCheck(False, f"empty: the fingers closed on nothing (closure {c:.2f})", c, m)
+    if light and robot.hand.fingers is not None and robot.hand.fingers.has_touch:
+        if not robot.hand.touching(LIGHT_TOUCH):
+            return HeldCheck(False, f"no_touch: the finger pads sense {_touch_text(robot)} N, the wrist "
+                             f"{1000 * m:.0f} g (fingers at closure {c:.2f})", c, m)
+        return HeldCheck(True, "", c, m)
     if m < min_mass:
         return HeldCheck(False, f"no_weight: the wrist senses {1000 * m:.0f} g (fingers at closure {c:.2f})", c, m)
     return HeldCheck(True, "", c, m)
@@ -91,8 +106,14 @@ class SlipMonitor:
         return ""
 
 
-def still_held(robot, mass: float, keep: float = 0.3, average: float = 0.1) -> tuple[bool, str]:
-    """With the arm at rest: does the wrist still carry at least ``keep`` of ``mass``?"""
+def still_held(robot, mass: float, keep: float = 0.3, average: float = 0.1, light: bool = False) -> tuple[bool, str]:
+    """With the arm at rest: does the wrist still carry at least ``keep`` of ``mass``?
+    (``light``, an object too light to weigh: do the closing fingers' pads still press
+    on it?)"""
+    if light and robot.hand.fingers is not None and robot.hand.fingers.has_touch:
+        if not robot.hand.touching(LIGHT_TOUCH):
+            return False, f"slipped: the finger pads sense {_touch_text(robot)} N after carrying"
+        return True, ""
     m = robot.payload_mass(average)
     if m < max(MIN_MASS, keep * mass):
         return False, f"slipped: the wrist carries {1000 * m:.0f} g of the {1000 * mass:.0f} g it lifted"

@@ -16,6 +16,11 @@ Grasp recipes (one per grasp, chosen by the object's estimated height):
   flat (lower than ``flat_height``, the screwdriver/hammer/book recipe): open, pre-grasp,
     tare, poke down until the fingers touch the table, servo a downward force while the
     fingers close around the object, lift, check held.
+  pinch (a small flat object, a brick, with the three-finger hand): the two side fingers
+    turned to face each other and the thumb curled away, poke down to the table, back off
+    1.5 mm, close the two fingers across the object's narrow side, hold them stiffly
+    where they stopped, lift; an object lighter than the wrist can weigh is judged by the
+    finger pads.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from autograsp.behaviors.detectors import (
+    LIGHT_MASS,
     THIN_MASS,
     ContactDetector,
     SlipMonitor,
@@ -48,6 +54,7 @@ from autograsp.primitives import Robot, follow, force_grasp, lift, open_fingers,
 from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.spatial import Pose
 
+PINCH_LIFT = 0.0015  # [m] the pinch's back-off from the table before closing
 READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])  # IK seed: the arm over the table
 
 
@@ -216,7 +223,8 @@ class PickPlace:
 
     def _score(self, g: Grasp, obj: ObjectEstimate, q_now_yaw: np.ndarray) -> float:
         vertical = -g.approach[2]
-        centred = 1.0 - min(1.0, float(np.linalg.norm(g.X_WG.pos[:2] - obj.pose.pos[:2])) / 0.1)
+        centre = g.info.get("centre_W", g.X_WG.pos)  # where the fingers close (a pinch: off the tcp)
+        centred = 1.0 - min(1.0, float(np.linalg.norm(centre[:2] - obj.pose.pos[:2])) / 0.1)
         narrow = 1.0 - g.width / self.hand_spec.max_opening
         # Prefer the wrist's x axis pointing away from the robot (joint 7 mid-range).
         yaw = float(g.X_WG.rotation[:, 0] @ q_now_yaw)
@@ -322,9 +330,10 @@ class PickPlace:
             out = self._goto(gp.q_pre, hand_q=self._open_q)
         return out
 
-    def _preshape(self) -> Outcome:
-        """Open the hand; the fingers open while the arm moves to the pre-grasp."""
-        self.robot.hand.open()
+    def _preshape(self, gp: GraspPlan) -> Outcome:
+        """Open the hand (for a pinch, turn the side fingers to face each other); the
+        fingers move while the arm goes to the pre-grasp."""
+        self.robot.hand.open(pinch=bool(gp.grasp.info.get("pinch")))
         return Outcome.ok()
 
     def _approach(self, gp: GraspPlan) -> Outcome:
@@ -339,11 +348,19 @@ class PickPlace:
             out = move_straight(r, near, speed=self.cfg.approach_speed, guard=touch)
             if not out.success and not out.reason.startswith(("contact", "timed_out")):
                 return out
-            if out.reason.startswith("contact"):
-                return Outcome.ok(touched=True, **out.telemetry)  # on the object or table already
-            # (Stopped a little short, "timed_out", is held against something too: poke on.)
-            return poke(r, gp.grasp.approach, 0.05, speed=self.cfg.poke_speed, threshold=self.cfg.contact_threshold,
-                        tare=False)
+            if not out.reason.startswith("contact"):
+                # (Stopped a little short, "timed_out", is held against something too: poke on.)
+                out = poke(r, gp.grasp.approach, 0.05, speed=self.cfg.poke_speed, threshold=self.cfg.contact_threshold,
+                           tare=False)
+                if not out.success:
+                    return out
+            if gp.grasp.info.get("pinch"):
+                # Back off so that the pinching fingertips sweep just over the table (they
+                # dip 1 mm, then rise as they close) instead of dragging on it: dragged, the
+                # distal phalanges curl and flick the object up.
+                up = r.tcp()
+                move_straight(r, Pose(up.pos - PINCH_LIFT * gp.grasp.approach, up.quat), speed=0.05)
+            return Outcome.ok(touched=True, **out.telemetry)
         out = move_straight(r, gp.grasp.X_WG, speed=self.cfg.approach_speed, guard=touch)
         if out.reason.startswith(("contact", "timed_out")):
             # Touched the object (or the table) early, or held a little short against it:
@@ -354,8 +371,8 @@ class PickPlace:
     def _close(self, gp: GraspPlan) -> Outcome:
         force = self.cfg.finger_force if self.hand_spec.kind == "three_finger" else self.cfg.gripper_force
         press = self.cfg.press_force or (2.0 if self.hand_spec.kind == "three_finger" else 15.0)
-        press = press if gp.flat else 0.0
-        out = force_grasp(self.robot, force, press=press)
+        press = press if gp.flat and not gp.grasp.info.get("pinch") else 0.0
+        out = force_grasp(self.robot, force, press=press, pinch=bool(gp.grasp.info.get("pinch")))
         if not out.success and out.reason.startswith(("timed_out", "empty")):
             # Still creeping round the object, or closed as far as on nothing (which a thin
             # handle allows too): the lift and the wrist's weight decide.
@@ -364,7 +381,9 @@ class PickPlace:
 
     def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
         out = lift(self.robot, self.cfg.lift_height, speed=self.cfg.lift_speed)
-        chk = object_in_hand(self.robot)
+        # Expected to weigh less than the wrist can tell: as much as its box of water.
+        light = float(np.prod(gp.target.extents)) * 1000.0 < LIGHT_MASS
+        chk = object_in_hand(self.robot, light=light)
         peak = out.telemetry.get("peak_mass_kg", 0.0)
         verdict, why = chk.held, chk.reason
         # Pulled hard, then lost: too heavy to hold. (A light object lifted briskly also
@@ -373,7 +392,7 @@ class PickPlace:
             verdict = False
             why = (f"too_heavy: the wrist carried up to {peak:.2f} kg while lifting, then the object slipped "
                    f"out of a {self._grip_n():.0f} N grip")
-        held.update(closure=round(chk.closure, 3), mass_kg=round(chk.mass_kg, 4), held=verdict)
+        held.update(closure=round(chk.closure, 3), mass_kg=round(chk.mass_kg, 4), held=verdict, light=light)
         self.observer("lifted", dict(held=verdict, mass_kg=chk.mass_kg))
         if not verdict:
             return Outcome.fail(why, **out.telemetry)
@@ -443,7 +462,7 @@ class PickPlace:
         out = self._goto(q_drop, guard=SlipMonitor(r))
         if not out.success:
             return out
-        ok, why = still_held(r, held["mass_kg"])
+        ok, why = still_held(r, held["mass_kg"], light=held["light"])
         if not ok:
             return Outcome.fail(why, **out.telemetry)
         mass = held["mass_kg"]
@@ -520,7 +539,7 @@ class PickPlace:
         t_exec = self.sim.t
         wall = time.perf_counter()
         steps = Sequence(
-            ("open", self._preshape),
+            ("open", lambda: self._preshape(gp)),
             ("to_pregrasp", lambda: self._to_pregrasp(gp, view)),
             ("approach", lambda: self._approach(gp)),
             ("close", lambda: self._close(gp)),

@@ -34,12 +34,15 @@ class HandSpec:
             towards the palm [m] (the depth a grasp can take before the palm touches).
         roll: extra roll of the hand about the approach axis in its closure signature [rad]
             (the three-finger hand closes its thumb against two fingers along y).
+        pinch_offset: where a two-finger pinch closes, along the tcp's y [m]; None: the
+            hand has no pinch (``HandConfig.pinch_spread``).
     """
 
     kind: str
     max_opening: float
     finger_depth: float = 0.02
     roll: float = 0.0
+    pinch_offset: float | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in ("parallel", "three_finger"):
@@ -51,7 +54,8 @@ class HandSpec:
     @classmethod
     def for_world(cls, world) -> HandSpec:
         h = world.robot.hand
-        return cls(h.kind, float(h.max_opening), 0.02 if h.kind == "parallel" else 0.03)
+        pinch = float(h.pinch_offset) if h.pinch_spread is not None else None
+        return cls(h.kind, float(h.max_opening), 0.02 if h.kind == "parallel" else 0.03, pinch_offset=pinch)
 
 
 @dataclass(frozen=True)

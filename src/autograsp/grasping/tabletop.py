@@ -3,6 +3,10 @@ estimated primitive (an unknown shape's oriented bounding box), both finger side
 approaches within ``max_tilt`` of straight down (tall objects also from the side), each
 placed at the hand's grasp depth against the table. Shared by the pick behaviour and
 the benchmarks, so both judge the same candidates.
+
+Small flat objects (a brick) slip between the three-finger hand's two side-by-side
+fingers when the thumb pushes them (their inner edges are 3 cm apart): for those the
+hand pinches instead, the two fingers turned to face each other (``pinch``).
 """
 
 from __future__ import annotations
@@ -22,10 +26,27 @@ def flip(g: Grasp) -> Grasp:
                    X_OG=Pose.from_pos_mat(g.X_OG.pos, g.X_OG.rotation @ F), provenance=g.provenance + "/flipped")
 
 
+PINCH_MAX_EXTENT = 0.045  # [m] flat objects at most this long get the two-finger pinch
+PINCH_MAX_WIDTH = 0.06  # [m] the pinching fingertips open about 8 cm apart
+
+
+def pinch(g: Grasp, offset: float) -> Grasp:
+    """The two-finger pinch of a grasp: the hand turned a quarter about the approach, so
+    the pinching fingers (which close along the tcp's x) close across the grasp's closing
+    direction, and moved so that they meet (``offset`` along the tcp's y) where the grasp
+    centre was."""
+    Q = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # new x = old y
+    R_W, R_O = g.X_WG.rotation @ Q, g.X_OG.rotation @ Q
+    return replace(g, X_WG=Pose.from_pos_mat(g.X_WG.pos - offset * R_W[:, 1], R_W),
+                   X_OG=Pose.from_pos_mat(g.X_OG.pos - offset * R_O[:, 1], R_O),
+                   provenance=g.provenance + "/pinch", info={**g.info, "pinch": True, "centre_W": g.X_WG.pos})
+
+
 def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float = np.radians(35),
                side_grasp_height: float = 0.12, flat_height: float = 0.026) -> tuple[list[Grasp], bool]:
     """Candidates on the estimate ``obj`` (``perception.scene.ObjectEstimate``) and whether
-    it is flat (lower than ``flat_height``: the flat-tool recipe)."""
+    it is flat (lower than ``flat_height``: the flat-tool recipe). A hand with a pinch
+    pinches small flat objects (at most ``PINCH_MAX_EXTENT`` long), from above."""
     shape, params = obj.shape, obj.params
     if shape == "unknown":  # no primitive fits: grasp its bounding box
         shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
@@ -36,6 +57,9 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     out = []
     cos_max = np.cos(max_tilt)
     tall = height > side_grasp_height
+    flat = height < flat_height
+    pinching = (planner.hand.pinch_offset is not None and flat
+                and float(np.max(obj.extents[:2])) <= PINCH_MAX_EXTENT)
     for g in grasps:
         side = abs(g.approach[2]) < 0.1
         if -g.approach[2] < cos_max and not (tall and side):
@@ -56,5 +80,12 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
         else:
             z = max(obj.pose.pos[2], table_z + 0.022, top - 0.07)
         pos = g.X_WG.pos + g.approach * ((z - g.X_WG.pos[2]) / g.approach[2])
-        out.append(replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.05 + max(0.0, top - z)))
-    return out, height < flat_height
+        g = replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.05 + max(0.0, top - z))
+        if pinching:
+            # Across the object's narrow side only: pinched at its ends, a brick pivots
+            # up out of the fingertips.
+            if g.width <= min(PINCH_MAX_WIDTH, 1.25 * float(np.min(obj.extents[:2])) + 0.002):
+                out.append(pinch(g, planner.hand.pinch_offset))
+            continue
+        out.append(g)
+    return out, flat

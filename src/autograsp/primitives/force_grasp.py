@@ -13,9 +13,10 @@ from autograsp.primitives.cartesian_force import force_gains
 from autograsp.primitives.fingers import _wait_stalled
 
 
-def force_grasp(robot, force: float, press: float = 0.0, timeout: float = 1.3) -> Outcome:
-    """Close with ``force`` [N] per finger; with ``press`` > 0 [N], push the hand down the
-    task frame's z (the approach) with that force while closing.
+def force_grasp(robot, force: float, press: float = 0.0, timeout: float = 1.3, pinch: bool = False) -> Outcome:
+    """Close with ``force`` [N] per finger (``pinch``: the three-finger hand's two-finger
+    pinch); with ``press`` > 0 [N], push the hand down the task frame's z (the approach)
+    with that force while closing.
 
     Fails ``empty``: the fingers closed on nothing; ``timed_out``: still moving.
     Telemetry: closure (0 open, 1 closed on nothing) and the mean pressing force.
@@ -37,9 +38,11 @@ def force_grasp(robot, force: float, press: float = 0.0, timeout: float = 1.3) -
 
         robot.arm = _Press()
         robot.run(0.15)  # the press builds up before the fingers move
-    robot.hand.close_with_force(force)
+    robot.hand.close_with_force(force, pinch=pinch)
     ok = _wait_stalled(robot, timeout)
     closure = robot.hand.closure()
+    if pinch and ok:
+        robot.hand.hold_grip()
     tel = dict(closure=closure, finger_force_n=force)
     if pressed:
         tel["press_n"] = float(np.mean(pressed[len(pressed) // 2:]))

@@ -11,10 +11,13 @@ from __future__ import annotations
 import numpy as np
 
 from autograsp.control.fingers import FingerController, GripperController
+from autograsp.errors import CommandError
 
 # Tendon (proximal + distal) positions of the three-finger hand, measured: open -0.29 rad,
 # closed on nothing 2.96 rad.
 TF_OPEN, TF_CLOSED = -0.29, 2.96
+HOLD_STIFFNESS = 1.0  # [N m/rad] of a held pinch (about 100 N/m at the fingertip)
+PINCH_THUMB = 1.2  # [rad] the thumb's tendon while pinching: curled 1.7 cm above the fingertips
 
 
 class Hand:
@@ -33,21 +36,37 @@ class Hand:
         self._dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in sim.world.robot.hand.joints])
 
     # --- commands ------------------------------------------------------------------------
-    def open(self, wide: bool = False) -> None:
+    def open(self, wide: bool = False, pinch: bool = False) -> None:
         """Position-controlled open: the preshape, or ``wide`` to let go (a three-finger
-        hand then also spreads, freeing an object wedged between its side fingers)."""
+        hand then also spreads, freeing an object wedged between its side fingers), or the
+        ``pinch`` preshape (the two side fingers turned to face each other)."""
         self.force = 0.0
         self.sim.hand_controller = None
         if self.gripper is not None:
             self.gripper.set(self.gripper.max_width, self.gripper.max_force)
-        else:
-            (self.sim.release_hand if wide else self.sim.open_hand)()
+            return
+        self.fingers.kp = np.zeros(3)
+        (self.sim.release_hand if wide else self.sim.open_hand)()
+        if pinch and not wide:
+            spread = self.sim.world.robot.hand.pinch_spread
+            if spread is None or self.sim.spread_act is None:
+                raise CommandError("pinch: this hand has no pinch (HandConfig.pinch_spread)")
+            self.sim.data.ctrl[self.sim.spread_act] = spread
+            # The thumb curls up out of the way: open, its tip is the lowest point of a
+            # slightly tilted hand, and the poke stopped on it short of the table.
+            self.sim.data.ctrl[self.sim.hand_act[2]] = PINCH_THUMB
 
-    def close_with_force(self, force: float) -> None:
-        """Close until the fingers press with ``force`` [N] each (the contact force)."""
+    def close_with_force(self, force: float, pinch: bool = False) -> None:
+        """Close until the fingers press with ``force`` [N] each (the contact force);
+        ``pinch``: the two side fingers against each other, the thumb left where it is."""
         self.force = float(force)
         if self.gripper is not None:
             self.gripper.set(0.0, min(force, self.gripper.max_force))
+        elif pinch:
+            self.fingers.kp = np.array([0.0, 0.0, HOLD_STIFFNESS])  # the thumb held curled
+            self.fingers.set_position(np.array([0.0, 0.0, PINCH_THUMB]))
+            self.fingers.set_force(np.array([force, force, 0.0]))
+            self.sim.hand_controller = self.fingers
         else:
             # The thumb (f3) opposes two fingers. Pressing with their sum would balance
             # the forces on a wide object, but on a thin one it wraps over the top and
@@ -55,6 +74,15 @@ class Hand:
             # At rest statics has the two fingers share the thumb's force.
             self.fingers.set_force(np.array([force, force, 1.5 * force]))
             self.sim.hand_controller = self.fingers
+
+    def hold_grip(self, stiffness: float = HOLD_STIFFNESS) -> None:
+        """Keep the force and add a position stiffness [N m/rad] about where the fingers
+        stopped. Two force-controlled fingers pinching have none of their own: the object
+        and both fingers drift together along the closing axis under the arm's motion until
+        one finger runs out of travel and the object drops (a 4 g brick 11 mm in 0.6 s)."""
+        if self.fingers is not None:
+            self.fingers.kp = np.full(3, float(stiffness))
+            self.fingers.set_position(self.fingers.position())
 
     # --- sensing -------------------------------------------------------------------------
     def position(self) -> np.ndarray:

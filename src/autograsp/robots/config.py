@@ -36,6 +36,9 @@ class HandConfig:
         max_opening: largest distance between opposing contact surfaces [m].
         spread_actuator: the three-finger hand's spread actuator.
         camera: the wrist camera's MuJoCo name.
+        pinch_spread: the spread that turns the two side-by-side fingers to face each other
+            (a two-finger pinch, the thumb left open); None: the hand has no pinch.
+        pinch_offset: where the pinching fingertips meet, along the tcp's y [m].
     """
 
     kind: str
@@ -51,6 +54,8 @@ class HandConfig:
     camera: str | None = None
     release_ctrl: tuple[float, ...] | None = None
     release_spread: float = 0.0
+    pinch_spread: float | None = None
+    pinch_offset: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -108,6 +113,8 @@ def three_finger_hand(prefix: str = "hand/") -> HandConfig:
         camera=f"{prefix}wrist",
         release_ctrl=(-0.6, -0.6, -0.6),
         release_spread=0.7,
+        pinch_spread=1.5708,
+        pinch_offset=0.042,  # the finger bases' y in three_finger.xml
     )
 
 

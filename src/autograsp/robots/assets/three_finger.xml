@@ -52,7 +52,7 @@
             <inertial mass="0.02" pos="0 0 0.02" diaginertia="4e-6 4e-6 1e-6"/>
             <joint name="f1_dist" class="tf_dist"/>
             <geom name="f1_dist" class="tf_link" fromto="0 0 0 0 0 0.035" size="0.01"/>
-            <geom name="f1_tip_pad" class="tf_pad" size="0.009 0.003 0.012" pos="0 -0.008 0.028"/>
+            <geom name="f1_tip_pad" class="tf_pad" size="0.009 0.003 0.014" pos="0 -0.008 0.030"/>
             <site name="f1_tip_touch" type="box" size="0.013 0.009 0.03" pos="0 -0.008 0.02" group="5"/>
           </body>
         </body>
@@ -72,7 +72,7 @@
             <inertial mass="0.02" pos="0 0 0.02" diaginertia="4e-6 4e-6 1e-6"/>
             <joint name="f2_dist" class="tf_dist"/>
             <geom name="f2_dist" class="tf_link" fromto="0 0 0 0 0 0.035" size="0.01"/>
-            <geom name="f2_tip_pad" class="tf_pad" size="0.009 0.003 0.012" pos="0 -0.008 0.028"/>
+            <geom name="f2_tip_pad" class="tf_pad" size="0.009 0.003 0.014" pos="0 -0.008 0.030"/>
             <site name="f2_tip_touch" type="box" size="0.013 0.009 0.03" pos="0 -0.008 0.02" group="5"/>
           </body>
         </body>
@@ -91,7 +91,7 @@
             <inertial mass="0.02" pos="0 0 0.02" diaginertia="4e-6 4e-6 1e-6"/>
             <joint name="f3_dist" class="tf_dist"/>
             <geom name="f3_dist" class="tf_link" fromto="0 0 0 0 0 0.035" size="0.01"/>
-            <geom name="f3_tip_pad" class="tf_pad" size="0.009 0.003 0.012" pos="0 -0.008 0.028"/>
+            <geom name="f3_tip_pad" class="tf_pad" size="0.009 0.003 0.014" pos="0 -0.008 0.030"/>
             <site name="f3_tip_touch" type="box" size="0.013 0.009 0.03" pos="0 -0.008 0.02" group="5"/>
           </body>
         </body>
