@@ -95,7 +95,7 @@ class PickConfig:
     press_force: float | None = None
     attempts_per_object: int = 3
     max_attempts: int = 30
-    speed: float = 0.9
+    speed: float = 1.0
     max_tilt: float = np.radians(35.0)
     side_grasp_height: float = 0.12
     ik_checks: int = 40
