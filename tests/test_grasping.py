@@ -229,8 +229,14 @@ def test_small_flat_objects_get_the_two_finger_pinch():
         meet = g.X_WG.pos + 0.042 * R[:, 1]
         np.testing.assert_allclose(meet, g.info["centre_W"], atol=1e-9)
         assert np.linalg.norm(meet[:2] - brick.pose.pos[:2]) < 0.02
-    # The gripper has no pinch; a long flat tool keeps the three-finger grasp.
+    # A flat tool is pinched across its handle too; a flat box wider than the pinch, a
+    # tall object and the gripper (no pinch) keep the regular grasps.
+    tool = _box_estimate((0.18, 0.025, 0.02), (0.5, 0.1, table + 0.01), 0.0)
+    g_tool = candidates(tf, tool, table)[0]
+    assert g_tool and all(g.info.get("pinch") and abs(g.X_WG.rotation[:, 0] @ [0, 1, 0]) > 0.99 for g in g_tool)
+    wide = _box_estimate((0.10, 0.07, 0.02), (0.5, 0.1, table + 0.01), 0.0)
+    tall = _box_estimate((0.03, 0.02, 0.06), (0.5, 0.1, table + 0.03), 0.0)
     par = ParametricPlanner(HandSpec("parallel", 0.08), clearance=0.004)
-    assert not any(g.info.get("pinch") for g in candidates(par, brick, table)[0])
-    tool = _box_estimate((0.18, 0.02, 0.02), (0.5, 0.1, table + 0.01), 0.0)
-    assert not any(g.info.get("pinch") for g in candidates(tf, tool, table)[0])
+    for planner, obj in ((tf, wide), (tf, tall), (par, brick)):
+        g = candidates(planner, obj, table)[0]
+        assert g and not any(x.info.get("pinch") for x in g)

@@ -4,9 +4,10 @@ approaches within ``max_tilt`` of straight down (tall objects also from the side
 placed at the hand's grasp depth against the table. Shared by the pick behaviour and
 the benchmarks, so both judge the same candidates.
 
-Small flat objects (a brick) slip between the three-finger hand's two side-by-side
-fingers when the thumb pushes them (their inner edges are 3 cm apart): for those the
-hand pinches instead, the two fingers turned to face each other (``pinch``).
+Flat objects slip between the three-finger hand's two side-by-side fingers when the thumb
+pushes them (a brick: their inner edges are 3 cm apart) or out from under its curling
+fingertips (a screwdriver): for flat objects with a narrow side the hand pinches instead,
+the two fingers turned to face each other (``pinch``; screwdrivers 2/5 -> 5/5).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ def flip(g: Grasp) -> Grasp:
                    X_OG=Pose.from_pos_mat(g.X_OG.pos, g.X_OG.rotation @ F), provenance=g.provenance + "/flipped")
 
 
-PINCH_MAX_EXTENT = 0.045  # [m] flat objects at most this long get the two-finger pinch
+PINCH_MAX_NARROW = 0.045  # [m] flat objects at most this wide on their narrow side are pinched
 PINCH_MAX_WIDTH = 0.06  # [m] the pinching fingertips open about 8 cm apart
 
 
@@ -46,7 +47,8 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
                side_grasp_height: float = 0.12, flat_height: float = 0.026) -> tuple[list[Grasp], bool]:
     """Candidates on the estimate ``obj`` (``perception.scene.ObjectEstimate``) and whether
     it is flat (lower than ``flat_height``: the flat-tool recipe). A hand with a pinch
-    pinches small flat objects (at most ``PINCH_MAX_EXTENT`` long), from above."""
+    pinches flat objects (at most ``PINCH_MAX_NARROW`` across their narrow side), from
+    above, across that side."""
     shape, params = obj.shape, obj.params
     if shape == "unknown":  # no primitive fits: grasp its bounding box
         shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
@@ -59,7 +61,7 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     tall = height > side_grasp_height
     flat = height < flat_height
     pinching = (planner.hand.pinch_offset is not None and flat
-                and float(np.max(obj.extents[:2])) <= PINCH_MAX_EXTENT)
+                and float(np.min(obj.extents[:2])) <= PINCH_MAX_NARROW)
     for g in grasps:
         side = abs(g.approach[2]) < 0.1
         if -g.approach[2] < cos_max and not (tall and side):
