@@ -260,7 +260,7 @@ class PickPlace:
         self._furniture.data.qpos[self.sim.hand_qadr] = self._open_q
         checked = 0
         # Why each checked grasp was given up, for the reason of an empty result.
-        lost = {"no IK solution for the pre-grasp": 0, "no IK solution for the grasp or the lift": 0,
+        lost = {"no IK solution for the pre-grasp": 0, "no IK solution for the lift": 0,
                 "the arm in the furniture at the pre-grasp": 0, "no straight approach in joint space": 0}
         keys = list(lost)
         for g in free[: self.cfg.ik_checks]:
@@ -273,19 +273,22 @@ class PickPlace:
             if not r_pre.success:
                 lost[keys[0]] += 1
                 continue
-            r_g = ik.solve(g.X_WG, r_pre.q, rng, restarts=0)
-            r_up = ik.solve(Pose(g.X_WG.pos + [0, 0, self.cfg.lift_height], g.X_WG.quat), r_g.q, rng, restarts=0)
-            if not (r_g.success and r_up.success) or np.max(np.abs(r_g.q - r_pre.q)) > 0.8:
-                lost[keys[1]] += 1
-                continue
             if self._furniture.in_collision(r_pre.q):
                 lost[keys[2]] += 1
                 continue
-            # The approach must be a continuous straight line in joint space too.
-            if not cartesian_path(ik, r_pre.q, g.X_WG, step_m=0.01).success:
+            # The approach must be a continuous straight line in joint space too; the grasp
+            # configuration is where that line ends (solved on its own from the pre-grasp,
+            # IK near a folded arm's limits lands on another branch, a false "no").
+            line = cartesian_path(ik, r_pre.q, g.X_WG, step_m=0.01)
+            if not line.success:
                 lost[keys[3]] += 1
                 continue
-            plan = GraspPlan(obj, g, flat, r_pre.q, r_g.q, X_pre, n_cand, n_free, checked)
+            q_g = line.path[-1]
+            r_up = ik.solve(Pose(g.X_WG.pos + [0, 0, self.cfg.lift_height], g.X_WG.quat), q_g, rng, restarts=0)
+            if not r_up.success:
+                lost[keys[1]] += 1
+                continue
+            plan = GraspPlan(obj, g, flat, r_pre.q, q_g, X_pre, n_cand, n_free, checked)
             return plan, "", 1000 * (time.perf_counter() - t0)
         why = ", ".join(f"{k} ({v})" for k, v in lost.items() if v)
         return None, (f"unreachable: none of {checked} collision-checked grasps (of {n_cand}) can be executed: {why}"), \
