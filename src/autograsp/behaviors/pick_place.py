@@ -16,11 +16,11 @@ Grasp recipes (one per grasp, chosen by the object's estimated height):
   flat (lower than ``flat_height``, the screwdriver/hammer/book recipe): open, pre-grasp,
     tare, poke down until the fingers touch the table, servo a downward force while the
     fingers close around the object, lift, check held.
-  pinch (a small flat object, a brick, with the three-finger hand): the two side fingers
-    turned to face each other and the thumb curled away, poke down to the table, back off
-    1.5 mm, close the two fingers across the object's narrow side, hold them stiffly
-    where they stopped, lift; an object lighter than the wrist can weigh is judged by the
-    finger pads.
+  pinch (a flat object at most 4.5 cm across, a brick or a screwdriver, with the
+    three-finger hand): the two side fingers turned to face each other and the thumb
+    curled away, poke down to the table, back off 1.5 mm, close the two fingers across
+    the object's narrow side, hold them stiffly where they stopped, lift; an object
+    lighter than the wrist can weigh is judged by the finger pads.
 """
 
 from __future__ import annotations

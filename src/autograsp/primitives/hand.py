@@ -58,7 +58,7 @@ class Hand:
 
     def close_with_force(self, force: float, pinch: bool = False) -> None:
         """Close until the fingers press with ``force`` [N] each (the contact force);
-        ``pinch``: the two side fingers against each other, the thumb left where it is."""
+        ``pinch``: the two side fingers against each other, the thumb held curled away."""
         self.force = float(force)
         if self.gripper is not None:
             self.gripper.set(0.0, min(force, self.gripper.max_force))
@@ -72,6 +72,7 @@ class Hand:
             # the forces on a wide object, but on a thin one it wraps over the top and
             # squeezes the object out upwards; 1.5x holds both (measured on the library).
             # At rest statics has the two fingers share the thumb's force.
+            self.fingers.kp = np.zeros(3)
             self.fingers.set_force(np.array([force, force, 1.5 * force]))
             self.sim.hand_controller = self.fingers
 
