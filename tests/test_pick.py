@@ -32,6 +32,16 @@ def _one_box(hand: str, x=0.55, y=0.1):
     return sim, robot
 
 
+def _picker(obj: ObjectSpec, hand: str, seed: int):
+    """A settled one-object scene and its autonomous pick behaviour."""
+    from autograsp.behaviors.pick_place import PickPlace
+
+    sim = Simulator(build_world(SceneSpec(objects=[obj], robot=RobotSpec(hand=hand), seed=seed)))
+    pp = PickPlace(sim, rng=np.random.default_rng(0))
+    settle(sim, pp.robot.joint)
+    return sim, pp
+
+
 def _above(robot, sim, xyz):
     res = robot.ik.solve(Pose.from_pos_mat(np.asarray(xyz), DOWN), np.array([0.0, -0.3, 0, -2.2, 0, 1.9, 0.785]),
                          np.random.default_rng(0), restarts=20)
@@ -154,13 +164,8 @@ def test_autonomous_clear_puts_both_objects_in_the_bin(cleared):
 
 def test_retry_takes_the_next_grasp_after_an_injected_failure():
     from autograsp.behaviors import pick_place
-    from autograsp.behaviors.pick_place import PickPlace
 
-    scene = SceneSpec(objects=[ObjectSpec("box", name="b", place=PlacementHint(x=0.55, y=0.1, yaw=0.0))],
-                      robot=RobotSpec(hand="parallel"), seed=5)
-    sim = Simulator(build_world(scene))
-    pp = PickPlace(sim, rng=np.random.default_rng(0))
-    settle(sim, pp.robot.joint)
+    sim, pp = _picker(ObjectSpec("box", name="b", place=PlacementHint(x=0.55, y=0.1, yaw=0.0)), "parallel", seed=5)
     real = pick_place.force_grasp
     calls = []
 
@@ -272,15 +277,11 @@ def test_task_frame_and_gain_schedule_reach_the_next_cartesian_controller():
 
 def test_a_small_brick_is_pinched_and_judged_by_the_finger_pads():
     from autograsp.behaviors.oracle_pick import object_in_bin
-    from autograsp.behaviors.pick_place import PickPlace
 
     # A 4 g brick: below the wrist's resolution, and narrow enough to slip between the
     # three-finger hand's side fingers when the thumb pushes it.
-    scene = SceneSpec(objects=[ObjectSpec("flat_brick", name="brick", place=PlacementHint(x=0.55, y=0.12, yaw=0.5))],
-                      robot=RobotSpec(hand="three_finger"), seed=4)
-    sim = Simulator(build_world(scene))
-    pp = PickPlace(sim, rng=np.random.default_rng(0))
-    settle(sim, pp.robot.joint)
+    sim, pp = _picker(ObjectSpec("flat_brick", name="brick", place=PlacementHint(x=0.55, y=0.12, yaw=0.5)),
+                      "three_finger", seed=4)
     attempts = pp.clear()
     try:
         assert object_in_bin(sim, "brick"), [a.to_json() for a in attempts]
