@@ -240,3 +240,27 @@ def test_small_flat_objects_get_the_two_finger_pinch():
     for planner, obj in ((tf, wide), (tf, tall), (par, brick)):
         g = candidates(planner, obj, table)[0]
         assert g and not any(x.info.get("pinch") for x in g)
+
+
+def test_low_objects_wider_than_the_hand_are_spanned_from_the_table_up():
+    from autograsp.grasping.tabletop import candidates
+
+    table = 0.75
+    book = _box_estimate((0.16, 0.235, 0.032), (0.5, 0.1, table + 0.016), 0.3)
+    tf = ParametricPlanner(HandSpec("three_finger", 0.12, 0.03, pinch_offset=0.042, span_opening=0.20), clearance=0.01)
+    grasps, _ = candidates(tf, book, table)
+    # Only the 16 cm side fits the 20 cm span (less its 2 cm clearance); none of the
+    # regular grasps fit the 12 cm opening.
+    assert grasps and all(g.info.get("span") for g in grasps)
+    short = book.pose.rotation[:, 0]
+    for g in grasps:
+        assert abs(g.X_WG.rotation[:, 1] @ short) > 0.99 and g.approach[2] < -0.98
+        assert abs(g.X_WG.pos[2] - (table + 0.005)) < 1e-9 and abs(g.width - 0.16) < 1e-9
+    # Not a hand without a span, not a tall object, not what the regular opening takes.
+    no_span = ParametricPlanner(HandSpec("three_finger", 0.12, 0.03, pinch_offset=0.042), clearance=0.01)
+    assert candidates(no_span, book, table)[0] == []
+    tall = _box_estimate((0.16, 0.235, 0.07), (0.5, 0.1, table + 0.035), 0.3)
+    assert not any(g.info.get("span") for g in candidates(tf, tall, table)[0])
+    box = _box_estimate((0.09, 0.07, 0.04), (0.5, 0.1, table + 0.02), 0.0)
+    g_box = candidates(tf, box, table)[0]
+    assert g_box and not any(g.info.get("span") for g in g_box)

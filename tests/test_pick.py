@@ -295,3 +295,19 @@ def test_a_small_brick_is_pinched_and_judged_by_the_finger_pads():
         assert not chk.held and chk.reason.startswith(("empty", "no_touch")), chk.reason
     finally:
         sim.close()
+
+
+def test_a_book_wider_than_the_hand_opens_is_spanned_into_the_bin():
+    from autograsp.behaviors.oracle_pick import object_in_bin
+
+    # 16 cm across, 0.7 kg: beyond the 12 cm regular opening; the fingers bent back to
+    # 20 cm close on its sides from the table up.
+    sim, pp = _picker(ObjectSpec("book", name="book", size=(0.16, 0.235, 0.032),
+                                 place=PlacementHint(x=0.53, y=0.03, yaw=0.4)), "three_finger", seed=5)
+    attempts = pp.clear()
+    try:
+        assert object_in_bin(sim, "book"), [a.to_json() for a in attempts]
+        ok = [a for a in attempts if a.success]
+        assert ok[0].grasp["recipe"] == "span" and ok[0].detector["mass_kg"] > 0.5
+    finally:
+        sim.close()

@@ -55,6 +55,7 @@ from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.spatial import Pose
 
 PINCH_LIFT = 0.0015  # [m] the pinch's back-off from the table before closing
+SPAN_LIFT = 0.01  # [m] the span's
 READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])  # IK seed: the arm over the table
 
 
@@ -184,11 +185,11 @@ class PickPlace:
         # about 1 mm).
         self.grasp_planner = ParametricPlanner(self.hand_spec, clearance=0.004 if self.hand_spec.kind == "parallel" else 0.01)
         self.hand_spheres = HandSpheres.open_hand(world)
+        self._span_spheres: HandSpheres | None = None  # built when first needed
         # Plans against the furniture (objects switched off in the exact checker) and the
         # perceived obstacle field (set per look).
         self.planner = MotionPlanner(world, allow=tuple(sim.object_names))
         self._furniture = self.planner.checker
-        self._open_q = self.hand_spheres.open_q  # finger joints of the open hand
         self.home = np.array(world.robot.home)
         self.attempts: list[Attempt] = []
         self.label = ""
@@ -242,10 +243,13 @@ class PickPlace:
         k = next(i for i, o in enumerate(view.objects) if o is obj)
         # Other objects as obstacles; the table is touched on purpose (force control).
         sdf = self._field(view, exclude=(k,), table=False)
-        free = collision_free(grasps, self.hand_spheres, sdf, margin=0.0)
+        free = []
+        for spanned in (False, True):
+            some = [g for g in grasps if bool(g.info.get("span")) == spanned]
+            free += collision_free(some, self._spheres(spanned), sdf, margin=0.0) if some else []
         n_free = len(free)
         if not free:  # in clutter: the least-colliding ones
-            free = sorted(grasps, key=lambda g: -self.hand_spheres.clearance(g.X_WG, sdf))[:8]
+            free = sorted(grasps, key=lambda g: -self._spheres(g).clearance(g.X_WG, sdf))[:8]
         if skip:
             far = [g for g in free if all(np.linalg.norm(g.X_WG.pos - s.pos) > 0.01
                                           or abs(g.X_WG.rotation[:, 1] @ s.rotation[:, 1]) < 0.9 for s in skip)]
@@ -255,9 +259,6 @@ class PickPlace:
         away /= max(np.linalg.norm(away), 1e-9)
         free.sort(key=lambda g: -self._score(g, obj, away))
         ik, rng = self.robot.ik, self.rng
-        # Pre-grasps are checked with the hand open as it will be there, whatever posture
-        # the checker's fingers were last given.
-        self._furniture.data.qpos[self.sim.hand_qadr] = self._open_q
         checked = 0
         # Why each checked grasp was given up, for the reason of an empty result.
         lost = {"no IK solution for the pre-grasp": 0, "no IK solution for the lift": 0,
@@ -265,6 +266,9 @@ class PickPlace:
         keys = list(lost)
         for g in free[: self.cfg.ik_checks]:
             checked += 1
+            # Pre-grasps are checked with the hand open as it will be there, whatever posture
+            # the checker's fingers were last given.
+            self._furniture.data.qpos[self.sim.hand_qadr] = self._spheres(g).open_q
             X_pre = g.pregrasp()
             # (Seed 001's optimal IK here, best manipulability and clearance, put the arm in
             # poses that rang longer after the transfer: the 5 g bricks fell below the
@@ -288,11 +292,19 @@ class PickPlace:
             if not r_up.success:
                 lost[keys[1]] += 1
                 continue
-            plan = GraspPlan(obj, g, flat, r_pre.q, q_g, X_pre, n_cand, n_free, checked)
+            plan = GraspPlan(obj, g, flat or bool(g.info.get("span")), r_pre.q, q_g, X_pre, n_cand, n_free, checked)
             return plan, "", 1000 * (time.perf_counter() - t0)
         why = ", ".join(f"{k} ({v})" for k, v in lost.items() if v)
         return None, (f"unreachable: none of {checked} collision-checked grasps (of {n_cand}) can be executed: {why}"), \
             1000 * (time.perf_counter() - t0)
+
+    def _spheres(self, g: Grasp | bool) -> HandSpheres:
+        """The open hand's spheres for grasp ``g`` (the span preshape's for a span)."""
+        if not (g if isinstance(g, bool) else g.info.get("span")):
+            return self.hand_spheres
+        if self._span_spheres is None:
+            self._span_spheres = HandSpheres.open_hand(self.sim.world, span=True)
+        return self._span_spheres
 
     def _field(self, view: ParseResult, exclude: tuple[int, ...] = (), table: bool = True):
         """The obstacle field of a view (bounded to the arm's reach over the table)."""
@@ -335,17 +347,18 @@ class PickPlace:
         """Transfer around everything seen, the target included; if the pre-grasp itself is
         too close to the target's voxels for that, around the others only."""
         self._plan_with(self._field(view))
-        out = self._goto(gp.q_pre, hand_q=self._open_q)
+        open_q = self._spheres(gp.grasp).open_q
+        out = self._goto(gp.q_pre, hand_q=open_q)
         if not out.success and out.reason.startswith("no_path: goal"):
             k = next(i for i, o in enumerate(view.objects) if o is gp.target)
             self._plan_with(self._field(view, exclude=(k,)))
-            out = self._goto(gp.q_pre, hand_q=self._open_q)
+            out = self._goto(gp.q_pre, hand_q=open_q)
         return out
 
     def _preshape(self, gp: GraspPlan) -> Outcome:
         """Open the hand (for a pinch, turn the side fingers to face each other); the
         fingers move while the arm goes to the pre-grasp."""
-        self.robot.hand.open(pinch=bool(gp.grasp.info.get("pinch")))
+        self.robot.hand.open(pinch=bool(gp.grasp.info.get("pinch")), span=bool(gp.grasp.info.get("span")))
         return Outcome.ok()
 
     def _approach(self, gp: GraspPlan) -> Outcome:
@@ -366,12 +379,15 @@ class PickPlace:
                            tare=False)
                 if not out.success:
                     return out
-            if gp.grasp.info.get("pinch"):
-                # Back off so that the pinching fingertips sweep just over the table (they
-                # dip 1 mm, then rise as they close) instead of dragging on it: dragged, the
-                # distal phalanges curl and flick the object up.
+            back = PINCH_LIFT if gp.grasp.info.get("pinch") else SPAN_LIFT if gp.grasp.info.get("span") else 0.0
+            if back:
+                # Back off so that the fingertips sweep just over the table instead of
+                # dragging on it. Pinching, they dip 1 mm, then rise as they close (dragged,
+                # the distal phalanges curl and flick the object up); spanning, bent back,
+                # they sink 1 cm as they close the first 1 cm (dragged, they stall on the
+                # table short of the object).
                 up = r.tcp()
-                move_straight(r, Pose(up.pos - PINCH_LIFT * gp.grasp.approach, up.quat), speed=0.05)
+                move_straight(r, Pose(up.pos - back * gp.grasp.approach, up.quat), speed=0.05)
             return Outcome.ok(touched=True, **out.telemetry)
         out = move_straight(r, gp.grasp.X_WG, speed=self.cfg.approach_speed, guard=touch)
         if out.reason.startswith(("contact", "timed_out")):
@@ -383,7 +399,7 @@ class PickPlace:
     def _close(self, gp: GraspPlan) -> Outcome:
         force = self.cfg.finger_force if self.hand_spec.kind == "three_finger" else self.cfg.gripper_force
         press = self.cfg.press_force or (2.0 if self.hand_spec.kind == "three_finger" else 15.0)
-        press = press if gp.flat and not gp.grasp.info.get("pinch") else 0.0
+        press = press if gp.flat and not (gp.grasp.info.get("pinch") or gp.grasp.info.get("span")) else 0.0
         out = force_grasp(self.robot, force, press=press, pinch=bool(gp.grasp.info.get("pinch")))
         if not out.success and out.reason.startswith(("timed_out", "empty")):
             # Still creeping round the object, or closed as far as on nothing (which a thin
@@ -541,7 +557,8 @@ class PickPlace:
             self._report(rec)
             return rec
         g = gp.grasp
-        rec.grasp = {"provenance": g.provenance, "recipe": "flat" if gp.flat else "regular",
+        recipe = "span" if g.info.get("span") else "pinch" if g.info.get("pinch") else "flat" if gp.flat else "regular"
+        rec.grasp = {"provenance": g.provenance, "recipe": recipe,
                      "position": np.round(g.X_WG.pos, 4).tolist(), "quat": np.round(g.X_WG.quat, 4).tolist(),
                      "width": round(g.width, 4), "candidates": gp.candidates, "collision_free": gp.collision_free,
                      "ik_checked": gp.ik_checked}

@@ -22,8 +22,9 @@ class HandSpheres:
     open_q: np.ndarray | None = None  # the hand's joint positions when open
 
     @classmethod
-    def open_hand(cls, world, settle_s: float = 0.6) -> HandSpheres:
-        """Spheres of the hand's geoms with the hand open, in the tcp frame."""
+    def open_hand(cls, world, settle_s: float = 0.6, span: bool = False) -> HandSpheres:
+        """Spheres of the hand's geoms with the hand open (``span``: in the span preshape,
+        ``HandConfig.span_ctrl``), in the tcp frame."""
         import mujoco
 
         from autograsp.control.joint import JointPD
@@ -33,6 +34,8 @@ class HandSpheres:
         ctl = JointPD(sim)
         ctl.hold(np.array(world.robot.home))
         sim.open_hand()
+        if span:
+            sim.data.ctrl[sim.hand_act] = world.robot.hand.span_ctrl
         sim.run(ctl, settle_s)
         m, d = sim.model, sim.data
         hand_root = int(m.site(world.robot.tcp_site).bodyid[0])

@@ -36,6 +36,8 @@ class HandSpec:
             (the three-finger hand closes its thumb against two fingers along y).
         pinch_offset: where a two-finger pinch closes, along the tcp's y [m]; None: the
             hand has no pinch (``HandConfig.pinch_spread``).
+        span_opening: the opening of the span preshape [m] (``HandConfig.span_ctrl``);
+            None: the hand has none.
     """
 
     kind: str
@@ -43,6 +45,7 @@ class HandSpec:
     finger_depth: float = 0.02
     roll: float = 0.0
     pinch_offset: float | None = None
+    span_opening: float | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in ("parallel", "three_finger"):
@@ -55,7 +58,9 @@ class HandSpec:
     def for_world(cls, world) -> HandSpec:
         h = world.robot.hand
         pinch = float(h.pinch_offset) if h.pinch_spread is not None else None
-        return cls(h.kind, float(h.max_opening), 0.02 if h.kind == "parallel" else 0.03, pinch_offset=pinch)
+        span = float(h.span_opening) if h.span_ctrl is not None else None
+        return cls(h.kind, float(h.max_opening), 0.02 if h.kind == "parallel" else 0.03, pinch_offset=pinch,
+                   span_opening=span)
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,11 @@ Flat objects slip between the three-finger hand's two side-by-side fingers when 
 pushes them (a brick: their inner edges are 3 cm apart) or out from under its curling
 fingertips (a screwdriver): for flat objects with a narrow side the hand pinches instead,
 the two fingers turned to face each other (``pinch``; screwdrivers 2/5 -> 5/5).
+
+Low objects wider than the hand opens (a book, 13-17 cm) are spanned: the three-finger
+hand's fingers bent back as far as they go (``span``, 20 cm between the fingertip pads)
+with the fingertips on the table either side, closing on the object's sides from the table
+up while the arm presses down (the flat recipe).
 """
 
 from __future__ import annotations
@@ -29,6 +34,9 @@ def flip(g: Grasp) -> Grasp:
 
 PINCH_MAX_NARROW = 0.045  # [m] flat objects at most this wide on their narrow side are pinched
 PINCH_MAX_WIDTH = 0.06  # [m] the pinching fingertips open about 8 cm apart
+SPAN_MAX_HEIGHT = 0.05  # [m] objects at most this high may be spanned from the table up
+SPAN_MAX_TILT = np.radians(10.0)  # spanned from straight above: every fingertip on the table
+SPAN_CLEARANCE = 0.02  # [m] the span preshape opens this much wider than the object
 
 
 def pinch(g: Grasp, offset: float) -> Grasp:
@@ -62,7 +70,12 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     flat = height < flat_height
     pinching = (planner.hand.pinch_offset is not None and flat
                 and float(np.min(obj.extents[:2])) <= PINCH_MAX_NARROW)
+    if planner.hand.span_opening is not None and height <= SPAN_MAX_HEIGHT and not pinching:
+        grasps = grasps + spans(planner, shape, params, obj.pose, table_z, top)
     for g in grasps:
+        if g.info.get("span"):
+            out.append(g)
+            continue
         side = abs(g.approach[2]) < 0.1
         if -g.approach[2] < cos_max and not (tall and side):
             continue
@@ -91,3 +104,21 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
             continue
         out.append(g)
     return out, flat
+
+
+def spans(planner: ParametricPlanner, shape: str, params: dict, pose: Pose, table_z: float, top: float) -> list[Grasp]:
+    """Span grasps on a low object too wide for the hand's regular opening: from straight
+    above, the tcp at the table (the fingertips reach it there in the span preshape; the
+    poke finds it), across widths up to the span opening."""
+    hand = planner.hand
+    wide = ParametricPlanner(replace(hand, max_opening=hand.span_opening), planner.count, planner.spacing,
+                             planner.safe_edge, planner.angles, clearance=SPAN_CLEARANCE)
+    grasps = wide.plan(shape, params, pose)
+    out = []
+    for g in grasps + [flip(g) for g in grasps]:
+        if g.width + planner.clearance <= hand.max_opening or -g.approach[2] < np.cos(SPAN_MAX_TILT):
+            continue
+        pos = g.X_WG.pos + g.approach * ((table_z + 0.005 - g.X_WG.pos[2]) / g.approach[2])
+        out.append(replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.05 + max(0.0, top - pos[2]),
+                           provenance=g.provenance + "/span", info={**g.info, "span": True}))
+    return out

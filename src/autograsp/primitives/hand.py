@@ -18,6 +18,7 @@ from autograsp.errors import CommandError
 TF_OPEN, TF_CLOSED = -0.29, 2.96
 HOLD_STIFFNESS = 1.0  # [N m/rad] of a held pinch (about 100 N/m at the fingertip)
 PINCH_THUMB = 1.2  # [rad] the thumb's tendon while pinching: curled 1.7 cm above the fingertips
+RELEASE_MARGIN = 0.3  # [rad] letting go opens the tendons at least this far beyond where they are
 
 
 class Hand:
@@ -36,18 +37,32 @@ class Hand:
         self._dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in sim.world.robot.hand.joints])
 
     # --- commands ------------------------------------------------------------------------
-    def open(self, wide: bool = False, pinch: bool = False) -> None:
+    def open(self, wide: bool = False, pinch: bool = False, span: bool = False) -> None:
         """Position-controlled open: the preshape, or ``wide`` to let go (a three-finger
-        hand then also spreads, freeing an object wedged between its side fingers), or the
-        ``pinch`` preshape (the two side fingers turned to face each other)."""
+        hand then also spreads, freeing an object wedged between its side fingers, and
+        opens at least ``RELEASE_MARGIN`` beyond where its fingers are), or the ``pinch``
+        preshape (the two side fingers turned to face each other), or the ``span``
+        preshape (the fingers bent back as far as they go)."""
         self.force = 0.0
         self.sim.hand_controller = None
         if self.gripper is not None:
             self.gripper.set(self.gripper.max_width, self.gripper.max_force)
             return
         self.fingers.kp = np.zeros(3)
-        (self.sim.release_hand if wide else self.sim.open_hand)()
-        if pinch and not wide:
+        if wide:
+            # Beyond where the fingers are: a spanned book is held at the release opening.
+            at = self.fingers.position()
+            self.sim.release_hand()
+            lo = self.sim.model.actuator_ctrlrange[self.sim.hand_act, 0]
+            self.sim.data.ctrl[self.sim.hand_act] = np.maximum(lo, np.minimum(self.sim.hand_release, at - RELEASE_MARGIN))
+            return
+        self.sim.open_hand()
+        if span:
+            ctrl = self.sim.world.robot.hand.span_ctrl
+            if ctrl is None:
+                raise CommandError("span: this hand has no span preshape (HandConfig.span_ctrl)")
+            self.sim.data.ctrl[self.sim.hand_act] = ctrl
+        if pinch:
             spread = self.sim.world.robot.hand.pinch_spread
             if spread is None or self.sim.spread_act is None:
                 raise CommandError("pinch: this hand has no pinch (HandConfig.pinch_spread)")

@@ -39,6 +39,10 @@ class HandConfig:
         pinch_spread: the spread that turns the two side-by-side fingers to face each other
             (a two-finger pinch, the thumb left open); None: the hand has no pinch.
         pinch_offset: where the pinching fingertips meet, along the tcp's y [m].
+        span_ctrl: finger commands of the span preshape (the fingers bent back as far as
+            they go, to close on a low object wider than ``max_opening`` from the table up,
+            a book); None: the hand has none.
+        span_opening: the distance between opposing fingertip pads in the span preshape [m].
     """
 
     kind: str
@@ -56,6 +60,8 @@ class HandConfig:
     release_spread: float = 0.0
     pinch_spread: float | None = None
     pinch_offset: float = 0.0
+    span_ctrl: tuple[float, ...] | None = None
+    span_opening: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -115,6 +121,8 @@ def three_finger_hand(prefix: str = "hand/") -> HandConfig:
         release_spread=0.7,
         pinch_spread=1.5708,
         pinch_offset=0.042,  # the finger bases' y in three_finger.xml
+        span_ctrl=(-0.9, -0.9, -0.9),
+        span_opening=0.20,  # measured: the fingertip pads' inner faces at -0.9 rad
     )
 
 

@@ -21,7 +21,7 @@
               solref="0.01 1" solimp="0.9 0.95 0.001"/>
       </default>
       <default class="tf_prox">
-        <joint range="-0.6 1.6"/>
+        <joint range="-0.9 1.6"/>
       </default>
       <default class="tf_dist">
         <joint range="0 1.4" stiffness="0.25" springref="0"/>
@@ -107,9 +107,9 @@
     <joint joint1="f2_spread" joint2="f1_spread" solref="0.005 1"/>
   </equality>
   <actuator>
-    <position name="f1" tendon="f1_tendon" kp="8" ctrlrange="-0.6 3.0" forcerange="-1.5 1.5"/>
-    <position name="f2" tendon="f2_tendon" kp="8" ctrlrange="-0.6 3.0" forcerange="-1.5 1.5"/>
-    <position name="f3" tendon="f3_tendon" kp="8" ctrlrange="-0.6 3.0" forcerange="-1.5 1.5"/>
+    <position name="f1" tendon="f1_tendon" kp="8" ctrlrange="-0.9 3.0" forcerange="-1.5 1.5"/>
+    <position name="f2" tendon="f2_tendon" kp="8" ctrlrange="-0.9 3.0" forcerange="-1.5 1.5"/>
+    <position name="f3" tendon="f3_tendon" kp="8" ctrlrange="-0.9 3.0" forcerange="-1.5 1.5"/>
     <position name="spread" joint="f1_spread" kp="5" ctrlrange="0 1.5708" forcerange="-2 2"/>
   </actuator>
   <sensor>
