@@ -264,3 +264,7 @@ def test_low_objects_wider_than_the_hand_are_spanned_from_the_table_up():
     box = _box_estimate((0.09, 0.07, 0.04), (0.5, 0.1, table + 0.02), 0.0)
     g_box = candidates(tf, box, table)[0]
     assert g_box and not any(g.info.get("span") for g in g_box)
+    # An object the regular opening takes across one side is not spanned across the other.
+    long_box = _box_estimate((0.037, 0.118, 0.037), (0.5, 0.1, table + 0.0185), 0.0)
+    g_long = candidates(tf, long_box, table)[0]
+    assert g_long and not any(g.info.get("span") for g in g_long)

@@ -56,6 +56,10 @@ from autograsp.spatial import Pose
 
 PINCH_LIFT = 0.0015  # [m] the pinch's back-off from the table before closing
 SPAN_LIFT = 0.01  # [m] the span's
+# [m] a grasp this far off the object's centre scores nothing for centring: 1.8 cm off a
+# 5.6 cm box, the three-finger hand's two side fingers (5.2 cm apart) straddle its edge,
+# and the thumb turns the box out against the one finger on it.
+CENTRE_SCALE = 0.04
 READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])  # IK seed: the arm over the table
 
 
@@ -206,7 +210,10 @@ class PickPlace:
 
     def perceive(self) -> tuple[list[ObjectEstimate], ParseResult, float]:
         """Objects on the table (the bin's contents and unexplained fragments left out),
-        nearest to the robot first."""
+        the nearest cluster of touching parts first, and in a cluster the part with the
+        largest footprint (a hammer seen as head and handle: the handle, across the
+        hammer's middle; the head alone is held 15 cm off its centre of mass and turns
+        out of the grip)."""
         t0 = time.perf_counter()
         result, _ = self.perceiver.look()
         ms = 1000 * (time.perf_counter() - t0)
@@ -214,7 +221,12 @@ class PickPlace:
         base = self.planner.chain.base_p
         objs = [o for o in result.objects if not self._in_bin(o.pose.pos)
                 and (o.shape != "unknown" or float(np.max(o.extents)) > 0.02)]
-        objs.sort(key=lambda o: float(np.linalg.norm(o.pose.pos[:2] - base[:2])))
+        dist = {}
+        for o in objs:
+            d = float(np.linalg.norm(o.pose.pos[:2] - base[:2]))
+            dist[o.group] = min(dist.get(o.group, d), d)
+        objs.sort(key=lambda o: (float(np.linalg.norm(o.pose.pos[:2] - base[:2])) if o.group < 0 else dist[o.group],
+                                 o.group, -float(o.extents[0] * o.extents[1])))
         return objs, result, ms
 
     # --- grasp planning ------------------------------------------------------------------
@@ -225,7 +237,7 @@ class PickPlace:
     def _score(self, g: Grasp, obj: ObjectEstimate, q_now_yaw: np.ndarray) -> float:
         vertical = -g.approach[2]
         centre = g.info.get("centre_W", g.X_WG.pos)  # where the fingers close (a pinch: off the tcp)
-        centred = 1.0 - min(1.0, float(np.linalg.norm(centre[:2] - obj.pose.pos[:2])) / 0.1)
+        centred = 1.0 - min(1.0, float(np.linalg.norm(centre[:2] - obj.pose.pos[:2])) / CENTRE_SCALE)
         narrow = 1.0 - g.width / self.hand_spec.max_opening
         # Prefer the wrist's x axis pointing away from the robot (joint 7 mid-range).
         yaw = float(g.X_WG.rotation[:, 0] @ q_now_yaw)
@@ -261,7 +273,7 @@ class PickPlace:
         ik, rng = self.robot.ik, self.rng
         checked = 0
         # Why each checked grasp was given up, for the reason of an empty result.
-        lost = {"no IK solution for the pre-grasp": 0, "no IK solution for the lift": 0,
+        lost = {"no IK solution for the pre-grasp": 0, "no straight lift": 0,
                 "the arm in the furniture at the pre-grasp": 0, "no straight approach in joint space": 0}
         keys = list(lost)
         for g in free[: self.cfg.ik_checks]:
@@ -288,8 +300,10 @@ class PickPlace:
                 lost[keys[3]] += 1
                 continue
             q_g = line.path[-1]
-            r_up = ik.solve(Pose(g.X_WG.pos + [0, 0, self.cfg.lift_height], g.X_WG.quat), q_g, rng, restarts=0)
-            if not r_up.success:
+            # The lift is a straight line too (from a folded arm near the robot, one yaw's
+            # jumps branches 4 cm up and another's does not).
+            up = cartesian_path(ik, q_g, Pose(g.X_WG.pos + [0, 0, self.cfg.lift_height], g.X_WG.quat), step_m=0.01)
+            if not up.success:
                 lost[keys[1]] += 1
                 continue
             plan = GraspPlan(obj, g, flat or bool(g.info.get("span")), r_pre.q, q_g, X_pre, n_cand, n_free, checked)
@@ -409,6 +423,9 @@ class PickPlace:
 
     def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
         out = lift(self.robot, self.cfg.lift_height, speed=self.cfg.lift_speed)
+        if not out.success and out.telemetry.get("moved_m", 0.0) < 0.01:
+            # Never left the table: nothing to judge.
+            return Outcome.fail(f"no_lift: {out.reason}", **out.telemetry)
         # Expected to weigh less than the wrist can tell: as much as its box of water.
         light = float(np.prod(gp.target.extents)) * 1000.0 < LIGHT_MASS
         chk = object_in_hand(self.robot, light=light)

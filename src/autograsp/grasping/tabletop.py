@@ -34,9 +34,27 @@ def flip(g: Grasp) -> Grasp:
 
 PINCH_MAX_NARROW = 0.045  # [m] flat objects at most this wide on their narrow side are pinched
 PINCH_MAX_WIDTH = 0.06  # [m] the pinching fingertips open about 8 cm apart
+# The three-finger hand's two side fingers: their inner edges 1.5 cm either side of the
+# tcp's y-z plane (three_finger.xml). Off the object's centre along the tcp's x, one of
+# them leaves the object and the thumb turns it into the gap between them (a 4.5 cm box
+# 1.3 cm off: 2/2 lost); each must overlap it by ``PAIR_OVERLAP``.
+PAIR_INNER = 0.015
+PAIR_OVERLAP = 0.005
 SPAN_MAX_HEIGHT = 0.05  # [m] objects at most this high may be spanned from the table up
 SPAN_MAX_TILT = np.radians(10.0)  # spanned from straight above: every fingertip on the table
 SPAN_CLEARANCE = 0.02  # [m] the span preshape opens this much wider than the object
+
+
+PITCHES = np.radians([20.0, 35.0])  # [rad] the tilts of a box grasp's pitched variants
+
+
+def pitch(g: Grasp, angle: float) -> Grasp:
+    """The grasp turned ``angle`` about its closing axis (the tcp's y) at the same tcp."""
+    c, s = np.cos(angle), np.sin(angle)
+    Ry = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    R_W, R_O = g.X_WG.rotation @ Ry, g.X_OG.rotation @ Ry
+    return replace(g, X_WG=Pose.from_pos_mat(g.X_WG.pos, R_W), X_OG=Pose.from_pos_mat(g.X_OG.pos, R_O),
+                   approach=R_W[:, 2], provenance=g.provenance + f"/pitch{np.degrees(angle):+.0f}")
 
 
 def pinch(g: Grasp, offset: float) -> Grasp:
@@ -62,6 +80,11 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
         shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
     grasps = planner.plan(shape, params, obj.pose)
     grasps = grasps + [flip(g) for g in grasps]
+    if shape == "box" and float(obj.extents[2]) >= flat_height:
+        # A box's top is grasped from straight above only; tilted about the closing axis
+        # too, the fingers stay on the same faces and a box near the robot's base, where
+        # the straight-down pre-grasps have no IK, is in reach.
+        grasps = grasps + [p for g in grasps if g.approach[2] < -0.99 for a in PITCHES for p in (pitch(g, a), pitch(g, -a))]
     height = float(obj.pose.pos[2] + obj.extents[2] / 2 - table_z)
     top = obj.pose.pos[2] + obj.extents[2] / 2
     out = []
@@ -70,7 +93,10 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     flat = height < flat_height
     pinching = (planner.hand.pinch_offset is not None and flat
                 and float(np.min(obj.extents[:2])) <= PINCH_MAX_NARROW)
-    if planner.hand.span_opening is not None and height <= SPAN_MAX_HEIGHT and not pinching:
+    # Spanned only when the regular opening takes neither side: a part of a long object
+    # (a hammer seen as its 12 cm head) spanned end to end swings out of the span.
+    too_wide = float(np.min(obj.extents[:2])) + planner.clearance > planner.hand.max_opening
+    if planner.hand.span_opening is not None and height <= SPAN_MAX_HEIGHT and too_wide:
         grasps = grasps + spans(planner, shape, params, obj.pose, table_z, top)
     for g in grasps:
         if g.info.get("span"):
@@ -103,7 +129,19 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
                 out.append(pinch(g, planner.hand.pinch_offset))
             continue
         out.append(g)
+    if planner.hand.kind == "three_finger":
+        out = [g for g in out if g.info.get("pinch") or g.info.get("span") or _pair_on(g, obj)]
     return out, flat
+
+
+def _pair_on(g: Grasp, obj) -> bool:
+    """Both of the three-finger hand's side fingers on the object: the grasp's offset from
+    the object's centre along the tcp's x leaves each of them ``PAIR_OVERLAP`` on it (or
+    the grasp is within that of the centre, on an object narrower than the pair)."""
+    x = g.X_WG.rotation[:, 0]
+    half = 0.5 * float(np.abs(obj.pose.rotation.T @ x) @ np.asarray(obj.extents, dtype=float))
+    off = abs(float((g.X_WG.pos - obj.pose.pos) @ x))
+    return off <= max(PAIR_OVERLAP, half - PAIR_INNER - PAIR_OVERLAP)
 
 
 def spans(planner: ParametricPlanner, shape: str, params: dict, pose: Pose, table_z: float, top: float) -> list[Grasp]:

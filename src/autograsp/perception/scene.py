@@ -15,7 +15,7 @@ joint positions (to drop the points on the robot itself).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import ndimage
@@ -130,6 +130,9 @@ class ObjectEstimate:
         extents: full extents along the pose axes [m].
         points: the cluster's points (world) [m]; pixels: their flat indices in the image.
         fit_rms: RMS distance of the points to the fitted surface [m].
+        group: the connected cluster the estimate was cut from (parts of one cluster touch:
+            two objects side by side, or one object seen as parts, a hammer's head and
+            handle); -1 when unknown.
     """
 
     shape: str
@@ -140,6 +143,7 @@ class ObjectEstimate:
     pixels: np.ndarray
     fit_rms: float
     fits: dict = field(default_factory=dict)  # every tried shape's RMS
+    group: int = -1
 
 
 @dataclass
@@ -464,18 +468,18 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
             rest = np.setdiff1d(sel, np.concatenate(merged))
             if len(rest):
                 obstacles.append(pts[idx[rest]])
-            segments += merged
-        for sel in segments:
+            segments += [(m, k) for m in merged]
+        for sel, group in segments:
             P = _voxel_mean(P_all[sel], desc.voxel)
             fits = _fits(P_all, sel, desc, cache)
             world = pts[idx[sel]]
             if not fits:
                 obstacles.append(world)
-                objects.append(_unknown(P, R, n, d, world, pixels[idx[sel]]))
+                objects.append(replace(_unknown(P, R, n, d, world, pixels[idx[sel]]), group=group))
                 continue
             shape, rms, params, c, yaw, ext = fits[0]
             objects.append(_estimate(shape, params, c, yaw, ext, R, n, d, world, pixels[idx[sel]], rms,
-                                     {f[0]: f[1] for f in fits}))
+                                     {f[0]: f[1] for f in fits}, group))
     t_end = time.perf_counter()
     return ParseResult(plane, objects, np.concatenate(obstacles) if obstacles else np.zeros((0, 3)), "",
                        {"plane": 1000 * (t_plane - t0), "total": 1000 * (t_end - t0)},
@@ -613,9 +617,9 @@ def refit(obj: ObjectEstimate, points: np.ndarray, pixels: np.ndarray, plane: Pl
     fits = fit_shapes(_voxel_mean(P_full, voxel), desc)
     world, px = points[inside], pixels[inside]
     if not fits:
-        return _unknown(P_full, R, n, d, world, px)
+        return replace(_unknown(P_full, R, n, d, world, px), group=obj.group)
     shape, rms, params, c, yaw, ext = fits[0]
-    return _estimate(shape, params, c, yaw, ext, R, n, d, world, px, rms, {f[0]: f[1] for f in fits})
+    return _estimate(shape, params, c, yaw, ext, R, n, d, world, px, rms, {f[0]: f[1] for f in fits}, obj.group)
 
 
 def _to_world(c: np.ndarray, R: np.ndarray, n: np.ndarray, d: float) -> np.ndarray:
@@ -623,10 +627,11 @@ def _to_world(c: np.ndarray, R: np.ndarray, n: np.ndarray, d: float) -> np.ndarr
     return R[:, 0] * c[0] + R[:, 1] * c[1] + n * (c[2] - d)
 
 
-def _estimate(shape, params, c, yaw, ext, R, n, d, world, pixels, rms, fits) -> ObjectEstimate:
+def _estimate(shape, params, c, yaw, ext, R, n, d, world, pixels, rms, fits, group: int = -1) -> ObjectEstimate:
     cy, sy = np.cos(yaw), np.sin(yaw)
     Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return ObjectEstimate(shape, params, Pose.from_pos_mat(_to_world(c, R, n, d), R @ Rz), ext, world, pixels, rms, fits)
+    return ObjectEstimate(shape, params, Pose.from_pos_mat(_to_world(c, R, n, d), R @ Rz), ext, world, pixels, rms, fits,
+                          group)
 
 
 def _unknown(P, R, n, d, world, pixels) -> ObjectEstimate:
