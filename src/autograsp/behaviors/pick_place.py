@@ -52,6 +52,7 @@ from autograsp.planning.collision import FieldChecker
 from autograsp.planning.planner import MotionPlanner
 from autograsp.primitives import Robot, follow, force_grasp, lift, open_fingers, place, poke, retreat
 from autograsp.primitives.cartesian_motion import move_straight
+from autograsp.primitives.hand import PINCH_NARROW_WIDTH
 from autograsp.spatial import Pose
 
 PINCH_LIFT = 0.0015  # [m] the pinch's back-off from the table before closing
@@ -60,6 +61,10 @@ SPAN_LIFT = 0.01  # [m] the span's
 # 5.6 cm box, the three-finger hand's two side fingers (5.2 cm apart) straddle its edge,
 # and the thumb turns the box out against the one finger on it.
 CENTRE_SCALE = 0.04
+# [N] the narrow pinch's finger force: closing with 8 N, the tendons pull fast enough to
+# curl the distal phalanges, the fingertips rise 4 mm before they reach the object and
+# meet a 1 cm brick on its top edge, and it tips out (lego bricks 1/5 -> 3/5).
+PINCH_NARROW_FORCE = 3.0
 READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])  # IK seed: the arm over the table
 
 
@@ -152,6 +157,15 @@ class Attempt:
                 "detector": self.detector, "sim_t_start": round(self.t_start, 3), "sim_t_end": round(self.t_end, 3)}
 
 
+def _preshape(g: Grasp) -> str:
+    """The hand's preshape for a grasp (``grasping.collision.PRESHAPES``)."""
+    if g.info.get("span"):
+        return "span"
+    if g.info.get("pinch"):
+        return "pinch_narrow" if g.width <= PINCH_NARROW_WIDTH else "pinch"
+    return "open"
+
+
 def _describe(obj: ObjectEstimate) -> dict:
     return {"shape": obj.shape, "position": np.round(obj.pose.pos, 4).tolist(),
             "extents": np.round(obj.extents, 4).tolist(),
@@ -189,7 +203,7 @@ class PickPlace:
         # about 1 mm).
         self.grasp_planner = ParametricPlanner(self.hand_spec, clearance=0.004 if self.hand_spec.kind == "parallel" else 0.01)
         self.hand_spheres = HandSpheres.open_hand(world)
-        self._span_spheres: HandSpheres | None = None  # built when first needed
+        self._preshape_spheres = {"open": self.hand_spheres}
         # Plans against the furniture (objects switched off in the exact checker) and the
         # perceived obstacle field (set per look).
         self.planner = MotionPlanner(world, allow=tuple(sim.object_names))
@@ -241,7 +255,8 @@ class PickPlace:
         narrow = 1.0 - g.width / self.hand_spec.max_opening
         # Prefer the wrist's x axis pointing away from the robot (joint 7 mid-range).
         yaw = float(g.X_WG.rotation[:, 0] @ q_now_yaw)
-        return 0.4 * vertical**4 + 0.25 * centred + 0.2 * narrow + 0.15 * yaw
+        ends = 0.5 if g.info.get("ends") else 0.0  # a pinch at the ends: the fallback
+        return 0.4 * vertical**4 + 0.25 * centred + 0.2 * narrow + 0.15 * yaw - ends
 
     def plan_grasp(self, obj: ObjectEstimate, view: ParseResult, skip: list[Pose]) -> tuple[GraspPlan | None, str, float]:
         """The best grasp on ``obj`` that is collision-free and reachable; skips grasps near
@@ -253,12 +268,14 @@ class PickPlace:
         if not grasps:
             return None, "no_grasp: the object is too big for the hand from above", 1000 * (time.perf_counter() - t0)
         k = next(i for i, o in enumerate(view.objects) if o is obj)
-        # Other objects as obstacles; the table is touched on purpose (force control).
-        sdf = self._field(view, exclude=(k,), table=False)
+        # Other objects as obstacles; the table is touched on purpose (force control). At
+        # 1 cm round the target: at the planner's 2 cm a brick 3 cm from the bin's wall has
+        # no collision-free grasp (every finger "in" the wall).
+        sdf = self._field(view, exclude=(k,), table=False, around=obj.pose.pos)
         free = []
-        for spanned in (False, True):
-            some = [g for g in grasps if bool(g.info.get("span")) == spanned]
-            free += collision_free(some, self._spheres(spanned), sdf, margin=0.0) if some else []
+        for key in sorted({_preshape(g) for g in grasps}):
+            some = [g for g in grasps if _preshape(g) == key]
+            free += collision_free(some, self._spheres(some[0]), sdf, margin=0.0)
         n_free = len(free)
         if not free:  # in clutter: the least-colliding ones
             free = sorted(grasps, key=lambda g: -self._spheres(g).clearance(g.X_WG, sdf))[:8]
@@ -312,21 +329,26 @@ class PickPlace:
         return None, (f"unreachable: none of {checked} collision-checked grasps (of {n_cand}) can be executed: {why}"), \
             1000 * (time.perf_counter() - t0)
 
-    def _spheres(self, g: Grasp | bool) -> HandSpheres:
-        """The open hand's spheres for grasp ``g`` (the span preshape's for a span)."""
-        if not (g if isinstance(g, bool) else g.info.get("span")):
-            return self.hand_spheres
-        if self._span_spheres is None:
-            self._span_spheres = HandSpheres.open_hand(self.sim.world, span=True)
-        return self._span_spheres
+    def _spheres(self, g: Grasp) -> HandSpheres:
+        """The open hand's spheres for grasp ``g``, in its preshape (built when first needed)."""
+        key = _preshape(g)
+        if key not in self._preshape_spheres:
+            self._preshape_spheres[key] = HandSpheres.open_hand(self.sim.world, preshape=key)
+        return self._preshape_spheres[key]
 
-    def _field(self, view: ParseResult, exclude: tuple[int, ...] = (), table: bool = True):
-        """The obstacle field of a view (bounded to the arm's reach over the table)."""
+    def _field(self, view: ParseResult, exclude: tuple[int, ...] = (), table: bool = True,
+               around: np.ndarray | None = None):
+        """The obstacle field of a view: bounded to the arm's reach over the table at 2 cm,
+        or, ``around`` a point, 25 cm round it at 1 cm (the hand's reach from a grasp)."""
         base = self.planner.chain.base_p
         z = -view.plane.offset / view.plane.normal[2] if view.plane is not None else base[2]
+        v = ParseResult(view.plane if table else None, view.objects, view.obstacles)
+        if around is not None:
+            lo = (around[0] - 0.25, around[1] - 0.25, z - 0.06)
+            hi = (around[0] + 0.25, around[1] + 0.25, z + 0.4)
+            return obstacle_field(v, exclude=exclude, lo=lo, hi=hi, resolution=0.01)
         lo = (base[0] - 0.2, base[1] - 0.9, z - 0.06)
         hi = (base[0] + 1.0, base[1] + 0.9, z + 0.7)
-        v = ParseResult(view.plane if table else None, view.objects, view.obstacles)
         return obstacle_field(v, exclude=exclude, lo=lo, hi=hi)
 
     def _plan_with(self, sdf) -> None:
@@ -372,7 +394,8 @@ class PickPlace:
     def _preshape(self, gp: GraspPlan) -> Outcome:
         """Open the hand (for a pinch, turn the side fingers to face each other); the
         fingers move while the arm goes to the pre-grasp."""
-        self.robot.hand.open(pinch=bool(gp.grasp.info.get("pinch")), span=bool(gp.grasp.info.get("span")))
+        key = _preshape(gp.grasp)
+        self.robot.hand.open(pinch=key.startswith("pinch"), span=key == "span", narrow=key == "pinch_narrow")
         return Outcome.ok()
 
     def _approach(self, gp: GraspPlan) -> Outcome:
@@ -414,6 +437,8 @@ class PickPlace:
         force = self.cfg.finger_force if self.hand_spec.kind == "three_finger" else self.cfg.gripper_force
         press = self.cfg.press_force or (2.0 if self.hand_spec.kind == "three_finger" else 15.0)
         press = press if gp.flat and not (gp.grasp.info.get("pinch") or gp.grasp.info.get("span")) else 0.0
+        if _preshape(gp.grasp) == "pinch_narrow":
+            force = min(force, PINCH_NARROW_FORCE)
         out = force_grasp(self.robot, force, press=press, pinch=bool(gp.grasp.info.get("pinch")))
         if not out.success and out.reason.startswith(("timed_out", "empty")):
             # Still creeping round the object, or closed as far as on nothing (which a thin

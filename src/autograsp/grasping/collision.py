@@ -11,8 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from autograsp.errors import ConfigError
 from autograsp.planning.sdf import SignedDistanceField
 from autograsp.spatial import Pose
+
+PRESHAPES = ("open", "span", "pinch", "pinch_narrow")
 
 
 @dataclass(frozen=True)
@@ -22,9 +25,10 @@ class HandSpheres:
     open_q: np.ndarray | None = None  # the hand's joint positions when open
 
     @classmethod
-    def open_hand(cls, world, settle_s: float = 0.6, span: bool = False) -> HandSpheres:
-        """Spheres of the hand's geoms with the hand open (``span``: in the span preshape,
-        ``HandConfig.span_ctrl``), in the tcp frame."""
+    def open_hand(cls, world, settle_s: float = 0.6, preshape: str = "open") -> HandSpheres:
+        """Spheres of the hand's geoms with the hand open, in the tcp frame; ``preshape``:
+        "open", or the three-finger hand's "span", "pinch" or "pinch_narrow"
+        (``primitives.hand.Hand.open``)."""
         import mujoco
 
         from autograsp.control.joint import JointPD
@@ -33,9 +37,11 @@ class HandSpheres:
         sim = Simulator(world)
         ctl = JointPD(sim)
         ctl.hold(np.array(world.robot.home))
-        sim.open_hand()
-        if span:
-            sim.data.ctrl[sim.hand_act] = world.robot.hand.span_ctrl
+        from autograsp.primitives.hand import Hand
+
+        if preshape not in PRESHAPES:
+            raise ConfigError(f"preshape: got {preshape!r}; allowed: {', '.join(PRESHAPES)}")
+        Hand(sim).open(span=preshape == "span", pinch=preshape.startswith("pinch"), narrow=preshape == "pinch_narrow")
         sim.run(ctl, settle_s)
         m, d = sim.model, sim.data
         hand_root = int(m.site(world.robot.tcp_site).bodyid[0])

@@ -34,6 +34,7 @@ def flip(g: Grasp) -> Grasp:
 
 PINCH_MAX_NARROW = 0.045  # [m] flat objects at most this wide on their narrow side are pinched
 PINCH_MAX_WIDTH = 0.06  # [m] the pinching fingertips open about 8 cm apart
+PINCH_ENDS_MAX_WIDTH = 0.04  # [m] end to end: bricks only
 # The three-finger hand's two side fingers: their inner edges 1.5 cm either side of the
 # tcp's y-z plane (three_finger.xml). Off the object's centre along the tcp's x, one of
 # them leaves the object and the thumb turns it into the gap between them (a 4.5 cm box
@@ -123,10 +124,14 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
         pos = g.X_WG.pos + g.approach * ((z - g.X_WG.pos[2]) / g.approach[2])
         g = replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.05 + max(0.0, top - z))
         if pinching:
-            # Across the object's narrow side only: pinched at its ends, a brick pivots
-            # up out of the fingertips.
+            # Across the object's narrow side; at its ends only as a fallback (pinched
+            # there, a brick pivots up out of the fingertips more often), for a brick whose
+            # narrow side faces a wall the fingers cannot reach behind.
             if g.width <= min(PINCH_MAX_WIDTH, 1.25 * float(np.min(obj.extents[:2])) + 0.002):
                 out.append(pinch(g, planner.hand.pinch_offset))
+            elif g.width <= PINCH_ENDS_MAX_WIDTH:
+                p = pinch(g, planner.hand.pinch_offset)
+                out.append(replace(p, info={**p.info, "ends": True}))
             continue
         out.append(g)
     if planner.hand.kind == "three_finger":

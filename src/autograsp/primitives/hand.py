@@ -18,6 +18,8 @@ from autograsp.errors import CommandError
 TF_OPEN, TF_CLOSED = -0.29, 2.96
 HOLD_STIFFNESS = 1.0  # [N m/rad] of a held pinch (about 100 N/m at the fingertip)
 PINCH_THUMB = 1.2  # [rad] the thumb's tendon while pinching: curled 1.7 cm above the fingertips
+PINCH_NARROW = 0.0  # [rad] the side fingers' tendons in the narrow pinch: pads 4 cm apart (-0.29 open: 8 cm)
+PINCH_NARROW_WIDTH = 0.02  # [m] objects at most this across take the narrow pinch (1 cm of room each side)
 RELEASE_MARGIN = 0.3  # [rad] letting go opens the tendons at least this far beyond where they are
 
 
@@ -37,12 +39,13 @@ class Hand:
         self._dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in sim.world.robot.hand.joints])
 
     # --- commands ------------------------------------------------------------------------
-    def open(self, wide: bool = False, pinch: bool = False, span: bool = False) -> None:
+    def open(self, wide: bool = False, pinch: bool = False, span: bool = False, narrow: bool = False) -> None:
         """Position-controlled open: the preshape, or ``wide`` to let go (a three-finger
         hand then also spreads, freeing an object wedged between its side fingers, and
         opens at least ``RELEASE_MARGIN`` beyond where its fingers are), or the ``pinch``
-        preshape (the two side fingers turned to face each other), or the ``span``
-        preshape (the fingers bent back as far as they go)."""
+        preshape (the two side fingers turned to face each other; ``narrow``: their pads
+        4 cm apart instead of 8, for objects at most ``PINCH_NARROW_WIDTH`` across, beside
+        a wall), or the ``span`` preshape (the fingers bent back as far as they go)."""
         self.force = 0.0
         self.sim.hand_controller = None
         if self.gripper is not None:
@@ -70,6 +73,8 @@ class Hand:
             # The thumb curls up out of the way: open, its tip is the lowest point of a
             # slightly tilted hand, and the poke stopped on it short of the table.
             self.sim.data.ctrl[self.sim.hand_act[2]] = PINCH_THUMB
+            if narrow:
+                self.sim.data.ctrl[self.sim.hand_act[:2]] = PINCH_NARROW
 
     def close_with_force(self, force: float, pinch: bool = False) -> None:
         """Close until the fingers press with ``force`` [N] each (the contact force);
