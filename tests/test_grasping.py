@@ -221,14 +221,14 @@ def test_small_flat_objects_get_the_two_finger_pinch():
     grasps, flat = candidates(tf, brick, table)
     assert flat and grasps and all(g.info.get("pinch") for g in grasps)
     short = brick.pose.rotation[:, 1]  # the brick's 1.6 cm side
-    assert any(g.info.get("ends") for g in grasps) and not all(g.info.get("ends") for g in grasps)
+    assert any(g.info.get("fallback") for g in grasps) and not all(g.info.get("fallback") for g in grasps)
     for g in grasps:
         R = g.X_WG.rotation
         # The pinching fingers close along the tcp's x, across the narrow side (end to end
         # for the fallbacks), and meet where the grasp centre is: 4.2 cm along the tcp's
         # y, on the object.
         along = abs(R[:, 0] @ short)
-        assert (along < 0.01 if g.info.get("ends") else along > 0.99) and g.approach[2] < -0.99
+        assert (along < 0.01 if g.info.get("fallback") else along > 0.99) and g.approach[2] < -0.99
         meet = g.X_WG.pos + 0.042 * R[:, 1]
         np.testing.assert_allclose(meet, g.info["centre_W"], atol=1e-9)
         assert np.linalg.norm(meet[:2] - brick.pose.pos[:2]) < 0.02
@@ -237,13 +237,18 @@ def test_small_flat_objects_get_the_two_finger_pinch():
     tool = _box_estimate((0.18, 0.025, 0.02), (0.5, 0.1, table + 0.01), 0.0)
     g_tool = candidates(tf, tool, table)[0]
     assert g_tool and all(g.info.get("pinch") and abs(g.X_WG.rotation[:, 0] @ [0, 1, 0]) > 0.99 for g in g_tool)
-    assert not any(g.info.get("ends") for g in g_tool)  # 18 cm: no end-to-end pinch
+    assert not any(g.info.get("fallback") for g in g_tool)  # 18 cm: no end-to-end pinch
     wide = _box_estimate((0.10, 0.07, 0.02), (0.5, 0.1, table + 0.01), 0.0)
     tall = _box_estimate((0.03, 0.02, 0.06), (0.5, 0.1, table + 0.03), 0.0)
     par = ParametricPlanner(HandSpec("parallel", 0.08), clearance=0.004)
-    for planner, obj in ((tf, wide), (tf, tall), (par, brick)):
+    for planner, obj in ((tf, wide), (par, brick)):
         g = candidates(planner, obj, table)[0]
         assert g and not any(x.info.get("pinch") for x in g)
+    # A small object that is not flat: regular grasps, and pinches from above only as
+    # fallbacks (for one against a wall).
+    g = candidates(tf, tall, table)[0]
+    pinches = [x for x in g if x.info.get("pinch")]
+    assert len(pinches) < len(g) and pinches and all(x.info.get("fallback") and x.approach[2] < -0.99 for x in pinches)
 
 
 def test_low_objects_wider_than_the_hand_are_spanned_from_the_table_up():

@@ -255,8 +255,8 @@ class PickPlace:
         narrow = 1.0 - g.width / self.hand_spec.max_opening
         # Prefer the wrist's x axis pointing away from the robot (joint 7 mid-range).
         yaw = float(g.X_WG.rotation[:, 0] @ q_now_yaw)
-        ends = 0.5 if g.info.get("ends") else 0.0  # a pinch at the ends: the fallback
-        return 0.4 * vertical**4 + 0.25 * centred + 0.2 * narrow + 0.15 * yaw - ends
+        fallback = 0.5 if g.info.get("fallback") else 0.0  # taken when the others collide
+        return 0.4 * vertical**4 + 0.25 * centred + 0.2 * narrow + 0.15 * yaw - fallback
 
     def plan_grasp(self, obj: ObjectEstimate, view: ParseResult, skip: list[Pose]) -> tuple[GraspPlan | None, str, float]:
         """The best grasp on ``obj`` that is collision-free and reachable; skips grasps near

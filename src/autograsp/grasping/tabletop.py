@@ -131,9 +131,15 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
                 out.append(pinch(g, planner.hand.pinch_offset))
             elif g.width <= PINCH_ENDS_MAX_WIDTH:
                 p = pinch(g, planner.hand.pinch_offset)
-                out.append(replace(p, info={**p.info, "ends": True}))
+                out.append(replace(p, info={**p.info, "fallback": True}))
             continue
         out.append(g)
+        if planner.hand.pinch_offset is not None and g.approach[2] < -0.99 and g.width <= PINCH_MAX_WIDTH:
+            # The pinch as a fallback for small objects against a wall: its fingers close
+            # in one line, the palm on the open side, where the regular grasp puts a
+            # finger or the thumb into the wall.
+            p = pinch(g, planner.hand.pinch_offset)
+            out.append(replace(p, info={**p.info, "fallback": True}))
     if planner.hand.kind == "three_finger":
         out = [g for g in out if g.info.get("pinch") or g.info.get("span") or _pair_on(g, obj)]
     return out, flat

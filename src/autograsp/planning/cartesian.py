@@ -13,6 +13,9 @@ from autograsp.kinematics.ik import IKSolver
 from autograsp.planning.stomp import PlanResult
 from autograsp.spatial import Pose, rotation_error, slerp
 
+WAYPOINT_POS_TOL = 2e-4  # [m]
+WAYPOINT_ROT_TOL = 1e-3  # [rad]
+
 
 def cartesian_path(ik: IKSolver, q_start: np.ndarray, goal: Pose, step_m: float = 0.005,
                    step_rad: float = math.radians(2.0), max_jump: float = 0.25, checker=None) -> PlanResult:
@@ -30,6 +33,11 @@ def cartesian_path(ik: IKSolver, q_start: np.ndarray, goal: Pose, step_m: float 
         u = k / n
         X = Pose(X0.pos + u * (goal.pos - X0.pos), slerp(X0.quat, goal.quat, u))
         r = ik.solve(X, q0=q, rng=None, restarts=0)
+        if not r.success:
+            # Near a joint limit the damped steps stall a few hundredths of a millimetre
+            # short (a lift from a grasp by the robot's base: 0.05 mm): a waypoint is good
+            # to 0.2 mm / 0.06 deg.
+            r = ik.solve(X, q0=q, rng=None, restarts=0, max_iter=100, pos_tol=WAYPOINT_POS_TOL, rot_tol=WAYPOINT_ROT_TOL)
         if not r.success:
             return PlanResult(False, np.array(path), f"unreachable: waypoint {k} of {n} at "
                               f"{np.round(X.pos, 3).tolist()} ({r.reason})", 1000 * (time.perf_counter() - t0))
