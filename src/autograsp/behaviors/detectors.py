@@ -16,6 +16,8 @@ MIN_MASS = 0.003  # [kg] below this the wrist cannot tell a held object from noi
 THIN_MASS = 0.03  # [kg] with the fingers closed as on nothing, only this much weight says held
 LIGHT_MASS = 0.012  # [kg] an object expected to weigh less is judged by the finger pads
 LIGHT_TOUCH = 0.33  # share of its commanded force each closing finger's pads must sense
+CREEP = 1.0  # [rad/s] fingers closing slower than this are wrapping, not flying shut
+STEADY_MASS = 0.002  # [kg] the wrist reading's range over 50 ms that counts as steady
 
 
 def _touch_text(robot) -> str:
@@ -58,12 +60,21 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
     pressing with at least a third of its force (fingers freed from the table after a
     press also stop short for a moment, on nothing)."""
     # Fingers still closing (freed from the table they pressed on) shake the wrist reading
-    # by tens of grams: wait until they stop, at most 0.3 s.
+    # by tens of grams, and so does the arm ringing after the lift: wait until the fingers
+    # stop, or creep no faster than ``CREEP`` (force-closed fingers keep wrapping round what
+    # they hold at 0.4 rad/s) while the reading holds steady, at most 0.3 s.
     still = [0]
+    recent: list[float] = []
+    t0 = robot.sim.t
 
     def stopped(sim) -> bool:
         still[0] = still[0] + 1 if robot.hand.stalled() else 0
-        return still[0] * sim.dt >= 0.05
+        recent.append(float(robot.wrench()[2]) / 9.81)
+        n = max(1, int(round(0.05 / sim.dt)))
+        del recent[:-n]
+        creeping = bool(np.all(np.abs(robot.hand.velocity()) < CREEP))
+        steady = len(recent) == n and sim.t - t0 >= 0.1 and max(recent) - min(recent) < STEADY_MASS
+        return still[0] * sim.dt >= 0.05 or (creeping and steady)
 
     robot.run(0.3, until=stopped)
     m = robot.payload_mass(average)
