@@ -157,6 +157,15 @@ class Attempt:
                 "detector": self.detector, "sim_t_start": round(self.t_start, 3), "sim_t_end": round(self.t_end, 3)}
 
 
+def _densify(path: np.ndarray, step_rad: float) -> np.ndarray:
+    """The same piecewise-linear joint path with waypoints at most ``step_rad`` apart."""
+    out = [path[0]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(np.ceil(float(np.max(np.abs(b - a))) / step_rad)))
+        out += [a + (b - a) * (k / n) for k in range(1, n + 1)]
+    return np.array(out)
+
+
 def _preshape(g: Grasp) -> str:
     """The hand's preshape for a grasp (``grasping.collision.PRESHAPES``)."""
     if g.info.get("span"):
@@ -255,7 +264,7 @@ class PickPlace:
         narrow = 1.0 - g.width / self.hand_spec.max_opening
         # Prefer the wrist's x axis pointing away from the robot (joint 7 mid-range).
         yaw = float(g.X_WG.rotation[:, 0] @ q_now_yaw)
-        fallback = 0.5 if g.info.get("fallback") else 0.0  # taken when the others collide
+        fallback = 0.2 if g.info.get("fallback") else 0.0  # taken when the others collide
         return 0.4 * vertical**4 + 0.25 * centred + 0.2 * narrow + 0.15 * yaw - fallback
 
     def plan_grasp(self, obj: ObjectEstimate, view: ParseResult, skip: list[Pose]) -> tuple[GraspPlan | None, str, float]:
@@ -297,7 +306,7 @@ class PickPlace:
             checked += 1
             # Pre-grasps are checked with the hand open as it will be there, whatever posture
             # the checker's fingers were last given.
-            self._furniture.data.qpos[self.sim.hand_qadr] = self._spheres(g).open_q
+            self._furniture.data.qpos[self.sim.hand_posture_qadr] = self._spheres(g).open_q
             X_pre = g.pregrasp()
             # (Seed 001's optimal IK here, best manipulability and clearance, put the arm in
             # poses that rang longer after the transfer: the 5 g bricks fell below the
@@ -363,7 +372,7 @@ class PickPlace:
     def _goto(self, q_goal: np.ndarray, guard=None, hand_q: np.ndarray | None = None) -> Outcome:
         # The checker's fingers where the hand's are (or will be: open for the pre-grasp);
         # its model's reference posture is closed, and an open gripper pad clipped the table.
-        self._furniture.data.qpos[self.sim.hand_qadr] = self.sim.hand_q() if hand_q is None else hand_q
+        self._furniture.data.qpos[self.sim.hand_posture_qadr] = self.sim.hand_posture() if hand_q is None else hand_q
         plan = self.planner.plan(self.robot.q(), q_goal, method="auto", timeout=1.5)
         if not plan.success and plan.reason.startswith(("start in collision", "goal in collision")) \
                 and "seen obstacle" in plan.reason:
@@ -376,6 +385,14 @@ class PickPlace:
         if not plan.success:
             return Outcome.fail(f"no_path: {plan.reason}", planning_ms=plan.planning_ms)
         traj = self.planner.timed(plan.path, speed=self.cfg.speed)
+        hit = self.planner.check_trajectory(traj)
+        if hit:
+            # The spline cut a corner between checked waypoints (into the bin's wall, past
+            # a near-base posture): through a dense copy of the path it keeps to it.
+            traj = self.planner.timed(_densify(plan.path, 0.05), speed=self.cfg.speed)
+            hit = self.planner.check_trajectory(traj)
+            if hit:
+                return Outcome.fail(f"no_path: the timed trajectory collides ({hit})", planning_ms=plan.planning_ms)
         out = follow(self.robot, traj, guard=guard)
         return Outcome(out.success, out.reason, dict(out.telemetry, planning_ms=plan.planning_ms))
 

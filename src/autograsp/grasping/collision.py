@@ -22,10 +22,10 @@ PRESHAPES = ("open", "span", "pinch", "pinch_narrow")
 class HandSpheres:
     centres: np.ndarray  # (S, 3) in the tcp frame [m]
     radii: np.ndarray  # (S,)
-    open_q: np.ndarray | None = None  # the hand's joint positions when open
+    open_q: np.ndarray | None = None  # the hand's posture when open (``Simulator.hand_posture``)
 
     @classmethod
-    def open_hand(cls, world, settle_s: float = 0.6, preshape: str = "open") -> HandSpheres:
+    def open_hand(cls, world, settle_s: float = 3.0, preshape: str = "open") -> HandSpheres:
         """Spheres of the hand's geoms with the hand open, in the tcp frame; ``preshape``:
         "open", or the three-finger hand's "span", "pinch" or "pinch_narrow"
         (``primitives.hand.Hand.open``)."""
@@ -42,7 +42,21 @@ class HandSpheres:
         if preshape not in PRESHAPES:
             raise ConfigError(f"preshape: got {preshape!r}; allowed: {', '.join(PRESHAPES)}")
         Hand(sim).open(span=preshape == "span", pinch=preshape.startswith("pinch"), narrow=preshape == "pinch_narrow")
-        sim.run(ctl, settle_s)
+        # Until the hand is still (at most ``settle_s``): the spread takes 1.5 s to turn the
+        # fingers for a pinch, and spheres of a half-turned hand missed a finger in the bin.
+        last = [sim.hand_posture()]
+        steps = int(round(0.05 / sim.dt))
+
+        def still(s) -> bool:
+            if round(s.t / s.dt) % steps:
+                return False
+            q = s.hand_posture()
+            done = float(np.max(np.abs(q - last[0]))) < 1e-3
+            last[0] = q
+            return done
+
+        sim.run(ctl, 0.2)
+        sim.run(ctl, settle_s, until=still)
         m, d = sim.model, sim.data
         hand_root = int(m.site(world.robot.tcp_site).bodyid[0])
         bodies = {b for b in range(m.nbody) if _below(m, b, hand_root)}
@@ -68,7 +82,7 @@ class HandSpheres:
             for q in pts:
                 centres.append(X_WT.rotation.T @ (q - X_WT.pos))
                 radii.append(r)
-        open_q = sim.hand_q()
+        open_q = sim.hand_posture()
         sim.close()
         return cls(np.array(centres), np.array(radii), open_q)
 

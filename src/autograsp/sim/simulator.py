@@ -74,6 +74,10 @@ class Simulator:
         self.torque_limits = m.actuator_ctrlrange[self.arm_act].copy()
         self.hand_act = _ids(m, A, r.hand.actuators)
         self.hand_qadr = m.jnt_qposadr[_ids(m, J, r.hand.joints)].copy()
+        # Every joint of the hand (the fingers' and the spread): its posture for collision checks.
+        extra = [j for j in range(m.njnt) if _in_hand(m, int(m.jnt_bodyid[j]), r.tcp_site)
+                 and m.jnt_qposadr[j] not in self.hand_qadr]
+        self.hand_posture_qadr = np.concatenate([self.hand_qadr, m.jnt_qposadr[extra]]).astype(int)
         self.hand_open = np.array(r.hand.open_ctrl)
         self.hand_close = np.array(r.hand.close_ctrl)
         self.hand_release = np.array(r.hand.release_ctrl or r.hand.open_ctrl)
@@ -150,6 +154,10 @@ class Simulator:
 
     def hand_q(self) -> np.ndarray:
         return self.data.qpos[self.hand_qadr].copy()
+
+    def hand_posture(self) -> np.ndarray:
+        """Positions of every hand joint (``hand_posture_qadr``: the fingers', then the spread)."""
+        return self.data.qpos[self.hand_posture_qadr].copy()
 
     def tcp_pose(self) -> Pose:
         """Pose of the hand's grasp frame in the world, from the robot's own kinematics."""
@@ -394,3 +402,13 @@ def settle(sim: Simulator, controller: ArmController | None, speed_tol: float = 
             raise PlacementError(f"object {n!r} is still moving after {scene.physics.settle_time} s "
                                  f"({v:.3f} m/s, {w:.2f} rad/s)")
     return SettleReport(True, sim.t, speeds[0], disp)
+
+
+def _in_hand(m, body: int, tcp_site: str) -> bool:
+    """Whether ``body`` is the hand's root (the tcp site's body) or below it."""
+    root = int(m.site(tcp_site).bodyid[0])
+    while body > 0:
+        if body == root:
+            return True
+        body = int(m.body_parentid[body])
+    return False
