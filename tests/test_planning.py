@@ -140,3 +140,27 @@ def test_cartesian_line_and_its_unreachable_end(blocked):
     into = Pose(X.pos + np.array([0.0, -0.2, 0.0]), X.quat)  # through the partition
     r = cartesian_path(planner.ik, a, into, checker=planner.checker)
     assert not r.success and "collision" in r.reason and math.isfinite(r.planning_ms)
+
+
+def test_trajectory_check_looks_where_the_spline_leaves_the_checked_segments(blocked):
+    planner, a, _ = blocked
+
+    class Everywhere:  # a checker that calls every configuration a collision
+        calls = 0
+
+        def collision(self, q):
+            Everywhere.calls += 1
+            return "arm - wall"
+
+    real = planner.checker
+    planner.checker = Everywhere()
+    try:
+        # Collinear waypoints: the spline keeps to the segments, nothing is re-checked.
+        line = np.array([a, a + 0.3, a + 0.6])
+        assert planner.check_trajectory(planner.timed(line)) is None and Everywhere.calls == 0
+        # A right-angle corner: the spline cuts it, and the cut is checked.
+        corner = np.array([a, a + np.eye(7)[0] * 0.8, a + np.eye(7)[0] * 0.8 + np.eye(7)[1] * 0.8])
+        hit = planner.check_trajectory(planner.timed(corner))
+        assert hit is not None and "arm - wall" in hit and Everywhere.calls == 1
+    finally:
+        planner.checker = real

@@ -87,8 +87,21 @@ class MotionPlanner:
             raise ConfigError(f"speed: got {speed!r}; expected a fraction in (0, 1] of the joint limits")
         return SplineTrajectory.fit(path, speed * self.max_vel, speed * self.max_acc)
 
-    def check_trajectory(self, traj, step_rad: float = math.radians(1.0)) -> str | None:
-        """Dense collision check of a timed trajectory (sampled at ``step_rad``)."""
-        n = max(2, math.ceil(float(np.max(np.abs(np.diff(traj.waypoints, axis=0)).sum(0))) / step_rad) * 2)
-        qs = np.array([traj.sample(t)[0] for t in np.linspace(0, traj.duration, n)])
-        return self.checker.path(qs, step_rad, chain=self.chain)
+    def check_trajectory(self, traj, step_rad: float = math.radians(1.0), stray_rad: float = 0.01) -> str | None:
+        """Collision check of a timed spline through a checked path: the samples (every
+        ``step_rad``) where it strays more than ``stray_rad`` from the straight segments
+        between its waypoints (those the planner checked; a cubic spline bulges out
+        between widely spaced waypoints)."""
+        w, times = traj.waypoints, traj.times
+        n = max(2, math.ceil(float(np.max(np.abs(np.diff(w, axis=0)).sum(0))) / step_rad) * 2)
+        t = np.linspace(0, traj.duration, n)
+        qs = np.array([traj.sample(x)[0] for x in t])
+        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+        d = w[k + 1] - w[k]
+        u = np.clip(np.einsum("ij,ij->i", qs - w[k], d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-12), 0, 1)
+        line = w[k] + u[:, None] * d  # the nearest point of the segment the sample is on
+        for i in np.flatnonzero(np.max(np.abs(qs - line), axis=1) > stray_rad):
+            hit = self.checker.collision(qs[i])
+            if hit:
+                return f"at {t[i]:.2f} s of {traj.duration:.2f} s: {hit}"
+        return None
