@@ -81,7 +81,8 @@ class PickConfig:
         lift_height: lift after the grasp [m] (seed 003's 15 cm).
         lift_speed: peak speed of the lift [m/s].
         contact_threshold: wrist force that counts as a touch [N].
-        flat_height: objects lower than this use the flat recipe [m].
+        flat_height: objects lower than this use the flat recipe [m] (a screwdriver with a
+            1.4 cm handle is 2.8 cm high: at 2.6 cm it was grasped as a box, 0/3).
         press_force: downward force while closing on a flat object [N]; None: per hand,
             2 N for the three-finger hand (its fingertips must slide along the table as they
             curl; 6 and 15 N held them back: screwdrivers 4/5 at 2 N, 0/5 at 15 N) and
@@ -101,7 +102,7 @@ class PickConfig:
     lift_height: float = 0.15
     lift_speed: float = 0.5
     contact_threshold: float = 4.0
-    flat_height: float = 0.026
+    flat_height: float = 0.03
     press_force: float | None = None
     attempts_per_object: int = 3
     max_attempts: int = 30
@@ -155,6 +156,23 @@ class Attempt:
         return {"attempt": self.index, "success": self.success, "reason": self.reason, "target": self.target,
                 "grasp": self.grasp, "timings": {k: round(v, 4) for k, v in self.timings.items()},
                 "detector": self.detector, "sim_t_start": round(self.t_start, 3), "sim_t_end": round(self.t_end, 3)}
+
+
+def _mass_centre(obj: ObjectEstimate) -> np.ndarray:
+    """Where the object's mass is, from what the camera saw: the seen points weighted by
+    their height above the object's base (seen from above, each stands for a column of
+    its height). A screwdriver's is 4-5 cm from its box's centre, towards the handle;
+    pinched at the box's centre, on the shaft, it turned out of the fingertips."""
+    P = np.asarray(obj.points, dtype=float)
+    if len(P) < 10:
+        return obj.pose.pos
+    up = obj.pose.rotation[:, 2]
+    h = (P - obj.pose.pos) @ up + obj.extents[2] / 2
+    w = np.clip(h, 0.0, None)
+    if w.sum() <= 0:
+        return obj.pose.pos
+    c = (w @ P) / w.sum()
+    return c - ((c - obj.pose.pos) @ up) * up  # at the box centre's height
 
 
 def _densify(path: np.ndarray, step_rad: float) -> np.ndarray:
@@ -260,7 +278,7 @@ class PickPlace:
     def _score(self, g: Grasp, obj: ObjectEstimate, q_now_yaw: np.ndarray) -> float:
         vertical = -g.approach[2]
         centre = g.info.get("centre_W", g.X_WG.pos)  # where the fingers close (a pinch: off the tcp)
-        centred = 1.0 - min(1.0, float(np.linalg.norm(centre[:2] - obj.pose.pos[:2])) / CENTRE_SCALE)
+        centred = 1.0 - min(1.0, float(np.linalg.norm(centre[:2] - _mass_centre(obj)[:2])) / CENTRE_SCALE)
         narrow = 1.0 - g.width / self.hand_spec.max_opening
         # Prefer the wrist's x axis pointing away from the robot (joint 7 mid-range).
         yaw = float(g.X_WG.rotation[:, 0] @ q_now_yaw)

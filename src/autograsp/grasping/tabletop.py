@@ -71,7 +71,7 @@ def pinch(g: Grasp, offset: float) -> Grasp:
 
 
 def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float = np.radians(35),
-               side_grasp_height: float = 0.12, flat_height: float = 0.026) -> tuple[list[Grasp], bool]:
+               side_grasp_height: float = 0.12, flat_height: float = 0.03) -> tuple[list[Grasp], bool]:
     """Candidates on the estimate ``obj`` (``perception.scene.ObjectEstimate``) and whether
     it is flat (lower than ``flat_height``: the flat-tool recipe). A hand with a pinch
     pinches flat objects (at most ``PINCH_MAX_NARROW`` across their narrow side), from
