@@ -311,3 +311,23 @@ def test_a_book_wider_than_the_hand_opens_is_spanned_into_the_bin():
         assert ok[0].grasp["recipe"] == "span" and ok[0].detector["mass_kg"] > 0.5
     finally:
         sim.close()
+
+
+def test_mass_centre_leans_towards_the_bulk_of_what_was_seen():
+    from autograsp.behaviors.pick_place import _mass_centre
+    from autograsp.perception.scene import ObjectEstimate
+
+    # A screwdriver seen from above, 22 cm along x: a 2.8 cm handle over x < 0 (45 %), a
+    # 1 cm shaft beyond; points on a 5 mm grid at their tops.
+    table = 0.75
+    xs = np.arange(-0.11, 0.11, 0.005)
+    ys = np.arange(-0.006, 0.0061, 0.003)
+    pts = np.array([[x, y, table + (0.028 if x < -0.11 + 0.099 else 0.01)] for x in xs for y in ys])
+    box = ObjectEstimate("unknown", {}, Pose.from_pos_mat(np.array([0.0, 0.0, table + 0.014]), np.eye(3)),
+                         np.array([0.22, 0.012, 0.028]), pts, np.zeros(len(pts), dtype=int), float("nan"))
+    c = _mass_centre(box)
+    assert -0.06 < c[0] < -0.02 and abs(c[1]) < 1e-3 and abs(c[2] - box.pose.pos[2]) < 1e-9
+    # Flat on top everywhere: the middle.
+    flat = ObjectEstimate("box", {}, box.pose, box.extents, np.column_stack([pts[:, :2], np.full(len(pts), table + 0.028)]),
+                          box.pixels, 0.001)
+    assert np.linalg.norm(_mass_centre(flat)[:2] - np.mean(pts[:, :2], axis=0)) < 1e-9
