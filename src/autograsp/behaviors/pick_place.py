@@ -80,6 +80,7 @@ class PickConfig:
         poke_speed: peak speed of the last 2 cm down onto the table (flat recipe) [m/s].
         lift_height: lift after the grasp [m] (seed 003's 15 cm).
         lift_speed: peak speed of the lift [m/s].
+        lower_speed: peak speed of the descent into the bin [m/s].
         contact_threshold: wrist force that counts as a touch [N].
         flat_height: objects lower than this use the flat recipe [m] (a screwdriver with a
             1.4 cm handle is 2.8 cm high: at 2.6 cm it was grasped as a box, 0/3).
@@ -97,10 +98,11 @@ class PickConfig:
 
     finger_force: float = 8.0
     gripper_force: float = 20.0
-    approach_speed: float = 0.25
+    approach_speed: float = 0.3
     poke_speed: float = 0.04
     lift_height: float = 0.15
     lift_speed: float = 0.5
+    lower_speed: float = 0.5
     contact_threshold: float = 4.0
     flat_height: float = 0.03
     press_force: float | None = None
@@ -112,7 +114,8 @@ class PickConfig:
     ik_checks: int = 40
 
     def __post_init__(self) -> None:
-        for name in ("finger_force", "gripper_force", "approach_speed", "poke_speed", "lift_height", "lift_speed", "contact_threshold",
+        for name in ("finger_force", "gripper_force", "approach_speed", "poke_speed", "lift_height", "lift_speed",
+                     "lower_speed", "contact_threshold",
                      "flat_height", "speed", "max_tilt", "side_grasp_height"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
@@ -435,7 +438,10 @@ class PickPlace:
 
     def _approach(self, gp: GraspPlan) -> Outcome:
         r = self.robot
-        r.tare(settle=0.1, average=0.05)  # the hand is free at the pre-grasp
+        # The hand is free at the pre-grasp. After the transfer the free approach reads at
+        # most 0.7 N off this zero (10 kinds; the touch threshold is 4 N) whether it settles
+        # 0.1 s and averages 0.05 s or 0.04 and 0.03.
+        r.tare(settle=0.04, average=0.03)
         touch = ContactDetector(r, self.cfg.contact_threshold)
         if gp.flat:
             # Quickly to 2 cm short of the grasp, then poke slowly along the approach until
@@ -601,7 +607,7 @@ class PickPlace:
             f = float(np.linalg.norm(r.wrench()[:3] - w0))
             return f"contact: {f:.1f} N" if f > self.cfg.contact_threshold else ""
 
-        return move_straight(r, Pose(np.array([X.pos[0], X.pos[1], z]), X.quat), speed=0.5, guard=touched)
+        return move_straight(r, Pose(np.array([X.pos[0], X.pos[1], z]), X.quat), speed=self.cfg.lower_speed, guard=touched)
 
     def _recover(self) -> None:
         """After a failure: let go, back up, return to the looking pose."""
