@@ -88,8 +88,19 @@ class Robot:
         if average <= 0:
             self._bias = hand_wrench_W(self.sim, self.model)
             return
+        # With the hand's inertia taken out, as the readings against this zero will be.
+        m_hand, p = self.model.hand_mass(), deque(maxlen=ContactForce.WINDOW + 1)
         readings = []
-        self.run(average, until=lambda sim: readings.append(hand_wrench_W(sim, self.model)) and False)
+
+        def read(sim) -> bool:
+            p.append(self.tcp().pos)
+            w = hand_wrench_W(sim, self.model).copy()
+            if len(p) == ContactForce.WINDOW + 1:
+                w[:3] -= m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * sim.dt) ** 2
+                readings.append(w)
+            return False
+
+        self.run(average + ContactForce.WINDOW * self.sim.dt, until=read)
         self._bias = np.mean(readings, axis=0)
 
     def wrench(self) -> np.ndarray:
@@ -104,12 +115,16 @@ class Robot:
 
     def payload_mass(self, average: float = 0.0) -> float:
         """Mass [kg] hanging from the hand since the last tare (from the vertical force),
-        averaged over ``average`` [s] of holding still (the arm keeps its controller),."""
+        averaged over ``average`` [s] of holding still (the arm keeps its controller), with
+        the hand's inertia taken out (``ContactForce``): after a lift the compliant arm
+        sways for half a second, and the raw force read an empty gripper as 16-30 g."""
         if average <= 0:
             return float(self.wrench()[2] / G)
+        force = self.contact_force()
         readings = []
-        self.run(average, until=lambda sim: readings.append(self.wrench()[2]) and False)
-        return float(np.mean(readings) / G)
+        self.run(average, until=lambda sim: readings.append(force(sim)[2]) and False)
+        valid = readings[ContactForce.WINDOW:] or readings
+        return float(np.mean(valid) / G)
 
 
 class ContactForce:
@@ -120,12 +135,14 @@ class ContactForce:
     def __init__(self, robot: Robot) -> None:
         self.robot = robot
         self.m_hand = robot.model.hand_mass()
-        self._p: deque = deque(maxlen=7)
+        self._p: deque = deque(maxlen=self.WINDOW + 1)
+
+    WINDOW = 6  # steps of the second difference; the first readings are uncompensated
 
     def __call__(self, sim) -> np.ndarray:
         self._p.append(self.robot.tcp().pos)
         w = self.robot.wrench()[:3]
         p = self._p
-        if len(p) == 7:
+        if len(p) == self.WINDOW + 1:
             w = w - self.m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * sim.dt) ** 2
         return w
