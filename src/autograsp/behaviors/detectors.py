@@ -16,8 +16,14 @@ MIN_MASS = 0.003  # [kg] below this the wrist cannot tell a held object from noi
 THIN_MASS = 0.03  # [kg] with the fingers closed as on nothing, only this much weight says held
 LIGHT_MASS = 0.012  # [kg] an object expected to weigh less is judged by the finger pads
 LIGHT_TOUCH = 0.33  # share of its commanded force each closing finger's pads must sense
+LIGHT_GAP = 0.0015  # [m] a force-closed gripper held this far apart holds something (on nothing: < 0.4 mm;
+# a brick caught at its corners by the pad ends: 2-3 mm)
 CREEP = 1.0  # [rad/s] fingers closing slower than this are wrapping, not flying shut
 STEADY_MASS = 0.002  # [kg] the wrist reading's range over 50 ms that counts as steady
+
+
+def _gap_held(robot) -> bool:
+    return robot.hand.force > 0 and robot.hand.gripper.width() > LIGHT_GAP
 
 
 def _touch_text(robot) -> str:
@@ -58,7 +64,8 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
     weigh less than the wrist can tell (a 4 g brick reads between -7 and 2 g) and the
     hand is lifted clear of the table: then the tactile pads tell, each closing finger
     pressing with at least a third of its force (fingers freed from the table after a
-    press also stop short for a moment, on nothing)."""
+    press also stop short for a moment, on nothing); a gripper, which has no pads, by
+    its force-closed fingers held more than ``LIGHT_GAP`` apart."""
     # Fingers still closing (freed from the table they pressed on) shake the wrist reading
     # by tens of grams, and so does the arm ringing after the lift: wait until the fingers
     # stop, or creep no faster than ``CREEP`` (force-closed fingers keep wrapping round what
@@ -86,6 +93,13 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
         if not robot.hand.touching(LIGHT_TOUCH):
             return HeldCheck(False, f"no_touch: the finger pads sense {_touch_text(robot)} N, the wrist "
                              f"{1000 * m:.0f} g (fingers at closure {c:.2f})", c, m)
+        return HeldCheck(True, "", c, m)
+    if light and robot.hand.gripper is not None:
+        # No pads: lifted clear of the table, a force-closed gripper held apart by more
+        # than ``LIGHT_GAP`` has something between its fingers.
+        if not _gap_held(robot):
+            return HeldCheck(False, f"empty: the gripper closed to {1000 * robot.hand.gripper.width():.1f} mm, "
+                             f"the wrist {1000 * m:.0f} g", c, m)
         return HeldCheck(True, "", c, m)
     if m < min_mass:
         return HeldCheck(False, f"no_weight: the wrist senses {1000 * m:.0f} g (fingers at closure {c:.2f})", c, m)
@@ -124,6 +138,10 @@ def still_held(robot, mass: float, keep: float = 0.3, average: float = 0.1, ligh
     if light and robot.hand.fingers is not None and robot.hand.fingers.has_touch:
         if not robot.hand.touching(LIGHT_TOUCH):
             return False, f"slipped: the finger pads sense {_touch_text(robot)} N after carrying"
+        return True, ""
+    if light and robot.hand.gripper is not None:
+        if not _gap_held(robot):
+            return False, f"slipped: the gripper closed to {1000 * robot.hand.gripper.width():.1f} mm while carrying"
         return True, ""
     m = robot.payload_mass(average)
     if m < max(MIN_MASS, keep * mass):
