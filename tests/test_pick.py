@@ -331,3 +331,22 @@ def test_mass_centre_leans_towards_the_bulk_of_what_was_seen():
     flat = ObjectEstimate("box", {}, box.pose, box.extents, np.column_stack([pts[:, :2], np.full(len(pts), table + 0.028)]),
                           box.pixels, 0.001)
     assert np.linalg.norm(_mass_centre(flat)[:2] - np.mean(pts[:, :2], axis=0)) < 1e-9
+
+
+def test_the_gripper_judges_a_brick_too_light_to_weigh_by_its_finger_gap():
+    from autograsp.behaviors.oracle_pick import object_in_bin
+
+    sim, pp = _picker(ObjectSpec("flat_brick", name="brick", place=PlacementHint(x=0.5, y=0.15, yaw=0.5)),
+                      "parallel", seed=3)
+    attempts = pp.clear()
+    try:
+        assert object_in_bin(sim, "brick"), [a.to_json() for a in attempts]
+        ok = [a for a in attempts if a.success]
+        # Held by the gap (the wrist reads it as about 2 g, under the 3 g it can tell).
+        assert ok and ok[0].detector["light"] and ok[0].detector["mass_kg"] < 0.003
+        # The empty gripper, force-closed and lifted: not held.
+        force_grasp(pp.robot, 20.0)
+        chk = object_in_hand(pp.robot, light=True)
+        assert not chk.held and chk.reason.startswith("empty"), chk.reason
+    finally:
+        sim.close()
