@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -275,17 +276,26 @@ def test_task_frame_and_gain_schedule_reach_the_next_cartesian_controller():
     assert schedule_gains(robot, None).success and robot.cartesian().schedule.steps == []
 
 
-def test_a_small_brick_is_pinched_and_judged_by_the_finger_pads():
+@contextmanager
+def _picked(obj: ObjectSpec, hand: str, seed: int):
+    """Clear a one-object scene, assert the object ended in the bin, and yield the pick
+    behaviour and its successful attempts (the simulator closed after)."""
     from autograsp.behaviors.oracle_pick import object_in_bin
 
+    sim, pp = _picker(obj, hand, seed)
+    try:
+        attempts = pp.clear()
+        assert object_in_bin(sim, obj.name), [a.to_json() for a in attempts]
+        yield pp, [a for a in attempts if a.success]
+    finally:
+        sim.close()
+
+
+def test_a_small_brick_is_pinched_and_judged_by_the_finger_pads():
     # A 4 g brick: below the wrist's resolution, and narrow enough to slip between the
     # three-finger hand's side fingers when the thumb pushes it.
-    sim, pp = _picker(ObjectSpec("flat_brick", name="brick", place=PlacementHint(x=0.55, y=0.12, yaw=0.5)),
-                      "three_finger", seed=4)
-    attempts = pp.clear()
-    try:
-        assert object_in_bin(sim, "brick"), [a.to_json() for a in attempts]
-        ok = [a for a in attempts if a.success]
+    brick = ObjectSpec("flat_brick", name="brick", place=PlacementHint(x=0.55, y=0.12, yaw=0.5))
+    with _picked(brick, "three_finger", seed=4) as (pp, ok):
         assert ok and ok[0].grasp["provenance"].endswith("/pinch") and ok[0].detector["light"]
         # The same check on the empty hand, lifted: the pads say nothing is held.
         pp.robot.hand.open(pinch=True)
@@ -293,24 +303,14 @@ def test_a_small_brick_is_pinched_and_judged_by_the_finger_pads():
         force_grasp(pp.robot, 8.0, pinch=True)
         chk = object_in_hand(pp.robot, light=True)
         assert not chk.held and chk.reason.startswith(("empty", "no_touch")), chk.reason
-    finally:
-        sim.close()
 
 
 def test_a_book_wider_than_the_hand_opens_is_spanned_into_the_bin():
-    from autograsp.behaviors.oracle_pick import object_in_bin
-
     # 16 cm across, 0.7 kg: beyond the 12 cm regular opening; the fingers bent back to
     # 20 cm close on its sides from the table up.
-    sim, pp = _picker(ObjectSpec("book", name="book", size=(0.16, 0.235, 0.032),
-                                 place=PlacementHint(x=0.53, y=0.03, yaw=0.4)), "three_finger", seed=5)
-    attempts = pp.clear()
-    try:
-        assert object_in_bin(sim, "book"), [a.to_json() for a in attempts]
-        ok = [a for a in attempts if a.success]
-        assert ok[0].grasp["recipe"] == "span" and ok[0].detector["mass_kg"] > 0.5
-    finally:
-        sim.close()
+    book = ObjectSpec("book", name="book", size=(0.16, 0.235, 0.032), place=PlacementHint(x=0.53, y=0.03, yaw=0.4))
+    with _picked(book, "three_finger", seed=5) as (_, ok):
+        assert ok and ok[0].grasp["recipe"] == "span" and ok[0].detector["mass_kg"] > 0.5
 
 
 def test_mass_centre_leans_towards_the_bulk_of_what_was_seen():
@@ -334,19 +334,11 @@ def test_mass_centre_leans_towards_the_bulk_of_what_was_seen():
 
 
 def test_the_gripper_judges_a_brick_too_light_to_weigh_by_its_finger_gap():
-    from autograsp.behaviors.oracle_pick import object_in_bin
-
-    sim, pp = _picker(ObjectSpec("flat_brick", name="brick", place=PlacementHint(x=0.5, y=0.15, yaw=0.5)),
-                      "parallel", seed=3)
-    attempts = pp.clear()
-    try:
-        assert object_in_bin(sim, "brick"), [a.to_json() for a in attempts]
-        ok = [a for a in attempts if a.success]
+    brick = ObjectSpec("flat_brick", name="brick", place=PlacementHint(x=0.5, y=0.15, yaw=0.5))
+    with _picked(brick, "parallel", seed=3) as (pp, ok):
         # Held by the gap (the wrist reads it as about 2 g, under the 3 g it can tell).
         assert ok and ok[0].detector["light"] and ok[0].detector["mass_kg"] < 0.003
         # The empty gripper, force-closed and lifted: not held.
         force_grasp(pp.robot, 20.0)
         chk = object_in_hand(pp.robot, light=True)
         assert not chk.held and chk.reason.startswith("empty"), chk.reason
-    finally:
-        sim.close()
