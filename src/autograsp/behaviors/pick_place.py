@@ -56,7 +56,7 @@ from autograsp.primitives.hand import PINCH_NARROW_WIDTH
 from autograsp.spatial import Pose
 
 PINCH_LIFT = 0.0015  # [m] the pinch's back-off from the table before closing
-SPAN_LIFT = 0.01  # [m] the span's
+SPAN_LIFT = 0.01  # [m] the span's back-off from the table (its fingertips sink 1 cm as they close)
 # [m] a grasp this far off the object's centre scores nothing for centring: 1.8 cm off a
 # 5.6 cm box, the three-finger hand's two side fingers (5.2 cm apart) straddle its edge,
 # and the thumb turns the box out against the one finger on it.
@@ -278,10 +278,10 @@ class PickPlace:
         c = self.cfg
         return candidates(self.grasp_planner, obj, table_z, c.max_tilt, c.side_grasp_height, c.flat_height)
 
-    def _score(self, g: Grasp, obj: ObjectEstimate, q_now_yaw: np.ndarray) -> float:
+    def _score(self, g: Grasp, mass_centre: np.ndarray, q_now_yaw: np.ndarray) -> float:
         vertical = -g.approach[2]
         centre = g.info.get("centre_W", g.X_WG.pos)  # where the fingers close (a pinch: off the tcp)
-        centred = 1.0 - min(1.0, float(np.linalg.norm(centre[:2] - _mass_centre(obj)[:2])) / CENTRE_SCALE)
+        centred = 1.0 - min(1.0, float(np.linalg.norm(centre[:2] - mass_centre[:2])) / CENTRE_SCALE)
         narrow = 1.0 - g.width / self.hand_spec.max_opening
         # Prefer the wrist's x axis pointing away from the robot (joint 7 mid-range).
         yaw = float(g.X_WG.rotation[:, 0] @ q_now_yaw)
@@ -316,7 +316,8 @@ class PickPlace:
         base = self.planner.chain.base_p
         away = np.array([*(obj.pose.pos[:2] - base[:2]), 0.0])
         away /= max(np.linalg.norm(away), 1e-9)
-        free.sort(key=lambda g: -self._score(g, obj, away))
+        mass_centre = _mass_centre(obj)
+        free.sort(key=lambda g: -self._score(g, mass_centre, away))
         ik, rng = self.robot.ik, self.rng
         checked = 0
         # Why each checked grasp was given up, for the reason of an empty result.
