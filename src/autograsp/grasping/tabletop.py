@@ -11,8 +11,8 @@ the two fingers turned to face each other (``pinch``; screwdrivers 2/5 -> 5/5).
 
 Low objects wider than the hand opens (a book, 13-17 cm) are spanned: the three-finger
 hand's fingers bent back as far as they go (``span``, 20 cm between the fingertip pads)
-with the fingertips on the table either side, closing on the object's sides from the table
-up while the arm presses down (the flat recipe).
+with the fingertips at the table either side (poked down to it, then backed off 1 cm),
+closing on the object's sides from the table up.
 """
 
 from __future__ import annotations
