@@ -10,6 +10,7 @@ from autograsp.control.cartesian import CartesianController, CartesianGains, Gai
 from autograsp.control.joint import JointPD, low_gains
 from autograsp.control.model import RobotModel
 from autograsp.errors import CommandError, ConfigError
+from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator
 from autograsp.spatial import Pose
 from autograsp.world.build import build_world
@@ -183,8 +184,9 @@ def test_finger_controller_rejects_wrong_hand_and_impossible_force(free_world):
     from autograsp.control.fingers import FingerController, GripperController
 
     with pytest.raises(ConfigError, match="drives the three_finger hand"):
-        FingerController(Simulator(build_world(SceneSpec(robot=RobotSpec(hand="parallel", head=False), cameras=[]))))
-    sim = Simulator(free_world)
+        FingerController(SimRobot(Simulator(build_world(SceneSpec(robot=RobotSpec(hand="parallel", head=False),
+                                                                  cameras=[])))))
+    sim = SimRobot(Simulator(free_world))
     fc = FingerController(sim)
     with pytest.raises(CommandError, match="the tendon gives at most"):
         fc.set_force(100.0)

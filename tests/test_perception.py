@@ -8,20 +8,24 @@ from autograsp.control.joint import JointPD
 from autograsp.errors import ConfigError
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import SceneDescription, ShapeSpec, load_description, parse
+from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
-from autograsp.world.scene import CameraSpec, RobotSpec, SceneSpec
+from autograsp.world.scene import CameraSpec, RobotSpec, SceneSpec, SensorSpec
 
 
-def _view(objects, noise=0.0015):
+def _view(objects, noise=0.0015, sensors="realistic"):
+    """A settled scene and its perceiver; ``sensors="exact"``: Gaussian depth noise alone
+    (no missing pixels, quantisation or calibration error)."""
     scene = SceneSpec(objects=objects, bin=None, robot=RobotSpec(hand="parallel"),
-                      cameras=[CameraSpec(name="head", mount="head", depth_noise=noise)])
+                      cameras=[CameraSpec(name="head", mount="head", depth_noise=noise)],
+                      sensors=SensorSpec(mode=sensors))
     sim = Simulator(build_world(scene))
     ctl = JointPD(sim)
     ctl.hold(np.array(sim.world.robot.home))
     settle(sim, ctl)
-    return sim, Perceiver(sim)
+    return sim, Perceiver(SimRobot(sim))
 
 
 def _nearest(result, xy):
@@ -145,15 +149,18 @@ def test_icp_recovers_a_known_pose():
 
     objs = [ObjectSpec(kind="cracker_box", name="cb", place=PlacementHint(x=0.45, y=-0.1, yaw=0.3)),
             ObjectSpec(kind="mug", name="mug", place=PlacementHint(x=0.45, y=0.12, yaw=0.7))]
-    sim, per = _view(objs)
+    # ICP's accuracy on a view without the depth sensor's artefacts (the perception bench
+    # measures it with them).
+    sim, per = _view(objs, sensors="exact")
     res, _ = per.look()
     clouds = [ObjectCloud.from_model(ob) for ob in sim.world.objects]
     fits = assign(clouds, res.objects, res.plane)
     by_model = {f.name: f for f in fits.values()}
     assert set(by_model) == {"cracker_box", "mug"}
-    for name, kind, yaw, period in (("cb", "cracker_box", 0.3, np.pi), ("mug", "mug", 0.7, 2 * np.pi)):
+    for name, kind, period in (("cb", "cracker_box", np.pi), ("mug", "mug", 2 * np.pi)):
         f, X = by_model[kind], sim.object_pose(name)
         assert np.linalg.norm(f.pose.pos - X.pos) < 0.004
+        yaw = np.arctan2(X.rotation[1, 0], X.rotation[0, 0])  # as it settled
         got = np.arctan2(f.pose.rotation[1, 0], f.pose.rotation[0, 0])
         err = (got - yaw) % period
         assert min(err, period - err) < np.radians(5)
@@ -164,7 +171,7 @@ def test_depth_template_search_gets_icp_out_of_a_local_minimum():
 
     # A mug turned 150 deg: ICP from 8 initial yaws settles with the handle on the wrong
     # side (9 in 10 of its points still fit); the height-map template search finds the turn.
-    sim, per = _view([ObjectSpec(kind="mug", name="mug", place=PlacementHint(x=0.45, y=0.0, yaw=2.6))])
+    sim, per = _view([ObjectSpec(kind="mug", name="mug", place=PlacementHint(x=0.45, y=0.0, yaw=2.6))], sensors="exact")
     res, _ = per.look()
     X = sim.object_pose("mug")
     obs = _nearest(res, X.pos[:2])
@@ -195,7 +202,7 @@ def test_an_object_against_a_wall_is_not_taken_for_the_wall():
     ctl = JointPD(sim)
     ctl.hold(np.array(sim.world.robot.home))
     settle(sim, ctl)
-    res, _ = Perceiver(sim).look()
+    res, _ = Perceiver(SimRobot(sim)).look()
     ball = _nearest(res, sim.object_pose("s").pos[:2])
     assert ball.shape == "sphere" and abs(ball.params["radius"] - 0.03) < 0.004
     assert np.linalg.norm(ball.pose.pos - sim.object_pose("s").pos) < 0.006
@@ -211,7 +218,7 @@ def test_plane_under_heavy_clutter_and_small_clusters_are_explained():
     ctl = JointPD(sim)
     ctl.hold(np.array(sim.world.robot.home))
     settle(sim, ctl)
-    res, _ = Perceiver(sim).look()
+    res, _ = Perceiver(SimRobot(sim)).look()
     assert res.plane is not None and res.plane.normal[2] > 0.999 and abs(-res.plane.offset - 0.75) < 0.003
     # A few stray points above the table are reported, not fitted.
     rng = np.random.default_rng(0)
@@ -232,7 +239,7 @@ def test_fused_views_find_what_one_view_misses():
     ctl = JointPD(sim)
     ctl.hold(np.array(sim.world.robot.home))
     settle(sim, ctl)
-    per = Perceiver(sim)
+    per = Perceiver(SimRobot(sim))
     ball = sim.object_pose("ball").pos
     alone, _ = per.look()
     assert all(np.linalg.norm(o.pose.pos[:2] - ball[:2]) > 0.03 for o in alone.objects)

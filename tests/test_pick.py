@@ -15,20 +15,21 @@ from autograsp.behaviors.fsm import Fallback, Retry, Sequence
 from autograsp.behaviors.outcome import Outcome
 from autograsp.control.trajectory import JointTrajectory
 from autograsp.primitives import Robot, follow, force_grasp, lift, poke
+from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.spatial import Pose
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
-from autograsp.world.scene import RobotSpec, SceneSpec
+from autograsp.world.scene import RobotSpec, SceneSpec, SensorSpec
 
 DOWN = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]])
 
 
-def _one_box(hand: str, x=0.55, y=0.1):
+def _one_box(hand: str, x=0.55, y=0.1, sensors: str = "realistic"):
     scene = SceneSpec(objects=[ObjectSpec("box", name="b", place=PlacementHint(x=x, y=y, yaw=0.0))],
-                      robot=RobotSpec(hand=hand), seed=3)
+                      robot=RobotSpec(hand=hand), seed=3, sensors=SensorSpec(mode=sensors))
     sim = Simulator(build_world(scene))
-    robot = Robot(sim)
+    robot = Robot(SimRobot(sim))
     settle(sim, robot.joint)
     return sim, robot
 
@@ -38,7 +39,7 @@ def _picker(obj: ObjectSpec, hand: str, seed: int):
     from autograsp.behaviors.pick_place import PickPlace
 
     sim = Simulator(build_world(SceneSpec(objects=[obj], robot=RobotSpec(hand=hand), seed=seed)))
-    pp = PickPlace(sim, rng=np.random.default_rng(0))
+    pp = PickPlace(SimRobot(sim), rng=np.random.default_rng(0))
     settle(sim, pp.robot.joint)
     return sim, pp
 
@@ -78,7 +79,7 @@ def test_force_grasp_closes_with_the_set_force_and_detects_a_held_object():
     assert move_linear(robot, Pose.from_pos_mat(X.pos, DOWN), speed=0.1).success
     out = force_grasp(robot, 6.0)
     assert out.success, out.reason
-    robot.run(0.3)
+    robot.run(0.8)  # the tactile trim's integral (3 /s) settles the forces
     touch = sim.finger_touch()
     # The thumb presses with its set force (1.5 x 6 N); statics then has the two fingers it
     # opposes share that force equally.
@@ -93,8 +94,9 @@ def test_force_grasp_closes_with_the_set_force_and_detects_a_held_object():
     assert sim.object_pose("b").pos[2] > X.pos[2] + 0.08
 
 
-def test_object_in_hand_tells_an_empty_closed_hand():
-    sim, robot = _one_box("parallel")
+@pytest.mark.parametrize("sensors", ["exact", "realistic"])
+def test_object_in_hand_tells_an_empty_closed_hand(sensors):
+    sim, robot = _one_box("parallel", sensors=sensors)
     table = sim.world.scene.table.top_z
     _above(robot, sim, [0.45, -0.2, table + 0.2])
     robot.tare()
@@ -102,7 +104,8 @@ def test_object_in_hand_tells_an_empty_closed_hand():
     assert not out.success and out.reason.startswith("empty")
     chk = object_in_hand(robot)
     assert not chk.held and chk.reason.startswith("empty")
-    assert abs(chk.mass_kg) < 0.005
+    if sensors == "exact":  # a noisy wrist drifts by several grams since its tare
+        assert abs(chk.mass_kg) < 0.005
 
 
 def test_state_machine_toolkit():
@@ -132,7 +135,7 @@ def cleared():
                                ObjectSpec("cylinder", name="cyl_a", place=PlacementHint(x=0.5, y=-0.05, yaw=0.0))],
                       robot=RobotSpec(hand="three_finger"), seed=11)
     sim = Simulator(build_world(scene))
-    pp = PickPlace(sim, rng=np.random.default_rng(0))
+    pp = PickPlace(SimRobot(sim), rng=np.random.default_rng(0))
     settle(sim, pp.robot.joint)
 
     def forbidden(*a, **k):
@@ -221,7 +224,7 @@ def test_an_object_too_heavy_for_the_grip_is_named():
     heavy = SceneSpec(objects=[ObjectSpec("box", name="b", mass=8.0, place=PlacementHint(x=0.55, y=0.1, yaw=0.0))],
                       robot=RobotSpec(hand="parallel"), seed=4)
     sim = Simulator(build_world(heavy))
-    pp = PickPlace(sim, PickConfig(attempts_per_object=1), np.random.default_rng(0))
+    pp = PickPlace(SimRobot(sim), PickConfig(attempts_per_object=1), np.random.default_rng(0))
     settle(sim, pp.robot.joint)
     attempts = pp.clear()
     sim.close()
@@ -336,8 +339,9 @@ def test_mass_centre_leans_towards_the_bulk_of_what_was_seen():
 def test_the_gripper_judges_a_brick_too_light_to_weigh_by_its_finger_gap():
     brick = ObjectSpec("flat_brick", name="brick", place=PlacementHint(x=0.5, y=0.15, yaw=0.5))
     with _picked(brick, "parallel", seed=3) as (pp, ok):
-        # Held by the gap (the wrist reads it as about 2 g, under the 3 g it can tell).
-        assert ok and ok[0].detector["light"] and ok[0].detector["mass_kg"] < 0.003
+        # Held by the gap: a 4 g brick is below what the wrist tells from its noise.
+        assert ok and ok[0].detector["light"] and ok[0].detector["held"]
+        assert not ok[0].detector["release_weighed"]
         # The empty gripper, force-closed and lifted: not held.
         force_grasp(pp.robot, 20.0)
         chk = object_in_hand(pp.robot, light=True)

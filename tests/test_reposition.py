@@ -12,6 +12,7 @@ from autograsp.kinematics.ik import IKSolver
 from autograsp.perception.pipeline import Perceiver
 from autograsp.reach.base import table_stances
 from autograsp.reach.maps import build
+from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
@@ -31,27 +32,44 @@ def _setup(base="mobile"):
     return sim, ctl
 
 
+def _base_truth(sim) -> np.ndarray:
+    """The base's true (x, y, yaw), from the simulator (for grading only)."""
+    q = sim.data.qpos[[sim.model.joint(j).qposadr[0] for j in sim.world.robot.base_joints]]
+    x0, y0, yaw0 = sim.world.scene.robot.base_pose
+    c, s = np.cos(yaw0), np.sin(yaw0)
+    return np.array([x0 + c * q[0] - s * q[1], y0 + s * q[0] + c * q[1], yaw0 + q[2]])
+
+
 def test_the_base_moves_to_where_the_out_of_reach_object_can_be_grasped():
     sim, ctl = _setup()
-    ik = IKSolver(sim.world)
+    robot = SimRobot(sim)
+    ik = IKSolver(robot.cell)
     rmap = build(ik.chain, voxel=0.1, n_dirs=32, samples=400_000)
-    per, planner = Perceiver(sim), ParametricPlanner(HandSpec.for_world(sim.world))
+    per, planner = Perceiver(robot), ParametricPlanner(HandSpec.for_world(robot.cell))
 
-    def grasps_for(sim):  # sensors only: the head camera
+    def grasps_for(robot):  # sensors only: the head camera
         res, _ = per.look()
         return [g for o in res.objects if o.shape != "unknown" for g in planner.plan(o.shape, o.params, o.pose)], None, None
 
-    rep = BaseRepositioner(sim, rmap, ik, grasps_for, ctl, RepositionConfig(position_noise=0.02),
+    rep = BaseRepositioner(robot, rmap, ik, grasps_for, ctl, RepositionConfig(position_noise=0.02),
                            rng=np.random.default_rng(0))
-    assert rep.confirm(grasps_for(sim)[0]) is None  # out of reach where it stands
+    assert rep.confirm(grasps_for(robot)[0]) is None  # out of reach where it stands
     start_obj = sim.object_pose("o").pos.copy()
     r = rep.run()
     assert r.success and r.reason == "" and r.moves >= 1
     commanded, reached = r.stances[-1]
     assert np.hypot(reached[0] - commanded[0], reached[1] - commanded[1]) < 0.12  # noise and tracking
     assert np.allclose(rep.base_pose(), reached)
-    # The confirmed solution reaches the grasp from where the base really is, on the object.
-    ik.set_base(sim.data.qpos)
+    # Odometry drifts with the distance driven (1 % a metre at 1 sigma): within 4 sigma of
+    # the truth over the way round the table.
+    path = robot._odo_path
+    assert path > 0.5
+    truth = _base_truth(sim)
+    assert np.hypot(*(truth[:2] - reached[:2])) < 4 * 0.01 * np.sqrt(2) * path + 1e-3
+    assert not np.allclose(truth, reached)  # the base pose is odometry's, not the simulator's
+    # The confirmed solution reaches the grasp from where odometry puts the base, and the
+    # grasp is on the object.
+    ik.set_base(robot.sensed_qpos())
     X = ik.fk(r.q)
     assert np.linalg.norm(X.pos - r.grasp.X_WG.pos) < 2e-3
     assert np.linalg.norm(r.grasp.X_WG.pos[:2] - start_obj[:2]) < 0.05
@@ -62,11 +80,11 @@ def test_reposition_bad_input_and_giving_up():
     sim, ctl = _setup(base="fixed")
     ik = IKSolver(sim.world)
     with pytest.raises(ConfigError, match="mobile base"):
-        BaseRepositioner(sim, None, ik, lambda s: ([], None, None), ctl)
+        BaseRepositioner(SimRobot(sim), None, ik, lambda s: ([], None, None), ctl)
     sim, ctl = _setup()
     ik = IKSolver(sim.world)
     rmap = build(ik.chain, voxel=0.1, n_dirs=16, samples=100_000)
-    r = BaseRepositioner(sim, rmap, ik, lambda s: ([], None, None), ctl).run()
+    r = BaseRepositioner(SimRobot(sim), rmap, ik, lambda s: ([], None, None), ctl).run()
     assert not r.success and r.reason.startswith("no grasp")
     with pytest.raises(ConfigError, match="spacing"):
         RepositionConfig(spacing=0.0)
@@ -82,7 +100,7 @@ def test_reposition_bad_input_and_giving_up():
 def test_the_drive_goes_round_the_table_never_across():
     sim, ctl = _setup()
     ik = IKSolver(sim.world)
-    rep = BaseRepositioner(sim, None, ik, lambda s: ([], None, None), ctl)
+    rep = BaseRepositioner(SimRobot(sim), None, ik, lambda s: ([], None, None), ctl)
     lo, hi = sim.world.scene.table.xy_bounds()
     for start, end in (((-0.1, 0.0, 0.0), (1.37, 0.5, np.pi)), ((0.5, -0.82, np.pi / 2), (0.6, 0.82, -np.pi / 2)),
                        ((1.37, -0.3, np.pi), (0.1, -0.82, np.pi / 2))):

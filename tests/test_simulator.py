@@ -7,6 +7,7 @@ from autograsp.behaviors.oracle_pick import OraclePicker
 from autograsp.control.joint import JointPD
 from autograsp.control.trajectory import JointTrajectory
 from autograsp.errors import CommandError, ConfigError, UnknownNameError
+from autograsp.sim.robot import SimRobot
 from autograsp.sim.sensors import WrenchNoise
 from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
@@ -97,7 +98,7 @@ def test_knuckle_torques_show_the_grasp(held):
 
 def test_wrench_noise_bias_and_drift_are_seeded():
     noise = WrenchNoise(force_std=0.2, torque_std=0.01, bias=(1.0, 0, 0, 0, 0, 0), drift_std=0.5)
-    sims = [Simulator(build_world(SceneSpec(robot=RobotSpec(head=False), cameras=[])), ft_noise=noise)
+    sims = [SimRobot(Simulator(build_world(SceneSpec(robot=RobotSpec(head=False), cameras=[]))), ft_noise=noise)
             for _ in range(2)]
     readings = []
     for s in sims:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -26,15 +27,19 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         raise AutograspError(f"--hand: unknown hand {args.hand!r}; known hands are {', '.join(HAND_KINDS)}")
     if args.perception not in PERCEPTION:
         raise AutograspError(f"--perception: got {args.perception!r}; allowed: {', '.join(PERCEPTION)}")
+    config = _pick_config(args.config) if args.config else None
     if args.scene:
         scene = load_scene(args.scene)
         scene = scene.with_hand(args.hand) if args.hand else scene
     else:
         scene = default_scene(args.seed, args.hand or "parallel")
-    res = run_demo(args.out, scene=scene, video=not args.no_video, progress=True, perception=args.perception)
+    if args.sensors is not None:
+        scene = scene.with_sensors(args.sensors)
+    res = run_demo(args.out, scene=scene, video=not args.no_video, progress=True, perception=args.perception,
+                   config=config)
     s = res.summary
     print(f"objects in bin: {s['objects_in_bin']}/{s['objects_total']}  sim {s['sim_time_s']:.1f} s  "
-          f"wall {s['wall_s']:.1f} s  perception: {s['perception']}  hand: {s['hand']}")
+          f"wall {s['wall_s']:.1f} s  perception: {s['perception']}  hand: {s['hand']}  sensors: {s['sensors']}")
     if s["perception"] == "oracle":
         for a in s["attempts"]:
             print(f"  {a['object']}: {'ok' if a['success'] else a['reason']}")
@@ -46,11 +51,80 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0 if s["success"] else 1
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from autograsp.bench.compare import compare_dirs
+
+    if len(args.dirs) != 2:
+        raise AutograspError(f"bench compare: expected OLD_DIR NEW_DIR, got {len(args.dirs)} folder(s)")
+    changes, notes = compare_dirs(*args.dirs)
+    for note in notes:
+        print(f"note: {note}")
+    worse = [c for c in changes if c.worse]
+    for c in worse:
+        print(f"worse: {c.line()}")
+    print(f"{len(worse)} of {len(changes)} judged metrics got worse beyond their noise band")
+    return 1 if worse else 0
+
+
+def _cmd_readme(args: argparse.Namespace) -> int:
+    from autograsp.bench.record import load_results, render_readme
+
+    if args.dirs:
+        raise AutograspError("bench readme: takes no folders (use --results DIR)")
+    path = Path(args.readme)
+    if not path.is_file():
+        raise AutograspError(f"--readme: {str(path)!r} is not a file")
+    text = path.read_text()
+    new = render_readme(text, load_results(args.results))
+    if args.check:
+        if new != text:
+            print(f"{path}: figure tables differ from {args.results} (run `autograsp bench readme`)")
+            return 1
+        print(f"{path}: figure tables match {args.results}")
+        return 0
+    tmp = path.with_name(f".{path.name}.part")
+    tmp.write_text(new)
+    tmp.replace(path)
+    print(f"{path}: figure tables rendered from {args.results}")
+    return 0
+
+
+def _cmd_record(args: argparse.Namespace) -> int:
+    from autograsp.bench.record import RECORD
+
+    only = set(args.dirs)
+    unknown = only - {r.file for r in RECORD}
+    if unknown:
+        raise AutograspError(f"bench record: unknown run(s) {', '.join(sorted(unknown))}; "
+                             f"known: {', '.join(r.file for r in RECORD)}")
+    out = args.results
+    for run in RECORD:
+        if only and run.file not in only:
+            continue
+        print(f"== {run.command()}", flush=True)
+        rc = main(run.argv(out))
+        if rc:
+            return rc
+    return 0
+
+
+def _pick_config(path: str):
+    from autograsp.behaviors.pick_place import PickConfig
+
+    return PickConfig.load(path)
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from autograsp.bench.report import print_table, write_result
 
+    special = {"compare": _cmd_compare, "readme": _cmd_readme, "record": _cmd_record}
+    if args.name in special:
+        return special[args.name](args)
+    if args.dirs:
+        raise AutograspError(f"bench {args.name}: unexpected argument(s) {' '.join(args.dirs)}")
     if args.name not in BENCHMARKS:
-        raise AutograspError(f"bench: unknown benchmark {args.name!r}; known benchmarks are {', '.join(BENCHMARKS)}")
+        raise AutograspError(f"bench: unknown benchmark {args.name!r}; known benchmarks are "
+                             f"{', '.join(BENCHMARKS)} (and compare, readme, record)")
     if args.n is not None and args.n < 1:
         raise AutograspError(f"--n: got {args.n}; expected >= 1")
     if args.workers < 1:
@@ -64,15 +138,24 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     extra = {}
     params = inspect.signature(bench.run).parameters
-    for opt in ("hand", "objects"):
+    for opt in ("hand", "objects", "sensors", "config"):
         value = getattr(args, opt)
         if value is not None:
             if opt not in params:
-                raise AutograspError(f"--{opt}: benchmark {args.name!r} does not take it (pick and clear do)")
-            extra[opt] = value
+                takers = [b for b in BENCHMARKS
+                          if opt in inspect.signature(importlib.import_module(f"autograsp.bench.{b}").run).parameters]
+                raise AutograspError(f"--{opt}: benchmark {args.name!r} does not take it ({', '.join(takers)} do)")
+            extra[opt] = _pick_config(value) if opt == "config" else value
+    if "sensors" in extra:
+        from autograsp.world.scene import SensorSpec
+
+        SensorSpec.named(extra["sensors"])
+    if args.tag is not None and not re.fullmatch(r"[a-z0-9_]+", args.tag):
+        raise AutograspError(f"--tag: got {args.tag!r}; expected lower-case letters, digits and '_'")
     metrics, config, rows = bench.run(n=n, seed=args.seed, workers=args.workers, **extra)
-    path = write_result(args.out, args.name, seed=args.seed, n=n, wall_s=time.perf_counter() - t,
-                        config=config, metrics=metrics, rows=rows)
+    file = f"{args.name}-{args.tag}" if args.tag else args.name
+    path = write_result(args.out, file, seed=args.seed, n=n, wall_s=time.perf_counter() - t,
+                        config=config, metrics=metrics, rows=rows, benchmark=args.name)
     print_table(args.name, metrics, bench.GOALS)
     failed = [r for r in rows if r.get("case") == "placement" and not r["ok"]]
     for r in failed[:5]:
@@ -171,16 +254,29 @@ def build_parser() -> argparse.ArgumentParser:
                        help="autonomous (camera, wrist and fingers only; default) | oracle (ground-truth poses, the baseline)")
         d.add_argument("--out", default=f"runs/{name}", help=f"output folder (default runs/{name})")
         d.add_argument("--no-video", action="store_true", help="skip video.mp4 (faster)")
+        d.add_argument("--sensors", default=None, help="realistic (noisy; the scene's default) | exact")
+        d.add_argument("--config", default=None, help="YAML file of PickConfig settings (the autonomous path)")
         d.set_defaults(func=_cmd_demo)
 
     b = sub.add_parser("bench", help="run a benchmark protocol and write NAME.json")
-    b.add_argument("name", help=f"benchmark: {', '.join(BENCHMARKS)}")
+    b.add_argument("name", help=f"benchmark: {', '.join(BENCHMARKS)}; or compare OLD_DIR NEW_DIR (the metrics that "
+                   "got worse), record [RUN ...] (every recorded run into --results), readme (render the README's "
+                   "figure tables from --results)")
+    b.add_argument("dirs", nargs="*", help=argparse.SUPPRESS)
+    b.add_argument("--tag", default=None, help="write NAME-TAG.json instead of NAME.json (a variant of a run)")
+    b.add_argument("--results", default="benchmarks/results", help="record, readme: the results folder "
+                   "(default benchmarks/results)")
+    b.add_argument("--readme", default="README.md", help="readme: the file to render (default README.md)")
+    b.add_argument("--check", action="store_true", help="readme: only check that the tables match; exit 1 if not")
     b.add_argument("--n", type=int, default=None, help="number of cases (default per benchmark: sim 100, control 20, ik 10000, plan 200, perception 100, grasps 1000, pick 100, clear 50)")
     b.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     b.add_argument("--out", default="runs/bench", help="output folder (default runs/bench)")
     b.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     b.add_argument("--hand", default=None, help="pick, clear: parallel | three_finger (default three_finger)")
     b.add_argument("--objects", default=None, help="pick, clear: YAML list of object specs to use instead of the library")
+    b.add_argument("--sensors", default=None, help="realistic (noisy, the default) | exact: the robot's sensors "
+                   "(pick, clear, perception, grasps)")
+    b.add_argument("--config", default=None, help="pick, clear: YAML file of PickConfig settings")
     b.set_defaults(func=_cmd_bench)
 
     r = sub.add_parser("render", help="render one camera of a scene to PNG")

@@ -69,7 +69,9 @@ def run_demo(out_dir: str | Path, seed: int = 0, hand: str = "three_finger", sce
     else:
         from autograsp.behaviors.pick_place import PickConfig, PickPlace
 
-        picker = PickPlace(sim, config or PickConfig(), rng)
+        from autograsp.sim.robot import SimRobot
+
+        picker = PickPlace(SimRobot(sim), config or PickConfig(), rng)
         ctl = picker.robot.joint
         attempts = picker.attempts
     settle(sim, ctl)
@@ -106,6 +108,7 @@ def run_demo(out_dir: str | Path, seed: int = 0, hand: str = "three_finger", sce
             "sim_time_s": round(sim.t, 3),
             "wall_s": round(time.perf_counter() - t_wall, 3),
             "perception": perception,
+            "sensors": scene.sensors.mode,
             "hand": scene.robot.hand,
             "seed": scene.seed,
             "attempts": trials,

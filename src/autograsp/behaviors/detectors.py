@@ -27,7 +27,7 @@ def _gap_held(robot) -> bool:
 
 
 def _touch_text(robot) -> str:
-    return "/".join(f"{f:.1f}" for f in robot.sim.finger_touch())
+    return "/".join(f"{f:.1f}" for f in robot.io.finger_touch())
 
 
 class ContactDetector:
@@ -72,7 +72,7 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
     # they hold at 0.4 rad/s) while the reading holds steady, at most 0.3 s.
     still = [0]
     recent: list[float] = []
-    t0 = robot.sim.t
+    t0 = robot.io.t
 
     def stopped(sim) -> bool:
         still[0] = still[0] + 1 if robot.hand.stalled() else 0
@@ -131,31 +131,41 @@ class SlipMonitor:
         return ""
 
 
-def still_held(robot, mass: float, keep: float = 0.3, average: float = 0.1, light: bool = False) -> tuple[bool, str]:
+def still_held(robot, mass: float, keep: float = 0.3, average: float = 0.1,
+               light: bool = False) -> tuple[bool, str, float | None]:
     """With the arm at rest: does the wrist still carry at least ``keep`` of ``mass``?
     (``light``, an object too light to weigh: do the closing fingers' pads still press
-    on it?)"""
+    on it?) Returns the verdict, its reason and the mass the wrist read (None for a light
+    object), which ``place_success`` compares against."""
     if light and robot.hand.fingers is not None and robot.hand.fingers.has_touch:
         if not robot.hand.touching(LIGHT_TOUCH):
-            return False, f"slipped: the finger pads sense {_touch_text(robot)} N after carrying"
-        return True, ""
+            return False, f"slipped: the finger pads sense {_touch_text(robot)} N after carrying", None
+        return True, "", None
     if light and robot.hand.gripper is not None:
         if not _gap_held(robot):
-            return False, f"slipped: the gripper closed to {1000 * robot.hand.gripper.width():.1f} mm while carrying"
-        return True, ""
+            return False, f"slipped: the gripper closed to {1000 * robot.hand.gripper.width():.1f} mm while carrying", None
+        return True, "", None
     m = robot.payload_mass(average)
     if m < max(MIN_MASS, keep * mass):
-        return False, f"slipped: the wrist carries {1000 * m:.0f} g of the {1000 * mass:.0f} g it lifted"
-    return True, ""
+        return False, f"slipped: the wrist carries {1000 * m:.0f} g of the {1000 * mass:.0f} g it lifted", m
+    return True, "", m
 
 
-def place_success(robot, mass_before: float, tol: float = 0.5, average: float = 0.15,
+def place_success(robot, mass_before: float, loaded: float | None = None, tol: float = 0.5, average: float = 0.15,
                   settle: float = 0.2) -> tuple[bool, str]:
-    """After letting go and backing off: the wrist no longer carries the object (less than
-    ``tol`` of the mass it held, averaged over ``average`` [s] after ``settle`` [s]: the
-    arm rings for a while after a motion, enough to read as 30 g)."""
+    """After letting go and backing off: the wrist no longer carries the object.
+
+    ``loaded`` is the wrist's reading with the object still held, taken a moment before
+    (``still_held``): the object is gone when the reading fell by more than ``1 - tol`` of
+    the ``mass_before`` it held, averaged over ``average`` [s] after ``settle`` [s] (the
+    arm rings for a while after a motion, enough to read as 30 g). Against the tare taken
+    before the grasp instead, seconds earlier, a drifting wrist sensor reads a released
+    16 g brick as still there. ``loaded`` None (an object too light to weigh): nothing the
+    wrist reads tells, and the verdict is "released", unverified."""
+    if loaded is None:
+        return True, ""
     robot.run(settle)
     m = robot.payload_mass(average)
-    if m > max(2 * MIN_MASS, tol * mass_before):
-        return False, f"stuck: the hand still carries {1000 * m:.0f} g after opening"
+    if loaded - m < (1 - tol) * mass_before:
+        return False, f"stuck: the hand still carries {1000 * m:.0f} g after opening ({1000 * loaded:.0f} g before)"
     return True, ""

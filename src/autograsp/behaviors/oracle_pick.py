@@ -71,7 +71,8 @@ class OraclePicker:
         self.sim, self.rng, self.on_step = sim, rng, on_step
         self.ctl = JointPD(sim)
         self.ctl.hold(sim.arm_q())
-        self.ik = IKSolver.for_sim(sim)
+        self.ik = IKSolver(sim.world)
+        self.ik.set_base(sim.data.qpos)
         self.label = ""
 
     def _down(self, pos: np.ndarray, like: Pose | None = None) -> Pose:

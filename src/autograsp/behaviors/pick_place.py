@@ -26,7 +26,7 @@ Grasp recipes (one per grasp, chosen by the object's estimated height):
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -53,6 +53,7 @@ from autograsp.planning.planner import MotionPlanner
 from autograsp.primitives import Robot, follow, force_grasp, lift, open_fingers, place, poke, retreat
 from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.primitives.hand import PINCH_NARROW_WIDTH
+from autograsp.sim.simulator import hand_posture_qadr
 from autograsp.spatial import Pose
 
 PINCH_LIFT = 0.0015  # [m] the pinch's back-off from the table before closing
@@ -124,8 +125,27 @@ class PickConfig:
             raise ConfigError(f"pick.press_force: got {self.press_force!r}; expected a force > 0 N or None (per hand)")
         if self.speed > 1:
             raise ConfigError(f"pick.speed: got {self.speed}; expected a fraction in (0, 1] of the joint limits")
-        if self.attempts_per_object < 1 or self.max_attempts < 1 or self.ik_checks < 1:
-            raise ConfigError("pick.attempts_per_object, max_attempts and ik_checks must be >= 1")
+        for name in ("attempts_per_object", "max_attempts", "ik_checks"):
+            v = getattr(self, name)
+            if v < 1:
+                raise ConfigError(f"pick.{name}: got {v!r}; expected an integer >= 1")
+
+    def to_dict(self) -> dict:
+        """The settings as plain values (the bench record's ``config.pick``)."""
+        return {f.name: (float(v) if isinstance(v, float) else v)
+                for f in fields(self) for v in [getattr(self, f.name)]}
+
+    @classmethod
+    def load(cls, path) -> PickConfig:
+        """Settings from a YAML mapping of field names (unknown keys, wrong types and
+        out-of-range values name the key, the value and what is allowed)."""
+        from autograsp.config import from_dict, load_yaml
+
+        data = load_yaml(path)
+        try:
+            return from_dict(cls, {} if data is None else data, "pick")
+        except ConfigError as err:
+            raise type(err)(f"{path}: {err}") from None
 
 
 @dataclass
@@ -203,10 +223,11 @@ def _describe(obj: ObjectEstimate) -> dict:
 
 
 class PickPlace:
-    """The autonomous pick-and-place behaviour on one simulator.
+    """The autonomous pick-and-place behaviour of one robot.
 
     Args:
-        sim: the simulator (cameras, the robot's sensors, its actuators).
+        robot: the ``RobotInterface`` (cameras, the robot's sensors, its actuators, the
+            cell's furniture); never a simulator.
         config: ``PickConfig``.
         rng: seeds IK restarts and the planners.
         on_step: per-step hook (video).
@@ -215,18 +236,18 @@ class PickPlace:
             "released" (the verdict after backing off).
     """
 
-    def __init__(self, sim, config: PickConfig | None = None, rng: np.random.Generator | None = None,
+    def __init__(self, robot, config: PickConfig | None = None, rng: np.random.Generator | None = None,
                  on_step=None, observer=None, camera: str = "head") -> None:
-        self.sim = sim
+        self.io = robot
         self.cfg = config or PickConfig()
         self.rng = rng or np.random.default_rng(0)
-        self.robot = Robot(sim, on_step=on_step)
+        self.robot = Robot(robot, on_step=on_step)
         self.observer = observer or (lambda event, info: None)
-        world = sim.world
+        world = robot.cell
         self.scene = world.scene
         if camera not in world.cameras:
             raise ConfigError(f"camera: {camera!r} is not in this scene; it has {', '.join(world.cameras) or 'none'}")
-        self.perceiver = Perceiver(sim, camera=camera)
+        self.perceiver = Perceiver(robot, camera=camera)
         self.hand_spec = HandSpec.for_world(world)
         # The preshape opens 1 cm beyond the object; the parallel gripper's 8 cm would
         # then leave out every object over 7 cm, so it takes 4 mm (perception is good to
@@ -234,9 +255,10 @@ class PickPlace:
         self.grasp_planner = ParametricPlanner(self.hand_spec, clearance=0.004 if self.hand_spec.kind == "parallel" else 0.01)
         self.hand_spheres = HandSpheres.open_hand(world)
         self._preshape_spheres = {"open": self.hand_spheres}
-        # Plans against the furniture (objects switched off in the exact checker) and the
-        # perceived obstacle field (set per look).
-        self.planner = MotionPlanner(world, allow=tuple(sim.object_names))
+        # Plans against the furniture (the cell holds no objects) and the perceived
+        # obstacle field (set per look).
+        self.planner = MotionPlanner(world)
+        self._posture_qadr = hand_posture_qadr(world.model, world.robot)
         self._furniture = self.planner.checker
         self.home = np.array(world.robot.home)
         self.attempts: list[Attempt] = []
@@ -328,7 +350,7 @@ class PickPlace:
             checked += 1
             # Pre-grasps are checked with the hand open as it will be there, whatever posture
             # the checker's fingers were last given.
-            self._furniture.data.qpos[self.sim.hand_posture_qadr] = self._spheres(g).open_q
+            self._furniture.data.qpos[self._posture_qadr] = self._spheres(g).open_q
             X_pre = g.pregrasp()
             # (Seed 001's optimal IK here, best manipulability and clearance, put the arm in
             # poses that rang longer after the transfer: the 5 g bricks fell below the
@@ -364,7 +386,7 @@ class PickPlace:
         """The open hand's spheres for grasp ``g``, in its preshape (built when first needed)."""
         key = _preshape(g)
         if key not in self._preshape_spheres:
-            self._preshape_spheres[key] = HandSpheres.open_hand(self.sim.world, preshape=key)
+            self._preshape_spheres[key] = HandSpheres.open_hand(self.io.cell, preshape=key)
         return self._preshape_spheres[key]
 
     def _field(self, view: ParseResult, exclude: tuple[int, ...] = (), table: bool = True,
@@ -394,7 +416,7 @@ class PickPlace:
     def _goto(self, q_goal: np.ndarray, guard=None, hand_q: np.ndarray | None = None) -> Outcome:
         # The checker's fingers where the hand's are (or will be: open for the pre-grasp);
         # its model's reference posture is closed, and an open gripper pad clipped the table.
-        self._furniture.data.qpos[self.sim.hand_posture_qadr] = self.sim.hand_posture() if hand_q is None else hand_q
+        self._furniture.data.qpos[self._posture_qadr] = self.io.hand_posture() if hand_q is None else hand_q
         plan = self.planner.plan(self.robot.q(), q_goal, method="auto", timeout=1.5)
         if not plan.success and plan.reason.startswith(("start in collision", "goal in collision")) \
                 and "seen obstacle" in plan.reason:
@@ -574,7 +596,7 @@ class PickPlace:
         out = self._goto(q_drop, guard=SlipMonitor(r))
         if not out.success:
             return out
-        ok, why = still_held(r, held["mass_kg"], light=held["light"])
+        ok, why, loaded = still_held(r, held["mass_kg"], light=held["light"])
         if not ok:
             return Outcome.fail(why, **out.telemetry)
         mass = held["mass_kg"]
@@ -583,8 +605,9 @@ class PickPlace:
         # Judged with the hand free in the air again: an object caught on a finger comes
         # up with it.
         retreat(r, 0.1, direction=np.array([0.0, 0.0, 1.0]))
-        ok, why = place_success(r, mass)
+        ok, why = place_success(r, mass, loaded)
         held["released"] = ok
+        held["release_weighed"] = loaded is not None
         self.observer("released", dict(released=ok))
         if not ok:
             return Outcome.fail(why, **out.telemetry)
@@ -619,7 +642,7 @@ class PickPlace:
         self.go_home()
 
     def go_home(self) -> Outcome:
-        if np.max(np.abs(self.sim.arm_q() - self.home)) < 0.02:
+        if np.max(np.abs(self.io.arm_q() - self.home)) < 0.02:
             return Outcome.ok()
         out = self._goto(self.home)
         if not out.success:  # the way home is blocked in the model: go straight, slowly
@@ -631,13 +654,13 @@ class PickPlace:
 
     def attempt(self, obj: ObjectEstimate, view: ParseResult, perception_ms: float, skip: list[Pose]) -> Attempt:
         """One grasp attempt on ``obj``: plan, grasp, lift, verify, carry, place, verify."""
-        rec = Attempt(len(self.attempts), _describe(obj), t_start=self.sim.t)
+        rec = Attempt(len(self.attempts), _describe(obj), t_start=self.io.t)
         rec.timings["perception_ms"] = perception_ms
         self.attempts.append(rec)
         gp, why, ms = self.plan_grasp(obj, view, skip)
         rec.timings["grasp_planning_ms"] = ms
         if gp is None:
-            rec.reason, rec.t_end = why, self.sim.t
+            rec.reason, rec.t_end = why, self.io.t
             self._report(rec)
             return rec
         g = gp.grasp
@@ -649,7 +672,7 @@ class PickPlace:
         skip.append(g.X_WG)
         self.label = f"attempt {rec.index + 1}"
         held: dict = {}
-        t_exec = self.sim.t
+        t_exec = self.io.t
         wall = time.perf_counter()
         steps = Sequence(
             ("open", lambda: self._preshape(gp)),
@@ -661,13 +684,13 @@ class PickPlace:
         )
         out = steps()
         rec.timings["motion_planning_ms"] = sum(v for k, v in out.telemetry.items() if k.endswith("planning_ms"))
-        rec.timings["execution_sim_s"] = self.sim.t - t_exec
+        rec.timings["execution_sim_s"] = self.io.t - t_exec
         rec.timings["execution_wall_s"] = time.perf_counter() - wall
         rec.detector = held
         rec.success, rec.reason = out.success, out.reason
         if not out.success:
             rec.detector["failed_step"] = out.telemetry.get("failed_step", "")
-        rec.t_end = self.sim.t
+        rec.t_end = self.io.t
         self.label = ""
         self._report(rec)
         return rec
@@ -727,7 +750,7 @@ class PickPlace:
             objs, view, ms = self.perceive()
             if view.plane is None:
                 rec = Attempt(len(self.attempts), {}, reason=f"perception: {view.reason or 'no table plane found'}",
-                              t_start=self.sim.t, t_end=self.sim.t)
+                              t_start=self.io.t, t_end=self.io.t)
                 rec.timings["perception_ms"] = ms
                 self.attempts.append(rec)
                 self._report(rec)

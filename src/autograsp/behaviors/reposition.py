@@ -3,9 +3,10 @@ base stands, choose a better stance by Algorithm 1 over all candidate grasps, dr
 there (the base ends up with a positioning error), look again, and repeat if still none.
 
 Reachability from a stance is decided by the reachability map (Algorithm 1, fast) and
-confirmed by IK at the base pose the robot measures after the drive; collisions by the
-open hand's spheres against the perceived obstacle field. The base drives round the
-table along its stance path (never across it), holding the arm at home.
+confirmed by IK at the base pose odometry reports after the drive (it drifts with the
+distance driven); collisions by the open hand's spheres against the perceived obstacle
+field. The base drives round the table along its stance path (never across it), holding
+the arm at home.
 """
 
 from __future__ import annotations
@@ -62,53 +63,47 @@ class RepositionResult:
 
 class BaseRepositioner:
     """Args:
-        sim: the simulator (a mobile-base robot).
+        robot: the ``RobotInterface`` of a mobile-base robot.
         reach_map: the arm's ``ReachMap``.
-        ik: an ``IKSolver`` of the world.
-        grasps_for: callable(sim) -> (grasps, hand_spheres_or_None, sdf_or_None): perceives
+        ik: an ``IKSolver`` of the robot's cell.
+        grasps_for: callable(robot) -> (grasps, hand_spheres_or_None, sdf_or_None): perceives
             and plans the candidate grasps (world frame) with what the collision filter needs.
         controller: holds the arm while the base drives (e.g. ``JointPD`` holding home).
     """
 
-    def __init__(self, sim, reach_map, ik, grasps_for, controller, config: RepositionConfig | None = None,
+    def __init__(self, robot, reach_map, ik, grasps_for, controller, config: RepositionConfig | None = None,
                  rng: np.random.Generator | None = None) -> None:
-        if not sim.world.robot.base_joints:
+        cell = robot.cell
+        if not cell.robot.base_joints:
             raise ConfigError("base repositioning needs a mobile base (robot.base: mobile)")
-        self.sim, self.map, self.ik, self.grasps_for, self.controller = sim, reach_map, ik, grasps_for, controller
+        self.robot, self.map, self.ik, self.grasps_for, self.controller = robot, reach_map, ik, grasps_for, controller
         self.cfg = config or RepositionConfig()
         self.rng = rng or np.random.default_rng(0)
-        m = sim.model
-        ids = [m.joint(j).id for j in sim.world.robot.base_joints]
-        self._qadr, self._vadr = m.jnt_qposadr[ids], m.jnt_dofadr[ids]
-        self._start = np.array(sim.world.scene.robot.base_pose, dtype=float)
-        lo, hi = sim.world.scene.table.xy_bounds()
+        self._start = np.array(cell.scene.robot.base_pose, dtype=float)
+        lo, hi = cell.scene.table.xy_bounds()
         self.stances = table_stances(lo, hi, self.cfg.offset, self.cfg.spacing)
-        self._mount_z = float(sim.world.scene.robot.mount_height or sim.world.scene.table.height)
+        self._mount_z = float(cell.scene.robot.mount_height or cell.scene.table.height)
 
     # --- base pose -----------------------------------------------------------------------
     def base_pose(self) -> np.ndarray:
-        """The base's measured (x, y, yaw) in the world (its joint encoders: odometry).
-        The slides move along the base's starting axes."""
-        q = self.sim.data.qpos[self._qadr]
-        c, s = np.cos(self._start[2]), np.sin(self._start[2])
-        return np.array([self._start[0] + c * q[0] - s * q[1], self._start[1] + s * q[0] + c * q[1],
-                         self._start[2] + q[2]])
+        """The base's (x, y, yaw) in the world as odometry reports it."""
+        return self.robot.base_pose()
 
     def _command(self, pose: np.ndarray) -> None:
         d = np.asarray(pose[:2]) - self._start[:2]
         c, s = np.cos(self._start[2]), np.sin(self._start[2])
-        self.sim.set_base(c * d[0] + s * d[1], -s * d[0] + c * d[1], pose[2] - self._start[2])
+        self.robot.set_base(c * d[0] + s * d[1], -s * d[0] + c * d[1], pose[2] - self._start[2])
 
     def X_WB(self) -> Pose:
-        b = self.ik.chain._base_body
-        d = self.sim.data
-        return Pose.from_pos_mat(d.xpos[b].copy(), d.xmat[b].reshape(3, 3).copy())
+        """The arm's mount in the world, where odometry puts the base."""
+        self.ik.set_base(self.robot.sensed_qpos())
+        return Pose.from_pos_mat(self.ik.chain.base_p, self.ik.chain.base_R)
 
     # --- the behaviour -------------------------------------------------------------------
     def run(self) -> RepositionResult:
         res = RepositionResult(False, "", 0)
         for move in range(self.cfg.max_moves + 1):
-            grasps, hand, sdf = self.grasps_for(self.sim)
+            grasps, hand, sdf = self.grasps_for(self.robot)
             if not grasps:
                 res.reason = "no grasp: perception found nothing graspable"
                 return res
@@ -151,7 +146,7 @@ class BaseRepositioner:
         A = np.array([g.approach for g in grasps])
         reach, cap = self.map.query_world(X_WB, P, A)
         order = np.argsort(-(cap + reach), kind="stable")[: self.cfg.max_checked]
-        self.ik.set_base(self.sim.data.qpos)
+        self.ik.set_base(self.robot.sensed_qpos())
         for i in order:
             r = self.ik.solve(grasps[i].X_WG, rng=self.rng, restarts=self.cfg.ik_restarts)
             if r.success:
@@ -161,10 +156,10 @@ class BaseRepositioner:
     def drive(self, target: np.ndarray) -> np.ndarray:
         """Drive round the table to ``target`` (x, y, yaw); the base ends up off by the
         simulated positioning error. Returns the measured final pose."""
-        sim, cfg = self.sim, self.cfg
+        robot, cfg = self.robot, self.cfg
         end = target + np.array([*self.rng.normal(0, cfg.position_noise, 2), np.radians(self.rng.normal(0, cfg.yaw_noise_deg))])
         path = self._path(self.base_pose(), end)
-        dt = sim.dt
+        dt = robot.dt
         for a, b in zip(path[:-1], path[1:]):
             n = max(1, int(np.ceil(np.hypot(*(b[:2] - a[:2])) / (cfg.speed * dt))))
             dyaw = (b[2] - a[2] + np.pi) % (2 * np.pi) - np.pi
@@ -172,15 +167,15 @@ class BaseRepositioner:
                 u = k / n
                 p = a + u * np.array([b[0] - a[0], b[1] - a[1], dyaw])
                 self._command(p)
-                sim.step(self.controller)
+                robot.step(self.controller)
         self._command(end)
-        sim.run(self.controller, 1.5, until=lambda s: np.abs(s.data.qvel[self._vadr]).max() < 1e-3)  # settle
+        robot.run(self.controller, 1.5, until=lambda r: r.base_speed() < 1e-3)  # settle
         return self.base_pose()
 
     def _path(self, start: np.ndarray, end: np.ndarray) -> list[np.ndarray]:
         """Waypoints round the table: out to the stance path's rectangle, along it the
         shorter way, in to the target."""
-        lo, hi = self.sim.world.scene.table.xy_bounds()
+        lo, hi = self.robot.cell.scene.table.xy_bounds()
         lo, hi = lo - self.cfg.offset, hi + self.cfg.offset
         corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
 

@@ -37,11 +37,12 @@ from autograsp.control.fingers import FingerController
 from autograsp.control.joint import JointPD, low_gains
 from autograsp.control.model import RobotModel
 from autograsp.control.trajectory import JointTrajectory
+from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.spatial import Pose
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
-from autograsp.world.scene import RobotSpec, SceneSpec, TableSpec
+from autograsp.world.scene import RobotSpec, SceneSpec, SensorSpec, TableSpec
 
 DEFAULT_N = 20
 GOALS = {"joint_tracking_rms_rad": "<= 0.002", "compliance_mm_per_20n": ">= 10", "force_rms_error_n": "<= 0.5",
@@ -254,9 +255,10 @@ def finger_force(force: float = 5.0, ki_touch: float = 3.0) -> tuple[float, bool
     plan, _ = picker._plan(g, picker.ready_q())
     picker.move([picker.ready_q(), plan[0]])
     picker.move([plan[1]], max_vel=0.5)
-    fc = FingerController(sim, kp=0.0, kd=0.05, lp=0.3, ki_touch=ki_touch)
+    robot = SimRobot(sim, sensors=SensorSpec(mode="exact"))
+    fc = FingerController(robot, kp=0.0, kd=0.05, lp=0.3, ki_touch=ki_touch)
     fc.set_position(fc.position())
-    sim.hand_controller = fc
+    robot.hand_controller = fc
     fc.set_force(force)
     picker.wait(5.0)
     f = [sim.normal_force("cyl", f"hand/{n}") for n in ("f1", "f2", "f3")]

@@ -45,7 +45,8 @@ GOALS = {"parametric_ms_per_200": "<= 2", "reach_queries_per_ms": ">= 10000", "r
 PLACEMENT_SCENES = 100
 
 
-def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = True) -> tuple[dict, dict, list[dict]]:
+def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = True,
+        sensors: str = "realistic") -> tuple[dict, dict, list[dict]]:
     from tqdm import tqdm
 
     rng = np.random.default_rng(seed)
@@ -119,7 +120,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
         ts.append(time.perf_counter() - t0)
     m["base_placement_ms"] = 1000 * float(np.median(ts))
     # Repositioning the mobile base.
-    placed = _base_placement(rmap, min(PLACEMENT_SCENES, n), seed, progress)
+    placed = _base_placement(rmap, min(PLACEMENT_SCENES, n), seed, progress, sensors)
     m["base_placement_success"] = float(np.mean([r["success"] for r in placed]))
     m["base_moves_mean"] = float(np.mean([r["moves"] for r in placed]))
     m["base_placement_failures"] = {k: sum(r["reason"] == k for r in placed)
@@ -128,7 +129,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
     config = {"map": f"{rmap.voxel} m voxels x {len(rmap.dirs)} directions, {rmap.samples} forward samples",
               "ik_check": "fast IK, 30 restarts, roll about the approach free, 1 mm / 0.01 rad",
               "poses": n, "workers": 1,
-              "placement_scenes": min(PLACEMENT_SCENES, n), "placement_noise": "2 cm, 2 deg"}
+              "placement_scenes": min(PLACEMENT_SCENES, n), "placement_noise": "2 cm, 2 deg", "sensors": sensors}
     return m, config, rows
 
 
@@ -169,7 +170,7 @@ def _antipodal_ms(spec: HandSpec) -> float:
     return float(np.median(ts))
 
 
-def _base_placement(rmap, n: int, seed: int, progress: bool) -> list[dict]:
+def _base_placement(rmap, n: int, seed: int, progress: bool, sensors: str) -> list[dict]:
     """Seeded scenes with one object out of reach of the start; the repositioning behaviour."""
     from tqdm import tqdm
 
@@ -181,7 +182,8 @@ def _base_placement(rmap, n: int, seed: int, progress: bool) -> list[dict]:
     from autograsp.perception.scene import ParseResult, obstacle_field
     from autograsp.sim.simulator import Simulator, settle
     from autograsp.world.objects import ObjectSpec, PlacementHint
-    from autograsp.world.scene import CameraSpec, TableSpec
+    from autograsp.sim.robot import SimRobot
+    from autograsp.world.scene import CameraSpec, SensorSpec, TableSpec
 
     out = []
     table = TableSpec(size=(1.0, 1.4), center=(0.75, 0.0))
@@ -213,7 +215,7 @@ def _base_placement(rmap, n: int, seed: int, progress: bool) -> list[dict]:
         if any(check_ik.solve(g.X_WG, rng=draws, restarts=4).success for g in check_planner.plan(shape, params, X)[::3]):
             continue
         scene = SceneSpec(objects=[spec], bin=None, table=table, seed=int(draws.integers(1 << 30)), robot=robot,
-                          cameras=[CameraSpec(name="head", mount="head", depth_noise=0.0015)])
+                          cameras=[CameraSpec(name="head", mount="head")], sensors=SensorSpec.named(sensors))
         try:
             world = build_world(scene)
             sim = Simulator(world)
@@ -222,12 +224,13 @@ def _base_placement(rmap, n: int, seed: int, progress: bool) -> list[dict]:
             settle(sim, ctl)
         except PlacementError:
             continue
-        per = Perceiver(sim)
+        io = SimRobot(sim)
+        per = Perceiver(io)
         planner = ParametricPlanner(HandSpec.for_world(world), clearance=0.004)
 
         seen: list = []
 
-        def grasps_for(sim, per=per, planner=planner, seen=seen):
+        def grasps_for(robot, per=per, planner=planner, seen=seen):
             res, _ = per.look()
             grasps, planned = [], 0
             for k, o in enumerate(res.objects):  # each object's grasps against the others' voxels
@@ -245,7 +248,7 @@ def _base_placement(rmap, n: int, seed: int, progress: bool) -> list[dict]:
                          "planned": planned, "collision_free": len(grasps), "reason": res.reason})
             return grasps, None, None
 
-        rep = BaseRepositioner(sim, rmap, IKSolver(world), grasps_for, ctl, rng=np.random.default_rng([seed, 11, len(out)]))
+        rep = BaseRepositioner(io, rmap, IKSolver(io.cell), grasps_for, ctl, rng=np.random.default_rng([seed, 11, len(out)]))
         try:
             r = rep.run()
             truth = sim.object_pose("target").pos

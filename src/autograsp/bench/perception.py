@@ -1,7 +1,7 @@
 """``autograsp bench perception``: scene parsing from the head camera against ground truth.
 
 Seeded scenes of 2-7 library objects (every kind at least 2 cm tall; some touching, some
-against a wall on the +y edge; depth noise 1.5 mm at 1 m, growing with depth squared),
+against a wall on the +y edge; the realistic depth sensor by default, `--sensors exact` without it),
 one 640x480 head-camera view each. Ground truth is used here for scoring only. Metrics
 (issue: perception):
 - ``detection_recall``: objects matched by an estimate (centre within 3 cm or inside its
@@ -32,10 +32,11 @@ from autograsp.control.joint import JointPD
 from autograsp.errors import PlacementError
 from autograsp.perception.models import ObjectCloud, register
 from autograsp.perception.pipeline import Perceiver
+from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
 from autograsp.world.objects import PRESETS, ObjectKind, ObjectSpec, PlacementHint
-from autograsp.world.scene import CameraSpec, RandomObjects, RobotSpec, SceneSpec, WallSpec
+from autograsp.world.scene import CameraSpec, RandomObjects, RobotSpec, SceneSpec, SensorSpec, WallSpec
 
 DEFAULT_N = 100
 GOALS = {"icp_position_error_mm_median": "<= 3", "icp_yaw_error_deg_median": "<= 2", "detection_recall": ">= 0.98", "false_objects_per_scene": "<= 0.05", "shape_class_accuracy": ">= 0.95",
@@ -43,7 +44,6 @@ GOALS = {"icp_position_error_mm_median": "<= 3", "icp_yaw_error_deg_median": "<=
          "ms_per_scene_median": "<= 50"}
 KINDS = ("box", "cracker_box", "cylinder", "can", "sphere", "ball", "plum", "orange", "book", "bottle", "mug",
          "banana", "capsule", "tape_roll")
-NOISE = 0.0015
 
 
 def _yaw_period(spec: ObjectSpec) -> float | None:
@@ -125,11 +125,11 @@ def _est_dims(e) -> np.ndarray:
     return np.array([*sorted(e.params["size"][:2]), e.params["size"][2]])
 
 
-def _scene(seed: int, wall: bool) -> SceneSpec:
+def _scene(seed: int, wall: bool, sensors: str = "realistic") -> SceneSpec:
     return SceneSpec(seed=seed, bin=None, walls=[WallSpec("+y")] if wall else [],
                      random_objects=RandomObjects(count=(2, 7), kinds=KINDS, clutter=0.3, near_wall=0.4 if wall else 0.0),
-                     robot=RobotSpec(hand="parallel"),
-                     cameras=[CameraSpec(name="head", mount="head", depth_noise=NOISE)])
+                     robot=RobotSpec(hand="parallel"), cameras=[CameraSpec(name="head", mount="head")],
+                     sensors=SensorSpec.named(sensors))
 
 
 def _score(world, sim, result) -> tuple[dict, list[dict]]:
@@ -185,17 +185,18 @@ def _score(world, sim, result) -> tuple[dict, list[dict]]:
     return {"false": false, "fragments": fragments}, rows
 
 
-def modelable(desc=None) -> tuple[float, dict]:
+def modelable(desc=None, sensors: str = "realistic") -> tuple[float, dict]:
     """Share of presets that get a primitive fit, each alone on the table."""
     fits = {}
     for name in sorted(PRESETS):
         scene = SceneSpec(objects=[ObjectSpec(kind=name, name="o", place=PlacementHint(x=0.45, y=0.0, yaw=0.4))], bin=None,
-                          robot=RobotSpec(hand="parallel"), cameras=[CameraSpec(name="head", mount="head", depth_noise=NOISE)])
+                          robot=RobotSpec(hand="parallel"), cameras=[CameraSpec(name="head", mount="head")],
+                          sensors=SensorSpec.named(sensors))
         sim = _settled(build_world(scene))
         if sim is None:
             fits[name] = "unstable"
             continue
-        res, _ = Perceiver(sim, desc=desc).look()
+        res, _ = Perceiver(SimRobot(sim), desc=desc).look()
         shapes = [e.shape for e in res.objects]
         fits[name] = shapes[0] if len(shapes) == 1 else ("none" if not shapes else "+".join(shapes))
         sim.close()
@@ -203,7 +204,8 @@ def modelable(desc=None) -> tuple[float, dict]:
     return len(ok) / len(fits), fits
 
 
-def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = True, icp: bool = True) -> tuple[dict, dict, list[dict]]:
+def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = True, icp: bool = True,
+        sensors: str = "realistic") -> tuple[dict, dict, list[dict]]:
     from tqdm import tqdm
 
     rows, false, frags, ms, ms_all, unstable = [], [], [], [], [], 0
@@ -211,7 +213,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
         sim = None
         for attempt in range(5):  # a scene that cannot be placed or would not rest is drawn again
             try:
-                world = build_world(_scene(seed * 100_000 + i * 10 + attempt, wall=i % 2 == 1))
+                world = build_world(_scene(seed * 100_000 + i * 10 + attempt, wall=i % 2 == 1, sensors=sensors))
             except PlacementError:
                 unstable += 1
                 continue
@@ -221,7 +223,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
             unstable += 1
         if sim is None:
             continue
-        per = Perceiver(sim)
+        per = Perceiver(SimRobot(sim))
         per.look()  # warm the renderer
         res, _ = per.look()
         ms.append(res.timings_ms.get("parse_and_fit", np.nan))
@@ -254,10 +256,10 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
     yaw = [r["icp_yaw_deg"] for r in icp_rows if "icp_yaw_deg" in r]
     m["icp_position_error_mm_median"] = float(np.median(pos)) if pos else float("nan")
     m["icp_yaw_error_deg_median"] = float(np.median(yaw)) if yaw else float("nan")
-    frac, fits = modelable()
+    frac, fits = modelable(sensors=sensors)
     m["modelable_fraction"] = frac
     config = {"scenes": n, "objects_per_scene": "2-7", "kinds": list(KINDS), "clutter": 0.3,
-              "wall": "+y edge on odd scenes, 40 % of objects against it", "depth_noise": f"{NOISE} m at 1 m (x z^2)",
+              "wall": "+y edge on odd scenes, 40 % of objects against it", "sensors": sensors,
               "camera": "head, 640x480, every 2nd pixel", "workers": 1, "modelable": fits,
               "icp": "every scene object's model registered to each found object's cluster (x, y, yaw over resting poses, 8 initial yaws); the best inlier ratio picks the model"}
     return m, config, rows

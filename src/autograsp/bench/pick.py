@@ -15,8 +15,11 @@ span in wall-clock time, goal <= 2; scene building and settling not counted),
 ``flat_object_success_rate`` (screwdriver, hammer, book; goal >= 0.95),
 ``false_success_rate`` / ``false_failure_rate`` (the detector after the lift against the
 truth: the object up off the table, touching the hand and nothing else; goals <= 0.01 /
-0.02), ``failure_reasons`` (counts by reason, every
-failed attempt) and ``per_object_success``.
+0.02), ``success_rate_in_stroke`` (over the objects the hand's opening takes across their
+narrowest side from above; the others counted apart), ``setup_failure_rate`` (scenes
+that could not be placed or settled: no trial, no wall time), ``failure_reasons``
+(counts by reason, every failed attempt) and ``per_object_success``. Sensors are
+realistic unless ``sensors="exact"``.
 """
 
 from __future__ import annotations
@@ -30,10 +33,11 @@ import numpy as np
 from autograsp.behaviors.oracle_pick import object_in_bin
 from autograsp.behaviors.pick_place import PickConfig, PickPlace
 from autograsp.errors import ConfigError
+from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
 from autograsp.world.objects import PRESETS, ObjectSpec
-from autograsp.world.scene import HAND_KINDS, BinSpec, RandomObjects, RobotSpec, SceneSpec
+from autograsp.world.scene import HAND_KINDS, BinSpec, RandomObjects, RobotSpec, SceneSpec, SensorSpec
 
 DEFAULT_N = 100
 GOALS = {"success_rate": ">= 0.99", "mean_cycle_s": "<= 6", "wall_s_per_trial": "<= 2",
@@ -68,21 +72,24 @@ def load_objects(path: str | Path) -> list[ObjectSpec]:
     return specs
 
 
-def _scene(i: int, seed: int, hand: str, objects: list[ObjectSpec] | None) -> tuple[SceneSpec, str]:
+def _scene(i: int, seed: int, hand: str, objects: list[ObjectSpec] | None,
+           sensors: str = "realistic") -> tuple[SceneSpec, str]:
     s = seed * 100_003 + i
+    sens = SensorSpec.named(sensors)
     if objects is None:
         kind = BENCH_KINDS[i % len(BENCH_KINDS)]
         return SceneSpec(random_objects=RandomObjects(count=(1, 1), kinds=(kind,)), bin=BENCH_BIN,
-                         robot=RobotSpec(hand=hand), seed=s), kind
+                         robot=RobotSpec(hand=hand), seed=s, sensors=sens), kind
     spec = objects[i % len(objects)]
     label = spec.name or (Path(spec.mesh_file).stem if spec.mesh_file else spec.kind)
-    return SceneSpec(objects=[spec], bin=BENCH_BIN, robot=RobotSpec(hand=hand), seed=s), label
+    return SceneSpec(objects=[spec], bin=BENCH_BIN, robot=RobotSpec(hand=hand), seed=s, sensors=sens), label
 
 
 def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
     """Run one trial; the row of the per-trial log."""
     world = build_world(scene)
     sim = Simulator(world)
+    robot = SimRobot(sim)
     name = sim.object_names[0]
     z0: dict = {}
     done: dict = {}
@@ -104,7 +111,7 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
         events.append(row)
 
     try:
-        pp = PickPlace(sim, config or PickConfig(), np.random.default_rng(scene.seed), observer=observer)
+        pp = PickPlace(robot, config or PickConfig(), np.random.default_rng(scene.seed), observer=observer)
         settle(sim, pp.robot.joint)
         z0["z"] = sim.object_pose(name).pos[2]
         t0, w0 = sim.t, time.perf_counter()
@@ -118,40 +125,52 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
             "reasons": [a.reason for a in attempts if not a.success],
             "detector": [(e["held"], e["truly_held"]) for e in events if e["event"] == "lifted"],
             "mass_kg": world.objects[0].mass,
+            "in_stroke": in_stroke(world),
         }
     finally:
         sim.close()
     return row
 
 
+def in_stroke(world) -> bool:
+    """Whether the hand's opening takes the object across its narrowest side from above
+    (with the 4 mm of clearance each side the grasp planner keeps); ground truth, for
+    grading."""
+    o = world.objects[0]
+    return bool(2 * float(np.min(o.half_extents[:2])) <= world.robot.hand.max_opening - 0.008)
+
+
 def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_finger",
-        objects: str | None = None, progress: bool = True) -> tuple[dict, dict, list[dict]]:
+        objects: str | None = None, progress: bool = True, sensors: str = "realistic",
+        config: PickConfig | None = None) -> tuple[dict, dict, list[dict]]:
     if hand not in HAND_KINDS:
         raise ConfigError(f"--hand: unknown hand {hand!r}; known hands are {', '.join(HAND_KINDS)}")
+    SensorSpec.named(sensors)
+    cfg = config or PickConfig()
     specs = load_objects(objects) if objects else None
     from tqdm import tqdm
 
     rows = []
     for i in tqdm(range(n), desc=f"pick ({hand})", disable=not progress):
-        scene, label = _scene(i, seed, hand, specs)
+        scene, label = _scene(i, seed, hand, specs, sensors)
         try:
-            row = trial(scene)
+            row = trial(scene, cfg)
         except Exception as err:  # a scene that cannot be built or settled is a setup failure
             from autograsp.errors import AutograspError
 
             if not isinstance(err, AutograspError):
                 raise
-            row = {"success": False, "attempts": 0, "first_attempt": False, "cycle_s": None, "wall_s": 0.0,
-                   "reasons": [f"setup: {err}"], "detector": [], "mass_kg": None}
+            row = {"success": False, "attempts": 0, "first_attempt": False, "cycle_s": None, "wall_s": None,
+                   "reasons": [f"setup: {err}"], "detector": [], "mass_kg": None, "setup_failed": True}
         rows.append(dict(row, case=i, object=label, scene_seed=scene.seed))
-    metrics = summarise(rows)
+    metrics = summarise(rows, hand)
     config = {"hand": hand, "objects": objects or "library", "kinds": list(BENCH_KINDS) if specs is None else None,
-              "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)},
-              "pick": {k: (float(v) if isinstance(v, float) else v) for k, v in PickConfig().__dict__.items()}}
+              "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)}, "sensors": sensors,
+              "pick": cfg.to_dict()}
     return metrics, config, rows
 
 
-def summarise(rows: list[dict]) -> dict:
+def summarise(rows: list[dict], hand: str = "three_finger") -> dict:
     n = len(rows)
     ok = [r for r in rows if r["success"]]
     # Objects that reached the bin other than by a release over it (dropped there) have
@@ -160,6 +179,9 @@ def summarise(rows: list[dict]) -> dict:
     det = [d for r in rows for d in r["detector"]]
     flat = [r for r in rows if r["object"] in FLAT_KINDS]
     reasons = Counter(x.split(":")[0] for r in rows for x in r["reasons"])
+    walls = [r["wall_s"] for r in rows if r["wall_s"] is not None]
+    inside = [r for r in rows if r.get("in_stroke", True) and not r.get("setup_failed")]
+    outside = [r for r in rows if not r.get("in_stroke", True) and not r.get("setup_failed")]
     per: dict[str, list[bool]] = {}
     for r in rows:
         per.setdefault(r["object"], []).append(r["success"])
@@ -167,8 +189,13 @@ def summarise(rows: list[dict]) -> dict:
         "success_rate": len(ok) / n,
         "first_attempt_success_rate": sum(r["first_attempt"] for r in rows) / n,
         "mean_cycle_s": float(np.mean(cycles)) if cycles else None,
-        "wall_s_per_trial": float(np.mean([r["wall_s"] for r in rows])),
+        # Setup failures (a scene that could not be placed or settled) ran no trial.
+        "wall_s_per_trial": float(np.mean(walls)) if walls else None,
+        "setup_failure_rate": sum(bool(r.get("setup_failed")) for r in rows) / n,
         "flat_object_success_rate": (sum(r["success"] for r in flat) / len(flat)) if flat else None,
+        "success_rate_in_stroke": (sum(r["success"] for r in inside) / len(inside)) if inside else None,
+        "trials_out_of_stroke": n - len(inside),
+        "success_rate_out_of_stroke": (sum(r["success"] for r in outside) / len(outside)) if outside else None,
         "false_success_rate": (sum(h and not t for h, t in det) / len(det)) if det else None,
         "false_failure_rate": (sum(t and not h for h, t in det) / len(det)) if det else None,
         "detector_checks": len(det),

@@ -29,12 +29,13 @@ def machine() -> dict[str, Any]:
 
 
 def write_result(out_dir: str | Path, name: str, *, seed: int, n: int, wall_s: float, config: dict,
-                 metrics: dict, rows: list[dict] | None = None) -> Path:
-    """Write ``out_dir/name.json`` (and ``name.jsonl`` if ``rows``) atomically."""
+                 metrics: dict, rows: list[dict] | None = None, benchmark: str | None = None) -> Path:
+    """Write ``out_dir/name.json`` (and ``name.jsonl`` if ``rows``) atomically; ``benchmark``
+    names the protocol where the file is a variant (``pick-parallel``)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     doc = {
-        "benchmark": name, "autograsp_version": __version__, "git_commit": git_commit(), "seed": seed, "n": n,
+        "benchmark": benchmark or name, "autograsp_version": __version__, "git_commit": git_commit(), "seed": seed, "n": n,
         "wall_s": round(wall_s, 3), "machine": machine(), "config": config, "metrics": metrics,
     }
     path = out / f"{name}.json"

@@ -112,17 +112,17 @@ class GainSchedule:
         return prev
 
 
-def hand_wrench_W(sim, model: RobotModel, sensed: bool = False) -> np.ndarray:
+def hand_wrench_W(robot, model: RobotModel, sensed: bool = False) -> np.ndarray:
     """(6,) wrench the hand applies to its surroundings, world frame, before any tare: the
     wrist F/T reading rotated by the sensor's pose (from the joint encoders through
     ``model``), less the hand's own weight. ``sensed``: the model already holds the
     current joint state."""
     m = model
     if not sensed:
-        m.set_state(sim.data.qpos)
+        m.set_state(robot.sensed_qpos())
         m.kinematics()
     R_WS = m.data.site_xmat[m.ft_site].reshape(3, 3)
-    w = sim.wrench()
+    w = robot.wrench()
     # The sensor carries the hand's weight; what is left is the contact wrench, which the
     # hand applies to the environment with the opposite sign.
     f = R_WS @ w[:3] + m.hand_mass() * GRAVITY
@@ -133,7 +133,7 @@ class CartesianController:
     """Hybrid force/position control of a task frame on the hand.
 
     Args:
-        sim: the simulator.
+        robot: the simulator.
         joint: the joint controller underneath (gains, model, payload).
         model: the controller's robot model (kinematics, Jacobians, sensor frame).
         frame: ``X_ET``, the task frame relative to the tcp (``task_frame``).
@@ -143,23 +143,23 @@ class CartesianController:
         bias: the force sensor's zero from an earlier ``tare`` (default: tare now).
     """
 
-    def __init__(self, sim, joint: JointPD, model: RobotModel, frame: Pose | None = None,
+    def __init__(self, robot, joint: JointPD, model: RobotModel, frame: Pose | None = None,
                  gains: CartesianGains | None = None, window: float = 0.5, ik_gain: float = 20.0,
                  bias: np.ndarray | None = None) -> None:
         if not window > 0:
             raise ConfigError(f"window: got {window!r}; expected a window > 0 s")
-        self.sim, self.joint, self.model = sim, joint, model
+        self.robot, self.joint, self.model = robot, joint, model
         self.frame = frame if frame is not None else task_frame()
         self.gains = gains or CartesianGains()
         self.schedule = GainSchedule()
-        self.t_start = sim.t
+        self.t_start = robot.t
         self.ik_gain = ik_gain
-        self.n_window = max(1, int(round(window / sim.dt)))
+        self.n_window = max(1, int(round(window / robot.dt)))
         self._ex: deque[np.ndarray] = deque(maxlen=self.n_window)
         self._ef: deque[np.ndarray] = deque(maxlen=self.n_window)
         self._sum_x = np.zeros(6)
         self._sum_f = np.zeros(6)
-        self.q_ref = sim.arm_q()
+        self.q_ref = robot.arm_q()
         self.qd_ref = np.zeros(len(self.q_ref))
         self.target = self.pose()
         self.twist = np.zeros(6)
@@ -175,8 +175,7 @@ class CartesianController:
 
     # --- sensing -------------------------------------------------------------------------
     def _sense(self) -> Pose:
-        d = self.sim.data
-        self.model.set_state(d.qpos, d.qvel)
+        self.model.set_state(self.robot.sensed_qpos(), self.robot.sensed_qvel())
         self.model.kinematics()
         return self.model.tcp_pose() @ self.frame
 
@@ -185,7 +184,7 @@ class CartesianController:
         return self._sense()
 
     def _raw_force_W(self) -> np.ndarray:
-        return hand_wrench_W(self.sim, self.model, sensed=True)
+        return hand_wrench_W(self.robot, self.model, sensed=True)
 
     def tare(self) -> None:
         """Zero the force sensor (seed 001 zeroes before every force-controlled sequence)."""
@@ -210,12 +209,12 @@ class CartesianController:
 
     def status(self) -> ControlStatus:
         err = float(np.linalg.norm(self.last_pose_error[:3]))
-        return ControlStatus(err, saturation(self.last_tau, self.sim.torque_limits))
+        return ControlStatus(err, saturation(self.last_tau, self.robot.torque_limits))
 
     # --- control law ---------------------------------------------------------------------
-    def __call__(self, sim) -> np.ndarray:
-        dt = sim.dt
-        sel, k_pp, k_pi, k_fp, k_fi, k_fd = self.schedule.at(sim.t - self.t_start, self.gains)
+    def __call__(self, robot) -> np.ndarray:
+        dt = robot.dt
+        sel, k_pp, k_pi, k_fp, k_fi, k_fd = self.schedule.at(robot.t - self.t_start, self.gains)
         X = self._sense()
         R = X.rotation
         J = self.model.jacobian(X.pos)
@@ -235,7 +234,7 @@ class CartesianController:
         v_T = (tw_T + self.ik_gain * self._ref_error(R)) * pos_dir
         J_pinv = dls_pinv(J)
         qd_new = J_pinv @ np.concatenate([R @ v_T[:3], R @ v_T[3:]])
-        q = sim.arm_q()
+        q = robot.arm_q()
         q_ref = self.q_ref + qd_new * dt
         # In the force directions the reference follows the measured pose, so that the
         # joint PD does not fight the force loop: drop the task-space part of q_ref - q there.
@@ -243,10 +242,10 @@ class CartesianController:
         dx_T = np.concatenate([R.T @ dx[:3], R.T @ dx[3:]]) * sel
         q_ref -= J_pinv @ np.concatenate([R @ dx_T[:3], R @ dx_T[3:]])
         qdd = (qd_new - self.qd_ref) / dt
-        self.q_ref = np.clip(q_ref, sim.arm_limits[:, 0], sim.arm_limits[:, 1])
+        self.q_ref = np.clip(q_ref, robot.arm_limits[:, 0], robot.arm_limits[:, 1])
         self.qd_ref = qd_new
         # Joint layer: feedforward at the reference acceleration + low-gain PD.
-        qd = sim.arm_qd()
+        qd = robot.arm_qd()
         v_W = J @ qd
         v_T = np.concatenate([R.T @ v_W[:3], R.T @ v_W[3:]])
         tau = self.joint.kp * (self.q_ref - q) + self.joint.kd * (qd_new - qd)
@@ -256,7 +255,7 @@ class CartesianController:
             F_pd = np.linalg.lstsq(J.T, tau, rcond=None)[0]
             F_pd_T = np.concatenate([R.T @ F_pd[:3], R.T @ F_pd[3:]]) * sel
             tau -= J.T @ np.concatenate([R @ F_pd_T[:3], R @ F_pd_T[3:]])
-        tau += self.joint.feedforward_torque(sim, np.clip(qdd, -50, 50))
+        tau += self.joint.feedforward_torque(robot, np.clip(qdd, -50, 50))
         # Hybrid feedback at the end effector, mapped by J^T (task frame -> world).
         w_pose_T = (k_pp * e_T + k_pi * self._sum_x * dt) * pos_dir
         # The integral is clamped to half the set force (anti-windup: a free approach

@@ -29,68 +29,50 @@ from autograsp.errors import CommandError, ConfigError
 
 
 class FingerController:
-    """Eq. 2 on each finger of the three-finger hand; call once per step (``sim.hand_controller``).
+    """Eq. 2 on each finger of the three-finger hand; call once per step (``robot.hand_controller``).
 
     Args:
-        sim: a simulator with the built-in three-finger hand.
+        robot: a ``RobotInterface`` with the built-in three-finger hand.
         kp, kd, lp: per-finger gains [N m/rad, N m s/rad, -], scalars or (3,).
         ki_touch: integral gain [1/s] of the tactile force trim (ignored without pads).
     """
 
-    def __init__(self, sim, kp=0.0, kd=0.02, lp=2.0, ki_touch: float = 3.0) -> None:
-        hand = sim.world.robot.hand
+    def __init__(self, robot, kp=0.0, kd=0.02, lp=2.0, ki_touch: float = 3.0) -> None:
+        hand = robot.cell.robot.hand
         if hand.kind != "three_finger":
             raise ConfigError(f"FingerController: the hand is {hand.kind!r}; it drives the three_finger hand "
                               "(use GripperController for the parallel gripper)")
-        m = sim.model
-        self.sim = sim
+        m = robot.cell.model
+        self.robot = robot
         self.kp, self.kd, self.lp = gains("kp", kp, 3), gains("kd", kd, 3), gains("lp", lp, 3)
         self.ki_touch = float(gains("ki_touch", ki_touch, 1)[0])
-        self.has_touch = len(sim.touch_adr) == 3
+        self.has_touch = len(hand.touch_sensors) == 3
         self._trim = np.zeros(3)
-        self.act = sim.hand_act
-        self.kp_servo = m.actuator_gainprm[self.act, 0].copy()
-        self.torque_limit = m.actuator_forcerange[self.act, 1].copy()
-        self.tendon = np.array([m.actuator_trnid[a, 0] for a in self.act])
+        act = [m.actuator(a).id for a in hand.actuators]
+        self.kp_servo = m.actuator_gainprm[act, 0].copy()
+        self.torque_limit = m.actuator_forcerange[act, 1].copy()
         self.q_des = np.full(3, -0.3)
         self.qd_des = np.zeros(3)
         self.tau_des = np.zeros(3)
-        fingers = ("f1", "f2", "f3")
-        self._tip = [m.geom(f"hand/{f}_tip_pad").id for f in fingers]
-        self._knuckle = [m.site(f"hand/{f}_knuckle").id for f in fingers]
-        self._finger_of_body = {m.body(f"hand/{f}_{p}").id: k for k, f in enumerate(fingers) for p in ("prox", "dist")}
+        self._levers = _PadLevers(m, hand)
         self.force_des = np.zeros(3)
         self.last_tau = np.zeros(3)
 
     def position(self) -> np.ndarray:
         """Finger positions: tendon lengths = proximal + distal angles [rad]."""
-        return self.sim.data.ten_length[self.tendon].copy()
+        return self.robot.hand_q()
 
     def knuckle_torque(self) -> np.ndarray:
         """Flexion torque at each knuckle [N m], positive when the finger presses closed."""
-        return self.sim.knuckle_torques()
+        return self.robot.knuckle_torques()
 
     def fingertip_lever(self) -> np.ndarray:
-        """Lever from each knuckle axis to where that finger touches [m]: the force-weighted
-        contact point (the hand's touch sensing), or the fingertip pad when free."""
-        d, m = self.sim.data, self.sim.model
-        points = [[] for _ in range(3)]
-        f6 = np.zeros(6)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            for g in (c.geom1, c.geom2):
-                k = self._finger_of_body.get(int(m.geom_bodyid[g]))
-                if k is not None:
-                    mujoco.mj_contactForce(m, d, i, f6)
-                    points[k].append((f6[0], c.pos.copy()))
-        out = np.empty(3)
-        for k, (g, s) in enumerate(zip(self._tip, self._knuckle)):
-            axis = d.site_xmat[s].reshape(3, 3)[:, 0]
-            total = sum(f for f, _ in points[k])
-            p = sum(f * x for f, x in points[k]) / total if total > 1e-6 else d.geom_xpos[g]
-            r = p - d.site_xpos[s]
-            out[k] = np.linalg.norm(r - axis * (axis @ r))
-        return out
+        """Lever from each knuckle axis to where that finger touches [m]: each pad's centre
+        of pressure (its tactile reading, placed by the finger's joint encoders) weighted
+        by the force the pad senses, or the fingertip pad's middle when the finger touches
+        nothing."""
+        pads = self.robot.pad_contacts() if self.has_touch else None
+        return self._levers(self.robot.hand_posture(), pads)
 
     def set_position(self, q_des, qd_des=None) -> None:
         self.q_des = finite("finger position target", np.broadcast_to(q_des, (3,)), (3,)).copy()
@@ -109,49 +91,84 @@ class FingerController:
             raise CommandError(f"finger force: {f[i]:.1f} N needs {self.tau_des[i]:.2f} N m at finger {i + 1}; "
                                f"the tendon gives at most {self.torque_limit[i]:.2f} N m")
 
-    def __call__(self, sim) -> None:
-        d = sim.data
+    def __call__(self, robot) -> None:
+        qd = robot.hand_qd()
         if self.force_des.any():  # keep the torque matched to where the finger touches
             lever = self.fingertip_lever()
             if self.has_touch and self.ki_touch > 0:
-                touch = sim.finger_touch()
+                touch = robot.finger_touch()
                 # Trim only once the finger has stalled on the object (the impact and the
                 # closing transient are not the steady force), bounded to +-30 %.
-                stalled = (touch > 0.05 * self.force_des) & (np.abs(sim.data.ten_velocity[self.tendon]) < 0.1)
+                stalled = (touch > 0.05 * self.force_des) & (np.abs(qd) < 0.1)
                 err = np.where(stalled, self.force_des - touch, 0.0)
-                self._trim = np.clip(self._trim + self.ki_touch * err * lever * sim.dt,
+                self._trim = np.clip(self._trim + self.ki_touch * err * lever * robot.dt,
                                      -0.3 * self.force_des * lever, 0.3 * self.force_des * lever)
             self.tau_des = np.minimum(self.force_des * lever + self._trim, self.torque_limit)
-        q = d.ten_length[self.tendon]
-        qd = d.ten_velocity[self.tendon]
+        q = robot.hand_q()
         tau = (self.tau_des + self.kp * (self.q_des - q) + self.kd * (self.qd_des - qd)
                + self.lp * (self.tau_des - self.knuckle_torque()))
         tau = np.clip(tau, -self.torque_limit, self.torque_limit)
         self.last_tau = tau
-        d.ctrl[self.act] = q + tau / self.kp_servo
+        robot.set_hand(q + tau / self.kp_servo)
+
+
+class _PadLevers:
+    """Levers [m] from each finger's knuckle axis to points on its tactile pads, from the
+    finger's joint angles: the proximal pad turns with the knuckle, the distal one with
+    the distal joint too."""
+
+    def __init__(self, m, hand) -> None:
+        fingers = [a.split("/")[-1] for a in hand.actuators]
+        prefix = hand.actuators[0][: -len(fingers[0])]
+        self._fingers = []
+        for f in fingers:
+            s = m.site(f"{prefix}{f}_knuckle")
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, s.quat)
+            ax = R.reshape(3, 3)[:, 0]
+            o = s.pos.copy()
+            prox = m.geom(f"{prefix}{f}_prox_pad").pos - o
+            dist = m.body(f"{prefix}{f}_dist").pos - o
+            tip = m.geom(f"{prefix}{f}_tip_pad").pos.copy()
+            self._fingers.append((ax, prox, dist, tip, m.joint(f"{prefix}{f}_dist").axis.copy()))
+        joints = list(hand.joints)
+        self._dist_index = [joints.index(f"{prefix}{f}_dist") for f in fingers]
+
+    def __call__(self, posture: np.ndarray, pads: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+        out = np.empty(len(self._fingers))
+        for k, (ax, prox, dist, tip, a) in enumerate(self._fingers):
+            th = float(posture[self._dist_index[k]])
+            force, centre = pads if pads is not None else (np.zeros((k + 1, 2)), np.zeros((k + 1, 2, 3)))
+            p_prox = prox + centre[k, 0]
+            g = tip + centre[k, 1]
+            # Rodrigues: the point on the tip pad turned about the distal axis.
+            p_tip = dist + g * np.cos(th) + np.cross(a, g) * np.sin(th) + a * (a @ g) * (1 - np.cos(th))
+            lp, lt = (float(np.linalg.norm(p - ax * (ax @ p))) for p in (p_prox, p_tip))
+            total = float(force[k].sum())
+            out[k] = (force[k, 0] * lp + force[k, 1] * lt) / total if total > 0.1 else lt
+        return out
 
 
 class GripperController:
     """Parallel gripper: width target [m] with a closing force limit [N]."""
 
-    def __init__(self, sim) -> None:
-        hand = sim.world.robot.hand
+    def __init__(self, robot) -> None:
+        hand = robot.cell.robot.hand
         if hand.kind != "parallel":
             raise ConfigError(f"GripperController: the hand is {hand.kind!r}; it drives the parallel gripper")
-        self.sim = sim
-        self.act = int(sim.hand_act[0])
-        self.max_force = float(sim.model.actuator_forcerange[self.act, 1])
-        self.max_width = float(sim.model.actuator_ctrlrange[self.act, 1])
+        m = robot.cell.model
+        self.robot = robot
+        act = m.actuator(hand.actuators[0]).id
+        self.max_force = float(m.actuator_forcerange[act, 1])
+        self.max_width = float(m.actuator_ctrlrange[act, 1])
 
     def set(self, width: float, force_limit: float) -> None:
         if not (np.isfinite(width) and 0 <= width <= self.max_width):
             raise CommandError(f"gripper width: got {width!r}; allowed is 0-{self.max_width} m")
         if not (np.isfinite(force_limit) and 0 < force_limit <= self.max_force):
             raise CommandError(f"gripper force limit: got {force_limit!r}; allowed is (0, {self.max_force}] N")
-        m = self.sim.model
-        m.actuator_forcerange[self.act] = (-force_limit, force_limit)
-        self.sim.data.ctrl[self.act] = width
+        self.robot.set_grip_force_limit(force_limit)
+        self.robot.set_hand(np.array([width]))
 
     def width(self) -> float:
-        return float(self.sim.hand_q().sum())
-
+        return float(self.robot.hand_q().sum())

@@ -42,16 +42,16 @@ class JointPD:
     """Tracks a ``JointTrajectory`` (or holds a configuration) with feedforward + PD.
 
     Args:
-        sim: the simulator (index arrays, joint limits).
+        robot: the ``RobotInterface`` (joint limits, encoders, the robot's dynamics model).
         kp, kd: per-joint gains (scalar or (n,)), >= 0.
         feedforward: add ``M qdd_des + h``; off gives plain PD.
         model: the controller's robot model; None uses the simulated model (exact).
         payload: grasped point mass to compensate (eq. 5); needs ``model``.
     """
 
-    def __init__(self, sim, kp=None, kd=None, feedforward: bool = True, model: RobotModel | None = None,
+    def __init__(self, robot, kp=None, kd=None, feedforward: bool = True, model: RobotModel | None = None,
                  payload: Payload | None = None) -> None:
-        n = len(sim.arm_limits)
+        n = len(robot.arm_limits)
         self.n = n
         self.kp = gains("kp", kp, n, DEFAULT_KP[:n] if n <= 7 else None)
         self.kd = gains("kd", kd, n, DEFAULT_KD[:n] if n <= 7 else None)
@@ -60,12 +60,11 @@ class JointPD:
         if payload is not None and model is None:
             raise ConfigError("payload: object mass compensation needs the controller's model (model=RobotModel(...))")
         self.payload = payload
-        self.limits = sim.arm_limits
-        self.torque_limits = sim.torque_limits
+        self.limits = robot.arm_limits
+        self.torque_limits = robot.torque_limits
         self.traj: JointTrajectory | None = None
         self.t0 = 0.0
-        self.q_hold = sim.arm_q()
-        self._acc = np.zeros(sim.model.nv)
+        self.q_hold = robot.arm_q()
         self.last_error = np.zeros(n)
         self.last_tau = np.zeros(n)
 
@@ -100,38 +99,36 @@ class JointPD:
     def status(self) -> ControlStatus:
         return ControlStatus(float(np.linalg.norm(self.last_error)), saturation(self.last_tau, self.torque_limits))
 
-    def __call__(self, sim) -> np.ndarray:
-        d = sim.data
-        q = d.qpos[sim.arm_qadr]
-        qd = d.qvel[sim.arm_dadr]
+    def __call__(self, robot) -> np.ndarray:
+        q = robot.arm_q()
+        qd = robot.arm_qd()
         if self.traj is None and self.model is None:
             # Holding with the exact model: in-place arithmetic, as this runs every step.
             err = np.subtract(self.q_hold, q, out=self.last_error)
             tau = self.kp * err
             tau -= self.kd * qd
             if self.feedforward:
-                tau += d.qfrc_bias[sim.arm_dadr]
+                tau += robot.bias_torques()
             self.last_tau = tau
             return tau
         if self.traj is None:
             q_des, qd_des, qdd_des = self.q_hold, 0.0, np.zeros(self.n)
         else:
-            q_des, qd_des, qdd_des = self.traj.sample(d.time - self.t0)
+            q_des, qd_des, qdd_des = self.traj.sample(robot.t - self.t0)
         err = np.subtract(q_des, q, out=self.last_error)
         tau = self.kp * err + self.kd * (qd_des - qd)
         if self.feedforward:
-            tau += self.feedforward_torque(sim, qdd_des)
+            tau += self.feedforward_torque(robot, qdd_des)
         self.last_tau = tau
         return tau
 
-    def feedforward_torque(self, sim, qdd_des: np.ndarray) -> np.ndarray:
-        """``M(q) qdd_des + h(q, qd)`` (+ eq. 5) from the controller's model at the sensed state."""
-        d = sim.data
+    def feedforward_torque(self, robot, qdd_des: np.ndarray) -> np.ndarray:
+        """``M(q) qdd_des + h(q, qd)`` (+ eq. 5) from the controller's model at the sensed
+        state (without one, the robot's own model, as a torque-controlled arm reports it)."""
         if self.model is None:
-            self._acc[sim.arm_dadr] = qdd_des
-            return d.qfrc_bias[sim.arm_dadr] + sim.mass_matrix_times(self._acc)[sim.arm_dadr]
+            return robot.bias_torques() + robot.inertia_times(qdd_des)
         m = self.model
-        m.set_state(d.qpos, d.qvel)
+        m.set_state(robot.sensed_qpos(), robot.sensed_qvel())
         tau = m.inverse(qdd_des)
         if self.payload is not None and self.payload.mass > 0:
             X = m.tcp_pose()

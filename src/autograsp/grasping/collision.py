@@ -32,16 +32,19 @@ class HandSpheres:
         import mujoco
 
         from autograsp.control.joint import JointPD
-        from autograsp.sim.simulator import Simulator
-
-        sim = Simulator(world)
-        ctl = JointPD(sim)
-        ctl.hold(np.array(world.robot.home))
         from autograsp.primitives.hand import Hand
+        from autograsp.sim.robot import SimRobot
+        from autograsp.sim.simulator import Simulator
+        from autograsp.world.build import workcell
+        from autograsp.world.scene import SensorSpec
 
         if preshape not in PRESHAPES:
             raise ConfigError(f"preshape: got {preshape!r}; allowed: {', '.join(PRESHAPES)}")
-        Hand(sim).open(span=preshape == "span", pinch=preshape.startswith("pinch"), narrow=preshape == "pinch_narrow")
+        # A private simulation of the robot alone (the cell: no objects), its sensors exact.
+        sim = Simulator(workcell(world))
+        ctl = JointPD(sim)
+        ctl.hold(np.array(world.robot.home))
+        Hand(SimRobot(sim, sensors=SensorSpec(mode="exact"))).open(span=preshape == "span", pinch=preshape.startswith("pinch"), narrow=preshape == "pinch_narrow")
         # Until the hand is still (at most ``settle_s``): the spread takes 1.5 s to turn the
         # fingers for a pinch, and spheres of a half-turned hand missed a finger in the bin.
         last = [sim.hand_posture()]

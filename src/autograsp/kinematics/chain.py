@@ -121,6 +121,22 @@ class Chain:
         """World pose of the frame the first joint's body hangs from (e.g. after the base moved)."""
         self.base_R, self.base_p = X_WB.rotation.copy(), X_WB.pos.copy()
 
+    @property
+    def base_body(self) -> int:
+        """The body the first joint's body hangs from (the arm's mount)."""
+        return self._base_body
+
+    def set_base_from(self, model: mujoco.MjModel, qpos: np.ndarray, data: mujoco.MjData | None = None) -> Pose:
+        """Place the base where ``model``'s kinematics at ``qpos`` put it (a mobile base's
+        joints as odometry reads them); returns ``X_WB``."""
+        d = data if data is not None else mujoco.MjData(model)
+        d.qpos[:] = qpos[: model.nq]
+        mujoco.mj_kinematics(model, d)
+        b = self._base_body
+        X = Pose.from_pos_mat(d.xpos[b].copy(), d.xmat[b].reshape(3, 3).copy())
+        self.set_base(X)
+        return X
+
     def fk(self, q: np.ndarray, frames: bool = False) -> FK:
         """Kinematics of (B, n) or (n,) configurations (``frames``: also every link's frame)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))

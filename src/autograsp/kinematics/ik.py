@@ -152,14 +152,16 @@ class IKSolver:
         self.max_step = 2.5  # largest joint change per iteration [rad]
 
     @classmethod
-    def for_sim(cls, sim) -> IKSolver:
-        ik = cls(sim.world)
-        ik.set_base(sim.data.qpos)
+    def for_robot(cls, robot) -> IKSolver:
+        """A solver of a ``RobotInterface``'s cell, its base where the robot senses it."""
+        ik = cls(robot.cell)
+        ik.set_base(robot.sensed_qpos())
         return ik
 
-    def set_base(self, sim_qpos: np.ndarray) -> None:
-        """Take the base's pose (mobile base joints) from a simulation state vector."""
-        self.robot.set_state(sim_qpos)
+    def set_base(self, qpos: np.ndarray) -> None:
+        """Take the base's pose (mobile base joints) from a state vector of the world's
+        layout (``RobotInterface.sensed_qpos``: odometry for a mobile base)."""
+        self.robot.set_state(qpos)
         mujoco.mj_kinematics(self.model, self.data)
         b = self.chain._base_body
         self.chain.set_base(Pose.from_pos_mat(self.data.xpos[b], self.data.xmat[b].reshape(3, 3)))

@@ -1,27 +1,27 @@
 """``Perceiver``: one call from the robot's sensors to a parsed scene.
 
-It renders the camera's depth image, back-projects it with the calibrated intrinsics and
-pose, removes the points on the robot (its sphere model placed by the measured joint
-angles, a margin wider) and parses the rest. Nothing here reads object state from the
-simulator.
+It reads the camera's depth image, back-projects it with the calibrated intrinsics and
+the pose the robot's kinematics give the camera, removes the points on the robot (its
+sphere model placed by the measured joint angles, a margin wider) and parses the rest.
+It holds a ``RobotInterface``: nothing here can read object state.
 """
 
 from __future__ import annotations
 
 import time
 
+import mujoco
 import numpy as np
 
 from autograsp.kinematics.chain import Chain
 from autograsp.perception.clouds import View, depth_to_world, fuse
 from autograsp.perception.scene import ParseResult, SceneDescription, parse, refit
 from autograsp.planning.sdf import ArmSpheres
-from autograsp.spatial import Pose
 
 
 class Perceiver:
     """Args:
-        sim: the simulator (its cameras and the robot's joint sensing).
+        robot: the ``RobotInterface`` (its cameras and joint sensing).
         camera: the scene camera to look with.
         desc: the scene description.
         robot_margin: extra radius around the robot's spheres whose points are dropped [m].
@@ -29,13 +29,14 @@ class Perceiver:
             still ~2 mm apart on the table from the head camera).
     """
 
-    def __init__(self, sim, camera: str = "head", desc: SceneDescription | None = None, robot_margin: float = 0.02,
+    def __init__(self, robot, camera: str = "head", desc: SceneDescription | None = None, robot_margin: float = 0.02,
                  stride: int = 2) -> None:
-        self.sim, self.camera = sim, sim.camera(camera)
+        self.robot, self.camera = robot, robot.camera(camera)
         self.desc = desc or SceneDescription()
-        m = sim.model
-        cfg = sim.world.robot
-        self.chain = Chain(m, cfg.arm_joints, cfg.tcp_site, sim.data)
+        m = robot.cell.model
+        cfg = robot.cell.robot
+        self._kin = mujoco.MjData(m)
+        self.chain = Chain(m, cfg.arm_joints, cfg.tcp_site)
         robot = {b for b in range(m.nbody) if m.body(b).name.startswith(("arm/", "hand/"))}
         self.spheres = ArmSpheres.from_model(m, self.chain, robot, min_radius=0.0)
         self.robot_margin = robot_margin
@@ -48,7 +49,7 @@ class Perceiver:
 
     def capture(self, camera: str | None = None) -> View:
         """Render one depth view from ``camera`` (default: the perceiver's) at the current state."""
-        cam = self.camera if camera is None else self.sim.camera(camera)
+        cam = self.camera if camera is None else self.robot.camera(camera)
         return View(cam.name, cam.depth(), cam.intrinsics, cam.X_WC(), cam.max_depth)
 
     def scan(self, aims: list[tuple[float, float]], controller, settle_s: float = 1.0,
@@ -56,21 +57,18 @@ class Perceiver:
         """Point the head at each (pan, tilt) [rad] in turn, wait for it to come to rest
         (``controller`` holds the arm meanwhile), and capture a view; the head goes back
         to where it was. Feed the views to ``look_views``."""
-        sim = self.sim
-        heads = sim.world.robot.head_joints
-        if not heads:
+        robot = self.robot
+        if not robot.cell.robot.head_joints:
             from autograsp.errors import CommandError
 
             raise CommandError("scan: this robot has no head (robot.head: false)")
-        ids = [sim.model.joint(j).id for j in heads]
-        qadr, vadr = sim.model.jnt_qposadr[ids], sim.model.jnt_dofadr[ids]
-        start = sim.data.ctrl[sim.head_act].copy()
+        start = robot.head_command()
 
         def turn(target) -> None:
-            sim.set_head(*target)
+            robot.set_head(*target)
             target = np.asarray(target, dtype=float)
-            sim.run(controller, settle_s, until=lambda s: np.abs(s.data.qpos[qadr] - target).max() < 2e-3
-                    and np.abs(s.data.qvel[vadr]).max() < 1e-2)
+            robot.run(controller, settle_s, until=lambda r: np.abs(r.head_q() - target).max() < 2e-3
+                      and np.abs(r.head_qd()).max() < 1e-2)
 
         views = []
         for aim in aims:
@@ -141,9 +139,9 @@ class Perceiver:
     def _off_robot(self, pts: np.ndarray) -> np.ndarray:
         """Points farther than the margin from every sphere of the robot (placed by the
         measured joint angles)."""
-        d, b = self.sim.data, self.chain._base_body  # the base may have moved (mobile base)
-        self.chain.set_base(Pose.from_pos_mat(d.xpos[b], d.xmat[b].reshape(3, 3)))
-        f = self.chain.fk(self.sim.arm_q(), frames=True)
+        # The base where odometry has it (a mobile base moves).
+        self.chain.set_base_from(self.robot.cell.model, self.robot.sensed_qpos(), self._kin)
+        f = self.chain.fk(self.robot.arm_q(), frames=True)
         centres = self.spheres.centres(f)[0]
         radius = self.spheres.radius + self.robot_margin
         keep = np.ones(len(pts), dtype=bool)

@@ -92,7 +92,7 @@ def hold_here(robot, cc) -> None:
     """Keep the Cartesian controller holding the measured pose (no force targets)."""
     X = cc.pose()
     cc.set_target(X)
-    cc.q_ref = robot.sim.arm_q()
+    cc.q_ref = robot.io.arm_q()
     robot.arm = cc
 
 

@@ -10,7 +10,7 @@ def _wait_stalled(robot, timeout: float, settle: float = 0.1) -> bool:
     """Run until the fingers have been still, or (force closing, tactile hand) every finger
     has pressed with its force, for ``settle`` [s]; False on timeout."""
     still = [0]
-    n_settle = max(1, int(settle / robot.sim.dt))
+    n_settle = max(1, int(settle / robot.io.dt))
 
     def until(sim):
         done = robot.hand.stalled() or robot.hand.touching()

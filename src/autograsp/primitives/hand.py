@@ -24,19 +24,21 @@ RELEASE_MARGIN = 0.3  # [rad] letting go opens the tendons at least this far bey
 
 
 class Hand:
-    def __init__(self, sim) -> None:
-        self.sim = sim
-        self.kind = sim.world.robot.hand.kind
-        self.max_opening = float(sim.world.robot.hand.max_opening)
+    def __init__(self, robot) -> None:
+        self.io = robot
+        self.config = robot.cell.robot.hand
+        self.kind = self.config.kind
+        self.max_opening = float(self.config.max_opening)
         if self.kind == "three_finger":
-            self.fingers = FingerController(sim, kp=0.0, kd=0.05, lp=0.3)
+            self.fingers = FingerController(robot, kp=0.0, kd=0.05, lp=0.3)
             self.gripper = None
         else:
             self.fingers = None
-            self.gripper = GripperController(sim)
+            self.gripper = GripperController(robot)
         self.force = 0.0
-        m = sim.model
-        self._dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in sim.world.robot.hand.joints])
+        m = robot.cell.model
+        self._ctrl_lo = m.actuator_ctrlrange[[m.actuator(a).id for a in self.config.actuators], 0].copy()
+        self._release = np.array(self.config.release_ctrl or self.config.open_ctrl)
 
     # --- commands ------------------------------------------------------------------------
     def open(self, wide: bool = False, pinch: bool = False, span: bool = False, narrow: bool = False) -> None:
@@ -47,7 +49,7 @@ class Hand:
         4 cm apart instead of 8, for objects at most ``PINCH_NARROW_WIDTH`` across, beside
         a wall), or the ``span`` preshape (the fingers bent back as far as they go)."""
         self.force = 0.0
-        self.sim.hand_controller = None
+        self.io.hand_controller = None
         if self.gripper is not None:
             self.gripper.set(self.gripper.max_width, self.gripper.max_force)
             return
@@ -55,26 +57,25 @@ class Hand:
         if wide:
             # Beyond where the fingers are: a spanned book is held at the release opening.
             at = self.fingers.position()
-            self.sim.release_hand()
-            lo = self.sim.model.actuator_ctrlrange[self.sim.hand_act, 0]
-            self.sim.data.ctrl[self.sim.hand_act] = np.maximum(lo, np.minimum(self.sim.hand_release, at - RELEASE_MARGIN))
+            self.io.release_hand()
+            self.io.set_hand(np.maximum(self._ctrl_lo, np.minimum(self._release, at - RELEASE_MARGIN)))
             return
-        self.sim.open_hand()
+        self.io.open_hand()
         if span:
-            ctrl = self.sim.world.robot.hand.span_ctrl
+            ctrl = self.config.span_ctrl
             if ctrl is None:
                 raise CommandError("span: this hand has no span preshape (HandConfig.span_ctrl)")
-            self.sim.data.ctrl[self.sim.hand_act] = ctrl
+            self.io.set_hand(np.array(ctrl))
         if pinch:
-            spread = self.sim.world.robot.hand.pinch_spread
-            if spread is None or self.sim.spread_act is None:
+            spread = self.config.pinch_spread
+            if spread is None or self.config.spread_actuator is None:
                 raise CommandError("pinch: this hand has no pinch (HandConfig.pinch_spread)")
-            self.sim.data.ctrl[self.sim.spread_act] = spread
+            self.io.set_spread(spread)
             # The thumb curls up out of the way: open, its tip is the lowest point of a
             # slightly tilted hand, and the poke stopped on it short of the table.
-            self.sim.data.ctrl[self.sim.hand_act[2]] = PINCH_THUMB
+            self.io.set_hand_ctrl(2, PINCH_THUMB)
             if narrow:
-                self.sim.data.ctrl[self.sim.hand_act[:2]] = PINCH_NARROW
+                self.io.set_hand_ctrl(slice(0, 2), PINCH_NARROW)
 
     def close_with_force(self, force: float, pinch: bool = False) -> None:
         """Close until the fingers press with ``force`` [N] each (the contact force);
@@ -86,7 +87,7 @@ class Hand:
             self.fingers.kp = np.array([0.0, 0.0, HOLD_STIFFNESS])  # the thumb held curled
             self.fingers.set_position(np.array([0.0, 0.0, PINCH_THUMB]))
             self.fingers.set_force(np.array([force, force, 0.0]))
-            self.sim.hand_controller = self.fingers
+            self.io.hand_controller = self.fingers
         else:
             # The thumb (f3) opposes two fingers. Pressing with their sum would balance
             # the forces on a wide object, but on a thin one it wraps over the top and
@@ -94,7 +95,7 @@ class Hand:
             # At rest statics has the two fingers share the thumb's force.
             self.fingers.kp = np.zeros(3)
             self.fingers.set_force(np.array([force, force, 1.5 * force]))
-            self.sim.hand_controller = self.fingers
+            self.io.hand_controller = self.fingers
 
     def hold_grip(self, stiffness: float = HOLD_STIFFNESS) -> None:
         """Keep the force and add a position stiffness [N m/rad] about where the fingers
@@ -112,10 +113,10 @@ class Hand:
         return self.fingers.position()
 
     def velocity(self) -> np.ndarray:
-        d = self.sim.data
+        qd = self.io.hand_qd()
         if self.gripper is not None:
-            return np.array([d.qvel[self._dof].sum()])
-        return d.ten_velocity[self.fingers.tendon].copy()
+            return np.array([qd.sum()])
+        return qd
 
     def closure(self) -> float:
         """0 = open, 1 = closed on nothing (the most closed finger)."""
@@ -128,7 +129,7 @@ class Hand:
         for a hand without tactile sensing or when no force is commanded)."""
         if self.fingers is None or not self.fingers.has_touch or self.force <= 0:
             return False
-        return bool(np.all(self.sim.finger_touch() >= share * self.fingers.force_des))
+        return bool(np.all(self.io.finger_touch() >= share * self.fingers.force_des))
 
     def stalled(self, tol: float = 0.05) -> bool:
         """Fingers no longer moving [rad/s or m/s x 20]."""

@@ -38,7 +38,7 @@ def follow(robot, traj, collision_force: float = 25.0, tol: float = 0.02, settle
     robot.joint.follow(traj, robot.t)
     t0 = robot.t
     stopped = robot.run(traj.duration + settle, until=hit)
-    q = robot.sim.arm_q()
+    q = robot.io.arm_q()
     err = float(np.max(np.abs(q - traj.waypoints[-1])))
     tel = dict(duration_s=robot.t - t0, end_error_rad=err, peak_force_n=peak[0])
     if stopped:

@@ -1,4 +1,4 @@
-"""``Robot``: what the primitives drive and read, for one simulator.
+"""``Robot``: what the primitives drive and read, for one ``RobotInterface``.
 
 It owns the arm's controllers (the joint controller that holds and follows planned
 paths, and a Cartesian hybrid force/position controller made fresh for each Cartesian
@@ -25,19 +25,19 @@ G = 9.81
 
 class Robot:
     """Args:
-        sim: the simulator.
-        on_step: called after every physics step (a video recorder's ``on_step``).
+        io: the robot's interface (sensors, commands, clock; ``autograsp.sim.robot.SimRobot``).
+        on_step: called after every control step (a video recorder's ``on_step``).
     """
 
-    def __init__(self, sim, on_step=None) -> None:
-        self.sim = sim
+    def __init__(self, io, on_step=None) -> None:
+        self.io = io
         self.on_step = on_step
-        self.model = RobotModel(sim.world)
-        self.joint = JointPD(sim)
-        self.joint.hold(sim.arm_q())
+        self.model = RobotModel(io.cell)
+        self.joint = JointPD(io)
+        self.joint.hold(io.arm_q())
         self.arm = self.joint  # the controller that drives the arm now
-        self.hand = Hand(sim)
-        self.ik = IKSolver.for_sim(sim)
+        self.hand = Hand(io)
+        self.ik = IKSolver.for_robot(io)
         # No tare yet (a robot is often made before its scene has settled): the reading is
         # the contact wrench with the hand's modelled weight removed until the first tare.
         self._bias = np.zeros(6)
@@ -47,21 +47,21 @@ class Robot:
     # --- time ----------------------------------------------------------------------------
     @property
     def t(self) -> float:
-        return self.sim.t
+        return self.io.t
 
     def run(self, duration: float, until=None) -> bool:
-        """Step the arm's active controller for ``duration`` [s] or until ``until(sim)``."""
-        return self.sim.run(self.arm, duration, until=until, on_step=self.on_step)
+        """Step the arm's active controller for ``duration`` [s] or until ``until(io)``."""
+        return self.io.run(self.arm, duration, until=until, on_step=self.on_step)
 
     def hold(self, q: np.ndarray | None = None) -> None:
         """Hand the arm back to the joint controller, holding ``q`` (default: where it is)."""
-        q = self.sim.arm_q() if q is None else q
-        self.joint.hold(np.clip(q, self.sim.arm_limits[:, 0], self.sim.arm_limits[:, 1]))
+        q = self.io.arm_q() if q is None else q
+        self.joint.hold(np.clip(q, self.io.arm_limits[:, 0], self.io.arm_limits[:, 1]))
         self.arm = self.joint
 
     def cartesian(self, gains: CartesianGains | None = None) -> CartesianController:
         """A fresh Cartesian controller in the current task frame (with the robot's tare) driving the arm."""
-        cc = CartesianController(self.sim, self.joint, self.model, frame=self.frame, gains=gains, bias=self._bias)
+        cc = CartesianController(self.io, self.joint, self.model, frame=self.frame, gains=gains, bias=self._bias)
         if self.schedule is not None:
             cc.schedule = self.schedule
         self.arm = cc
@@ -71,12 +71,12 @@ class Robot:
     def q(self) -> np.ndarray:
         """Joint encoder reading, clipped into the joint ranges (an arm pushed against a
         limit reads a hair beyond it, which planners and trajectories refuse)."""
-        lim = self.sim.arm_limits
-        return np.clip(self.sim.arm_q(), lim[:, 0], lim[:, 1])
+        lim = self.io.arm_limits
+        return np.clip(self.io.arm_q(), lim[:, 0], lim[:, 1])
 
     def tcp(self) -> Pose:
         """The tcp's pose from the joint encoders."""
-        return self.sim.tcp_pose()
+        return self.io.tcp_pose()
 
     def tare(self, settle: float = 0.0, average: float = 0.0) -> None:
         """Zero the wrist force reading (with the hand's own weight removed), after holding
@@ -86,27 +86,27 @@ class Robot:
         if settle > 0:
             self.run(settle)
         if average <= 0:
-            self._bias = hand_wrench_W(self.sim, self.model)
+            self._bias = hand_wrench_W(self.io, self.model)
             return
         # With the hand's inertia taken out, as the readings against this zero will be.
         m_hand, p = self.model.hand_mass(), deque(maxlen=ContactForce.WINDOW + 1)
         readings = []
 
-        def read(sim) -> bool:
+        def read(io) -> bool:
             p.append(self.tcp().pos)
-            w = hand_wrench_W(sim, self.model).copy()
+            w = hand_wrench_W(io, self.model).copy()
             if len(p) == ContactForce.WINDOW + 1:
-                w[:3] -= m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * sim.dt) ** 2
+                w[:3] -= m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * io.dt) ** 2
                 readings.append(w)
             return False
 
-        self.run(average + ContactForce.WINDOW * self.sim.dt, until=read)
+        self.run(average + ContactForce.WINDOW * self.io.dt, until=read)
         self._bias = np.mean(readings, axis=0)
 
     def wrench(self) -> np.ndarray:
         """(6,) force [N] and torque [N m] the hand applies to its surroundings, world
         frame, since the last ``tare``."""
-        return hand_wrench_W(self.sim, self.model) - self._bias
+        return hand_wrench_W(self.io, self.model) - self._bias
 
     def contact_force(self) -> ContactForce:
         """A per-step reader of the contact force at the wrist with the hand's own inertia
@@ -122,7 +122,7 @@ class Robot:
             return float(self.wrench()[2] / G)
         force = self.contact_force()
         readings = []
-        self.run(average, until=lambda sim: readings.append(force(sim)[2]) and False)
+        self.run(average, until=lambda io: readings.append(force(io)[2]) and False)
         valid = readings[ContactForce.WINDOW:] or readings
         return float(np.mean(valid) / G)
 
@@ -139,10 +139,10 @@ class ContactForce:
 
     WINDOW = 6  # steps of the second difference; the first readings are uncompensated
 
-    def __call__(self, sim) -> np.ndarray:
+    def __call__(self, io) -> np.ndarray:
         self._p.append(self.robot.tcp().pos)
         w = self.robot.wrench()[:3]
         p = self._p
         if len(p) == self.WINDOW + 1:
-            w = w - self.m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * sim.dt) ** 2
+            w = w - self.m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * io.dt) ** 2
         return w

@@ -99,15 +99,17 @@ class Camera:
         r.update_scene(self.sim.data, self.cam_id, scene_option=self.sim.scene_option)
         return r.render().copy()
 
-    def depth(self) -> np.ndarray:
-        """(H, W) float32 depth along the optical axis [m]; invalid pixels are 0."""
+    def depth(self, exact: bool = False) -> np.ndarray:
+        """(H, W) float32 depth along the optical axis [m]; invalid pixels are 0. With the
+        camera's ``depth_noise`` unless ``exact`` (the robot's sensor model is
+        ``sim.robot.RobotCamera``)."""
         r = self.sim.renderer(self.width, self.height)
         r.enable_depth_rendering()
         r.update_scene(self.sim.data, self.cam_id, scene_option=self.sim.scene_option)
         z = r.render().astype(np.float32)
         r.disable_depth_rendering()
         z[z >= self.max_depth] = 0.0
-        if self.depth_noise > 0:
+        if self.depth_noise and not exact:
             noise = self.rng.standard_normal(z.shape).astype(np.float32) * (self.depth_noise * z * z)
             z = np.where(z > 0, z + noise, 0.0).astype(np.float32)
         return z

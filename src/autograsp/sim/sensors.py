@@ -1,8 +1,11 @@
-"""Sensor models: the wrist force/torque sensor's noise, bias and drift.
+"""Sensor models: depth cameras, the wrist force/torque sensor, encoders.
 
 Seed 001 §3.2.3 reports a wrist F/T sensor with drift and hysteresis strong enough that
-it was zeroed before every force-controlled sequence; ``WrenchNoise`` lets a scene
-reproduce that: white noise, a constant bias and a random-walk drift.
+it was zeroed before every force-controlled sequence; ``WrenchNoise`` reproduces that:
+white noise, a bias and a random-walk drift. ``noisy_depth`` is a structured-light /
+stereo depth model: noise and quantisation growing with depth squared (the disparity's
+error and step), and pixels missing beside depth jumps and on surfaces seen at grazing
+angles. The levels come from the scene's ``SensorSpec``.
 """
 
 from __future__ import annotations
@@ -28,8 +31,11 @@ class WrenchNoise:
     torque_std: float = 0.0
     bias: tuple[float, float, float, float, float, float] = (0.0,) * 6
     drift_std: float = 0.0
+    drift_torque_std: float | None = None  # None: drift_std for the torques too
 
     def __post_init__(self) -> None:
+        if self.drift_torque_std is not None and self.drift_torque_std < 0:
+            raise ConfigError(f"ft_noise.drift_torque_std: got {self.drift_torque_std!r}; expected >= 0")
         for name in ("force_std", "torque_std", "drift_std"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"ft_noise.{name}: got {getattr(self, name)!r}; expected >= 0")
@@ -51,11 +57,72 @@ class WrenchSensor:
     def read(self, true_wrench: np.ndarray, t: float) -> np.ndarray:
         n = self.noise
         out = true_wrench + np.asarray(n.bias)
-        if n.drift_std > 0 and t > self._t_last:
-            self._drift += n.drift_std * np.sqrt(t - self._t_last) * self.rng.standard_normal(6)
+        if (n.drift_std > 0 or n.drift_torque_std) and t > self._t_last:
+            tq = n.drift_std if n.drift_torque_std is None else n.drift_torque_std
+            scale = np.array([n.drift_std] * 3 + [tq] * 3)
+            self._drift += scale * np.sqrt(t - self._t_last) * self.rng.standard_normal(6)
             self._t_last = t
         out = out + self._drift
         if n.force_std > 0 or n.torque_std > 0:
             std = np.array([n.force_std] * 3 + [n.torque_std] * 3)
             out = out + std * self.rng.standard_normal(6)
         return out
+
+
+def wrench_noise(spec, rng: np.random.Generator) -> WrenchNoise:
+    """The wrist sensor's noise for a ``SensorSpec`` (its bias drawn from ``rng``)."""
+    if spec.exact:
+        return WrenchNoise()
+    bias = np.concatenate([rng.normal(0, spec.ft_bias_force, 3), rng.normal(0, spec.ft_bias_torque, 3)])
+    return WrenchNoise(spec.ft_force_std, spec.ft_torque_std, tuple(float(b) for b in bias), spec.ft_drift_force,
+                       spec.ft_drift_torque)
+
+
+def noisy_depth(z: np.ndarray, fx: float, fy: float, cx: float, cy: float, spec,
+                rng: np.random.Generator) -> np.ndarray:
+    """A structured-light / stereo reading of the exact depth image ``z`` [m] (0 = nothing).
+
+    Pixels on the far side of a depth jump over ``depth_edge_jump`` read nothing (the
+    projector's shadow, mixed pixels), as do surfaces seen more than ``depth_grazing_deg``
+    off their normal; the rest get noise of ``depth_std_1m * z^2`` and are quantised to
+    ``depth_step_1m * z^2``.
+    """
+    z = z.astype(np.float32, copy=True)
+    valid = z > 0
+    missing = np.zeros_like(valid)
+    if spec.depth_edge_jump > 0:
+        big = np.where(valid, z, np.float32(np.inf))
+        for axis in (0, 1):
+            d = np.diff(big, axis=axis)
+            jump = np.abs(np.nan_to_num(d, nan=np.inf, posinf=np.inf, neginf=np.inf)) > spec.depth_edge_jump
+            # The farther pixel of each jump is the one in the shadow.
+            far_hi = jump & (d > 0)  # the later pixel is farther
+            far_lo = jump & (d < 0)
+            if axis == 0:
+                missing[1:] |= far_hi
+                missing[:-1] |= far_lo
+            else:
+                missing[:, 1:] |= far_hi
+                missing[:, :-1] |= far_lo
+    if spec.depth_grazing_deg < 90:
+        h, w = z.shape
+        u = (np.arange(w, dtype=np.float32) - cx) / fx
+        v = (np.arange(h, dtype=np.float32) - cy) / fy
+        P = np.stack([u[None, :] * z, v[:, None] * z, z], axis=-1)
+        du = np.zeros_like(P)
+        dv = np.zeros_like(P)
+        du[:, 1:-1] = P[:, 2:] - P[:, :-2]
+        dv[1:-1] = P[2:] - P[:-2]
+        n = np.cross(du, dv)
+        ray = np.stack(np.broadcast_arrays(u[None, :], v[:, None], np.ones_like(z)), axis=-1)
+        cos = np.abs(np.sum(n * ray, -1)) / (np.linalg.norm(n, axis=-1) * np.linalg.norm(ray, axis=-1) + 1e-12)
+        inner = np.zeros_like(valid)
+        inner[1:-1, 1:-1] = True
+        missing |= inner & (cos < np.cos(np.radians(spec.depth_grazing_deg)))
+    z2 = z * z
+    if spec.depth_std_1m > 0:
+        z = z + rng.standard_normal(z.shape).astype(np.float32) * np.float32(spec.depth_std_1m) * z2
+    if spec.depth_step_1m > 0:
+        step = np.maximum(np.float32(spec.depth_step_1m) * z2, np.float32(1e-9))
+        z = np.round(z / step) * step
+    return np.where(valid & ~missing, z, 0.0).astype(np.float32)

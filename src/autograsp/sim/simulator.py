@@ -21,7 +21,6 @@ import numpy as np
 
 from autograsp.errors import CommandError, PlacementError
 from autograsp.sim.camera import Camera
-from autograsp.sim.sensors import WrenchNoise, WrenchSensor
 from autograsp.spatial import Pose
 from autograsp.world.build import World, head_aim
 
@@ -56,11 +55,13 @@ class Simulator:
 
     Args:
         world: a built world (``autograsp.world.build.build_world``).
-        ft_noise: the wrist F/T sensor's noise model (default: exact).
-        seed: seeds the sensor noise; default: the scene's seed.
+        seed: seeds the cameras' own depth noise; default: the scene's seed.
+
+    Its sensor reads are exact; ``autograsp.sim.robot.SimRobot`` is the robot's view of
+    it, with the scene's sensor noise.
     """
 
-    def __init__(self, world: World, ft_noise: WrenchNoise | None = None, seed: int | None = None) -> None:
+    def __init__(self, world: World, seed: int | None = None) -> None:
         self.world = world
         self.model = world.model
         self.data = mujoco.MjData(self.model)
@@ -74,10 +75,7 @@ class Simulator:
         self.torque_limits = m.actuator_ctrlrange[self.arm_act].copy()
         self.hand_act = _ids(m, A, r.hand.actuators)
         self.hand_qadr = m.jnt_qposadr[_ids(m, J, r.hand.joints)].copy()
-        # Every joint of the hand (the fingers' and the spread): its posture for collision checks.
-        extra = [j for j in range(m.njnt) if _in_hand(m, int(m.jnt_bodyid[j]), r.tcp_site)
-                 and m.jnt_qposadr[j] not in self.hand_qadr]
-        self.hand_posture_qadr = np.concatenate([self.hand_qadr, m.jnt_qposadr[extra]]).astype(int)
+        self.hand_posture_qadr = hand_posture_qadr(m, r)
         self.hand_open = np.array(r.hand.open_ctrl)
         self.hand_close = np.array(r.hand.close_ctrl)
         self.hand_release = np.array(r.hand.release_ctrl or r.hand.open_ctrl)
@@ -97,7 +95,6 @@ class Simulator:
         self.hand_body_names = frozenset(m.body(b).name for b in self._subtree_bodies(["hand/hand"]))
         seed = world.scene.seed if seed is None else seed
         self.rng = np.random.default_rng(seed)
-        self.wrench_sensor = WrenchSensor(ft_noise or WrenchNoise(), np.random.default_rng([seed, 1]))
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self._cameras: dict[str, Camera] = {}
         self.scene_option = mujoco.MjvOption()
@@ -131,7 +128,6 @@ class Simulator:
         d.ctrl[self.hand_act] = self.hand_open
         if len(self.head_act):
             d.ctrl[self.head_act] = head_aim(self.world.scene)
-        self.wrench_sensor.reset()
         mujoco.mj_forward(m, d)
 
     @property
@@ -165,12 +161,12 @@ class Simulator:
         return Pose.from_pos_mat(d.site_xpos[self.tcp_id], d.site_xmat[self.tcp_id].reshape(3, 3))
 
     def wrench(self) -> np.ndarray:
-        """(6,) wrist force [N] and torque [N m] in the sensor frame, with the noise model."""
+        """(6,) wrist force [N] and torque [N m] in the sensor frame (exact)."""
         if self._ft is None:
             raise CommandError("this robot has no wrist force/torque sensor (robot.external_arm.ft_force)")
         f, tq = self._ft
         true = np.concatenate([self.data.sensordata[f:f + 3], self.data.sensordata[tq:tq + 3]])
-        return self.wrench_sensor.read(true, self.t)
+        return true
 
     def knuckle_torques(self) -> np.ndarray:
         """Flexion torque at each knuckle [N m] (the strain gauges); empty for a parallel gripper."""
@@ -315,6 +311,24 @@ class Simulator:
                 return True
         return False
 
+    def sensed_qpos(self) -> np.ndarray:
+        """The whole state vector, exact (a controller run on the simulator directly, as
+        the control benchmarks do; the autonomous path reads ``SimRobot.sensed_qpos``)."""
+        return self.data.qpos.copy()
+
+    def sensed_qvel(self) -> np.ndarray:
+        return self.data.qvel.copy()
+
+    def bias_torques(self) -> np.ndarray:
+        """The arm's gravity and Coriolis torques [N m] (after ``mj_step1``), exact."""
+        return self.data.qfrc_bias[self.arm_dadr].copy()
+
+    def inertia_times(self, qdd: np.ndarray) -> np.ndarray:
+        """The arm's ``M(q) qdd`` [N m] (after ``mj_step1``), exact."""
+        self._acc_buf[:] = 0.0
+        self._acc_buf[self.arm_dadr] = qdd
+        return self.mass_matrix_times(self._acc_buf)[self.arm_dadr].copy()
+
     def mass_matrix_times(self, v: np.ndarray) -> np.ndarray:
         """``M(q) v`` for a full-size velocity vector (current state, after ``mj_step1``)."""
         mujoco.mj_mulM(self.model, self.data, self._mulM_out, v)
@@ -402,6 +416,15 @@ def settle(sim: Simulator, controller: ArmController | None, speed_tol: float = 
             raise PlacementError(f"object {n!r} is still moving after {scene.physics.settle_time} s "
                                  f"({v:.3f} m/s, {w:.2f} rad/s)")
     return SettleReport(True, sim.t, speeds[0], disp)
+
+
+def hand_posture_qadr(m: mujoco.MjModel, robot) -> np.ndarray:
+    """qpos addresses of every hand joint (the fingers' of ``HandConfig.joints``, then the
+    spread's): the hand's posture for collision checks."""
+    fingers = m.jnt_qposadr[_ids(m, mujoco.mjtObj.mjOBJ_JOINT, robot.hand.joints)]
+    extra = [j for j in range(m.njnt) if _in_hand(m, int(m.jnt_bodyid[j]), robot.tcp_site)
+             and m.jnt_qposadr[j] not in fingers]
+    return np.concatenate([fingers, m.jnt_qposadr[extra]]).astype(int)
 
 
 def _in_hand(m, body: int, tcp_site: str) -> bool:

@@ -311,7 +311,34 @@ def build_world(scene: SceneSpec) -> World:
     base_dir = Path(scene.base_dir) if scene.base_dir else None
     models = [build_object(s, s.name, base_dir) for s in specs]  # type: ignore[arg-type]
     placements = place_objects(scene, models, rng)
+    return _compile(scene, models, placements)
 
+
+def workcell(world: World) -> World:
+    """What the robot knows before it looks: the same robot, furniture and cameras with
+    no objects (compiled from the scene without them, so nothing in it tells where an
+    object is, how big or how heavy). The robot's and furniture's indices (qpos, qvel,
+    bodies, geoms, actuators, sensors, cameras) are the world's: objects come last."""
+    key = repr(_cell_scene(world.scene))
+    cell = _CELLS.get(key)
+    if cell is None:
+        cell = _compile(_cell_scene(world.scene), [], [])
+        if len(_CELLS) >= 8:
+            _CELLS.pop(next(iter(_CELLS)))
+        _CELLS[key] = cell
+    if world.model.nq < cell.model.nq or world.model.nu != cell.model.nu:
+        raise ConfigError("workcell: the world's robot and furniture do not come first in its model")
+    return cell
+
+
+_CELLS: dict[str, World] = {}
+
+
+def _cell_scene(scene: SceneSpec) -> SceneSpec:
+    return replace(scene, objects=[], random_objects=None)
+
+
+def _compile(scene: SceneSpec, models: list[ObjectModel], placements: list[Placement]) -> World:
     spec = mujoco.MjSpec()
     spec.modelname = "autograsp"
     o = spec.option

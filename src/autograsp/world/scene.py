@@ -8,6 +8,8 @@ robot faces +x, the table lies in front of it.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
@@ -254,7 +256,8 @@ class CameraSpec:
         fovy: vertical field of view [deg]; default per mount.
         pos: camera position for a fixed camera [m].
         lookat: point it looks at [m].
-        depth_noise: depth noise std at 1 m [m], growing with depth squared (0 = exact).
+        depth_noise: depth noise std at 1 m [m], growing with depth squared; None: the
+            scene's ``sensors`` (0 with exact sensors).
     """
 
     name: str
@@ -264,7 +267,7 @@ class CameraSpec:
     fovy: float | None = None
     pos: tuple[float, float, float] | None = None
     lookat: tuple[float, float, float] | None = None
-    depth_noise: float = 0.0
+    depth_noise: float | None = None
 
     def __post_init__(self) -> None:
         if self.mount not in CAMERA_MOUNTS:
@@ -275,7 +278,7 @@ class CameraSpec:
             raise ConfigError(f"cameras.{self.name}.fovy: got {self.fovy!r}; allowed is 1-170 deg")
         if self.mount == "fixed" and (self.pos is None or self.lookat is None):
             raise ConfigError(f"cameras.{self.name}: a fixed camera needs pos and lookat")
-        if self.depth_noise < 0:
+        if self.depth_noise is not None and not self.depth_noise >= 0:
             raise ConfigError(f"cameras.{self.name}.depth_noise: got {self.depth_noise!r}; expected >= 0 m")
 
 
@@ -305,6 +308,80 @@ class PhysicsSpec:
         _positive("physics.settle_time", self.settle_time, "s")
 
 
+SENSOR_MODES = ("realistic", "exact")
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """The robot's sensors: ``realistic`` (the default) adds the noise of real ones,
+    ``exact`` reads the simulation as it is. Each level is the standard deviation of one
+    reading unless it says otherwise; every draw is seeded by the scene's seed.
+
+    Attributes:
+        mode: "realistic" or "exact" (every level below is then ignored: all zero).
+        depth_std_1m: axial depth noise at 1 m [m], growing with depth squared (a
+            structured-light or stereo sensor's disparity error; about 2 mm at 1 m).
+        depth_step_1m: depth quantisation at 1 m [m], growing with depth squared (the
+            disparity's sub-pixel step).
+        depth_edge_jump: pixels beside a depth jump larger than this [m] read nothing
+            (the projector's shadow and mixed pixels at object edges).
+        depth_grazing_deg: pixels of a surface seen at more than this angle from its
+            normal [deg] read nothing.
+        ft_force_std, ft_torque_std: the wrist sensor's white noise [N, N m].
+        ft_bias_force, ft_bias_torque: spread of its bias, drawn once per run [N, N m].
+        ft_drift_force, ft_drift_torque: its random-walk drift [N/sqrt(s), N m/sqrt(s)].
+        encoder_resolution: the joint encoders' step [rad] (arm, head, base wheels).
+        tendon_std: noise of the finger tendon positions [rad] (gripper: finger joint [m] x 0.01).
+        knuckle_std: noise of the knuckle torque gauges [N m].
+        touch_std: noise of the tactile pads [N] (they read no less than 0).
+        odometry_drift: base position error per metre driven [m/m].
+        odometry_yaw_drift_deg: base heading error per metre driven [deg/m].
+        camera_pos_std, camera_rot_std_deg: the extrinsic calibration's error, drawn once
+            per run [m, deg] (the camera's pose comes from the kinematics and this calibration).
+    """
+
+    mode: str = "realistic"
+    depth_std_1m: float = 0.002
+    depth_step_1m: float = 0.0005
+    depth_edge_jump: float = 0.03
+    depth_grazing_deg: float = 85.0
+    ft_force_std: float = 0.1
+    ft_torque_std: float = 0.005
+    ft_bias_force: float = 0.5
+    ft_bias_torque: float = 0.02
+    ft_drift_force: float = 0.05
+    ft_drift_torque: float = 0.0025
+    encoder_resolution: float = 2.4e-5
+    tendon_std: float = 0.002
+    knuckle_std: float = 0.002
+    touch_std: float = 0.02
+    odometry_drift: float = 0.01
+    odometry_yaw_drift_deg: float = 0.5
+    camera_pos_std: float = 0.0005
+    camera_rot_std_deg: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.mode not in SENSOR_MODES:
+            raise ConfigError(f"sensors.mode: got {self.mode!r}; allowed: {', '.join(SENSOR_MODES)}")
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name != "mode" and not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"sensors.{f.name}: got {v!r}; expected a number >= 0")
+        if self.depth_grazing_deg > 90:
+            raise ConfigError(f"sensors.depth_grazing_deg: got {self.depth_grazing_deg!r}; allowed is 0-90 deg")
+
+    @property
+    def exact(self) -> bool:
+        return self.mode == "exact"
+
+    @classmethod
+    def named(cls, mode: str) -> SensorSpec:
+        """The default realistic sensors, or exact ones; a bad name lists the allowed."""
+        if mode not in SENSOR_MODES:
+            raise ConfigError(f"--sensors: got {mode!r}; allowed: {', '.join(SENSOR_MODES)}")
+        return cls(mode=mode)
+
+
 DEFAULT_CAMERAS = (
     CameraSpec(name="head", mount="head"),
     CameraSpec(name="wrist", mount="wrist"),
@@ -326,6 +403,7 @@ class SceneSpec:
     robot: RobotSpec = field(default_factory=RobotSpec)
     cameras: list[CameraSpec] = field(default_factory=lambda: list(DEFAULT_CAMERAS))
     physics: PhysicsSpec = field(default_factory=PhysicsSpec)
+    sensors: SensorSpec = field(default_factory=SensorSpec)
     seed: int = 0
     base_dir: str | None = None  # folder of the YAML file; relative paths resolve here
 
@@ -347,6 +425,10 @@ class SceneSpec:
 
     def with_hand(self, hand: str) -> SceneSpec:
         return replace(self, robot=replace(self.robot, hand=hand))
+
+    def with_sensors(self, mode: str) -> SceneSpec:
+        """The same scene with ``realistic`` or ``exact`` sensors (other settings kept)."""
+        return replace(self, sensors=replace(self.sensors, mode=SensorSpec.named(mode).mode))
 
 
 def scene_from_dict(data: dict, base_dir: str | Path | None = None) -> SceneSpec:

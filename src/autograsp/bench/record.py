@@ -1,0 +1,151 @@
+"""The benchmark record: ``make bench`` runs every benchmark at the size the README quotes
+into ``benchmarks/results/``, and the README's figure tables are rendered from those
+files, never typed.
+
+``RECORD`` lists the runs (a result file each); ``TABLES`` which files and metrics each
+README table shows. A table in the README stands between ``<!-- figures: KEY -->`` and
+``<!-- /figures -->``; ``render_readme`` replaces what is between them and leaves the
+rest of the text alone.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from autograsp.errors import ConfigError
+
+RESULTS_DIR = Path("benchmarks/results")
+
+
+@dataclass(frozen=True)
+class Run:
+    """One recorded run: ``autograsp bench NAME --n N --seed 0 ARGS``, written as ``FILE.json``."""
+
+    file: str
+    name: str
+    n: int
+    args: tuple[str, ...] = ()
+
+    def argv(self, out: str | Path) -> list[str]:
+        return ["bench", self.name, "--n", str(self.n), "--seed", "0", "--out", str(out), *self.args,
+                *(("--tag", self.file.split("-", 1)[1]) if "-" in self.file else ())]
+
+    def command(self) -> str:
+        extra = " ".join(a for a in self.args)
+        return f"autograsp bench {self.name} --n {self.n} --seed 0" + (f" {extra}" if extra else "")
+
+
+RECORD = (
+    Run("sim", "sim", 100),
+    Run("control", "control", 20),
+    Run("ik", "ik", 10_000),
+    Run("plan", "plan", 200),
+    Run("perception", "perception", 100),
+    Run("perception-exact", "perception", 100, ("--sensors", "exact")),
+    Run("grasps", "grasps", 1000),
+    Run("pick", "pick", 100),
+    Run("pick-exact", "pick", 100, ("--sensors", "exact")),
+    Run("pick-parallel", "pick", 100, ("--hand", "parallel")),
+    Run("clear", "clear", 50),
+)
+
+
+@dataclass(frozen=True)
+class Table:
+    """A README table: one column per result file, one row per metric (None: every
+    metric of the first file that is a number)."""
+
+    columns: tuple[tuple[str, str], ...]  # (heading, file)
+    metrics: tuple[str, ...] | None = None
+
+
+TABLES = {
+    "sim": Table((("measured", "sim"),)),
+    "control": Table((("measured", "control"),)),
+    "ik": Table((("measured", "ik"),)),
+    "plan": Table((("measured", "plan"),)),
+    "perception": Table((("realistic sensors", "perception"), ("exact sensors", "perception-exact")), (
+        "detection_recall", "false_objects_per_scene", "shape_class_accuracy", "center_error_mm_median",
+        "dimension_error_mm_median", "axis_error_deg_median", "ms_per_scene_median", "icp_model_accuracy",
+        "icp_position_error_mm_median", "icp_yaw_error_deg_median", "fragments_per_scene")),
+    "grasps": Table((("measured", "grasps"),)),
+    "pick": Table((("three-finger", "pick"), ("parallel", "pick-parallel"), ("three-finger, exact sensors", "pick-exact")), (
+        "success_rate", "success_rate_in_stroke", "first_attempt_success_rate", "mean_cycle_s", "wall_s_per_trial",
+        "flat_object_success_rate", "false_success_rate", "false_failure_rate", "mean_attempts",
+        "setup_failure_rate")),
+    "pick_objects": Table((("three-finger", "pick"), ("parallel", "pick-parallel"), ("three-finger, exact sensors", "pick-exact")),
+                          ("per_object_success",)),
+    "clear": Table((("three-finger", "clear"),)),
+}
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, int):
+        return f"{v:,}"
+    if isinstance(v, float):
+        if v != 0 and (abs(v) >= 1e5 or abs(v) < 1e-3):
+            return f"{v:.3g}"
+        return f"{v:.4g}" if abs(v) < 1000 else f"{v:,.0f}"
+    return str(v)
+
+
+def load_results(results: str | Path) -> dict[str, dict]:
+    d = Path(results)
+    if not d.is_dir():
+        raise ConfigError(f"results: {str(d)!r} is not a folder of benchmark results (run `make bench`)")
+    return {p.stem: json.loads(p.read_text()) for p in sorted(d.glob("*.json"))}
+
+
+def _goals(name: str) -> dict[str, str]:
+    import importlib
+
+    return dict(getattr(importlib.import_module(f"autograsp.bench.{name}"), "GOALS", {}))
+
+
+def render_table(key: str, docs: dict[str, dict]) -> str:
+    """The markdown of table ``key`` from the loaded result documents."""
+    table = TABLES[key]
+    cols = [(h, docs.get(f)) for h, f in table.columns]
+    missing = [f for (_, f), (_, d) in zip(table.columns, cols) if d is None]
+    if missing:
+        raise ConfigError(f"figures {key!r}: no result {', '.join(m + '.json' for m in missing)} (run `make bench`)")
+    first = cols[0][1]
+    goals = _goals(first["benchmark"])
+    names = table.metrics or tuple(k for k, v in first["metrics"].items() if isinstance(v, int | float))
+    rows: list[tuple[str, list]] = []
+    for m in names:
+        vals = [d["metrics"].get(m) for _, d in cols]
+        if all(isinstance(v, dict) for v in vals if v is not None) and any(isinstance(v, dict) for v in vals):
+            keys = sorted({k for v in vals if v for k in v})
+            rows += [(f"{m}.{k}", [(v or {}).get(k) for v in vals]) for k in keys]
+        elif any(v is not None for v in vals):
+            rows.append((m, vals))
+    head = "| metric | " + " | ".join(h for h, _ in cols) + " | goal |"
+    lines = [head, "|" + "---|" * (len(cols) + 2)]
+    for m, vals in rows:
+        lines.append(f"| `{m}` | " + " | ".join(_fmt(v) for v in vals) + f" | {goals.get(m, '')} |")
+    runs = {r.file: r for r in RECORD}
+    src = "; ".join(f"`{runs[f].command() if f in runs else f}` ({d['config'].get('sensors', 'exact')} sensors, "
+                    f"commit {d['git_commit']}, {d['wall_s']:.0f} s)" for (_, f), (_, d) in zip(table.columns, cols))
+    return "\n".join(lines) + f"\n\nFrom `benchmarks/results/`: {src}."
+
+
+BLOCK = re.compile(r"(<!-- figures: (\w+) -->\n)(.*?)(<!-- /figures -->)", re.S)
+
+
+def render_readme(text: str, docs: dict[str, dict]) -> str:
+    """``text`` with every figure block re-rendered from ``docs``."""
+    def sub(m: re.Match) -> str:
+        key = m.group(2)
+        if key not in TABLES:
+            raise ConfigError(f"README: unknown figure block {key!r}; known: {', '.join(TABLES)}")
+        return f"{m.group(1)}{render_table(key, docs)}\n{m.group(4)}"
+
+    return BLOCK.sub(sub, text)
