@@ -1,4 +1,5 @@
 import os
+from contextlib import contextmanager
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -22,3 +23,25 @@ def settled(scene):
     ctl.hold(np.array(sim.world.robot.home))
     settle(sim, ctl)
     return sim, ctl
+
+
+GROUND_TRUTH_DOORS = ("object_pose", "object_speed", "contacts", "hand_contacts", "normal_force")
+
+
+@contextmanager
+def no_ground_truth(sim):
+    """Every door of ``sim`` to ground truth (object poses and speeds, contacts, contact
+    forces) raises while the block runs: the autonomous path must not need them."""
+    def door(name):
+        def forbidden(*a, **k):
+            raise AssertionError(f"the autonomous path read simulator ground truth: Simulator.{name}")
+        return forbidden
+
+    saved = {name: getattr(sim, name) for name in GROUND_TRUTH_DOORS}
+    for name in GROUND_TRUTH_DOORS:
+        setattr(sim, name, door(name))
+    try:
+        yield
+    finally:
+        for name, f in saved.items():
+            setattr(sim, name, f)

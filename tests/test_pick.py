@@ -12,7 +12,7 @@ import pytest
 
 from autograsp.behaviors.detectors import object_in_hand
 from autograsp.behaviors.fsm import Fallback, Retry, Sequence
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Failure, Outcome
 from autograsp.control.trajectory import JointTrajectory
 from autograsp.primitives import Robot, follow, force_grasp, lift, poke
 from autograsp.sim.robot import SimRobot
@@ -21,6 +21,7 @@ from autograsp.spatial import Pose
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
 from autograsp.world.scene import RobotSpec, SceneSpec, SensorSpec
+from conftest import no_ground_truth
 
 DOWN = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]])
 
@@ -112,18 +113,21 @@ def test_state_machine_toolkit():
     log = []
 
     def step(name, ok):
-        return name, lambda: (log.append(name), Outcome(ok, "" if ok else f"failed: {name}", {"x": 1}))[1]
+        return name, lambda: (log.append(name), Outcome(ok, "" if ok else f"timed_out: {name}", {"x": 1}))[1]
 
     out = Sequence(step("a", True), step("b", False), step("c", True))()
-    assert not out.success and out.reason == "failed: b" and out.telemetry["failed_step"] == "b"
+    assert not out.success and out.reason == "timed_out: b" and out.telemetry["failed_step"] == "b"
+    assert out.failure is Failure.TIMED_OUT
     assert log == ["a", "b"]
     out = Fallback(step("p", False), step("q", True))()
     assert out.success and out.telemetry["chosen"] == "q"
     seen, recovered = [], []
-    out = Retry(lambda k: (seen.append(k), Outcome(k == 2, "" if k == 2 else f"fail {k}"))[1], 5, recovered.append)()
+    out = Retry(lambda k: (seen.append(k), Outcome(k == 2, "" if k == 2 else f"slipped: {k}"))[1], 5, recovered.append)()
     assert out.success and seen == [0, 1, 2] and len(recovered) == 2 and out.telemetry["attempts"] == 3
-    out = Retry(lambda k: Outcome.fail("no"), 2)()
-    assert not out.success and out.telemetry["attempts"] == 2
+    out = Retry(lambda k: Outcome.fail(Failure.EMPTY, "the fingers closed on nothing"), 2)()
+    assert not out.success and out.telemetry["attempts"] == 2 and out.reason.startswith("empty: the fingers")
+    with pytest.raises(ValueError, match="does not start with a Failure"):
+        Outcome.fail("it went wrong")
 
 
 @pytest.fixture(scope="module")
@@ -138,15 +142,8 @@ def cleared():
     pp = PickPlace(SimRobot(sim), rng=np.random.default_rng(0))
     settle(sim, pp.robot.joint)
 
-    def forbidden(*a, **k):
-        raise AssertionError("the autonomous path read simulator object state")
-
-    truth = sim.object_pose
-    sim.object_pose = sim.object_speed = forbidden
-    try:
+    with no_ground_truth(sim):
         attempts = pp.clear()
-    finally:
-        sim.object_pose = truth
     yield sim, pp, attempts
     sim.close()
 
@@ -178,7 +175,7 @@ def test_retry_takes_the_next_grasp_after_an_injected_failure():
         if len(calls) == 1:  # the first close "misses"
             robot.hand.close_with_force(force, pinch=pinch)
             robot.run(0.3)
-            return Outcome.fail("jammed: injected failure")
+            return Outcome.fail("stuck: injected failure")
         return real(robot, force, press=press, timeout=timeout, pinch=pinch)
 
     pick_place.force_grasp = flaky
@@ -187,7 +184,7 @@ def test_retry_takes_the_next_grasp_after_an_injected_failure():
     finally:
         pick_place.force_grasp = real
     sim.close()
-    assert attempts[0].reason == "jammed: injected failure"
+    assert attempts[0].reason == "stuck: injected failure"
     assert attempts[1].success, attempts[1].reason
     assert attempts[0].grasp["position"] != attempts[1].grasp["position"] or \
         attempts[0].grasp["quat"] != attempts[1].grasp["quat"]
@@ -281,13 +278,15 @@ def test_task_frame_and_gain_schedule_reach_the_next_cartesian_controller():
 
 @contextmanager
 def _picked(obj: ObjectSpec, hand: str, seed: int):
-    """Clear a one-object scene, assert the object ended in the bin, and yield the pick
-    behaviour and its successful attempts (the simulator closed after)."""
+    """Clear a one-object scene with every ground-truth door raising (``no_ground_truth``),
+    assert the object ended in the bin, and yield the pick behaviour and its successful
+    attempts (the simulator closed after)."""
     from autograsp.behaviors.oracle_pick import object_in_bin
 
     sim, pp = _picker(obj, hand, seed)
     try:
-        attempts = pp.clear()
+        with no_ground_truth(sim):
+            attempts = pp.clear()
         assert object_in_bin(sim, obj.name), [a.to_json() for a in attempts]
         yield pp, [a for a in attempts if a.success]
     finally:
@@ -306,6 +305,13 @@ def test_a_small_brick_is_pinched_and_judged_by_the_finger_pads():
         force_grasp(pp.robot, 8.0, pinch=True)
         chk = object_in_hand(pp.robot, light=True)
         assert not chk.held and chk.reason.startswith(("empty", "no_touch")), chk.reason
+
+
+def test_a_screwdriver_lower_than_the_flat_height_takes_the_flat_recipe():
+    # Lower than 3 cm: poked down to the table, closed with a downward press.
+    tool = ObjectSpec("screwdriver", name="screwdriver", place=PlacementHint(x=0.5, y=0.05, yaw=0.6))
+    with _picked(tool, "parallel", seed=7) as (_, ok):
+        assert ok and ok[0].grasp["recipe"] == "flat" and ok[0].detector["held"]
 
 
 def test_a_book_wider_than_the_hand_opens_is_spanned_into_the_bin():

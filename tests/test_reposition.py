@@ -8,6 +8,7 @@ from autograsp.behaviors.reposition import BaseRepositioner, RepositionConfig
 from autograsp.control.joint import JointPD
 from autograsp.errors import ConfigError
 from autograsp.grasping.parametric import HandSpec, ParametricPlanner
+from autograsp.grasping.tabletop import candidates
 from autograsp.kinematics.ik import IKSolver
 from autograsp.perception.pipeline import Perceiver
 from autograsp.reach.base import table_stances
@@ -17,6 +18,7 @@ from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
 from autograsp.world.scene import CameraSpec, RobotSpec, SceneSpec, TableSpec
+from conftest import no_ground_truth
 
 
 def _setup(base="mobile"):
@@ -47,15 +49,17 @@ def test_the_base_moves_to_where_the_out_of_reach_object_can_be_grasped():
     rmap = build(ik.chain, voxel=0.1, n_dirs=32, samples=400_000)
     per, planner = Perceiver(robot), ParametricPlanner(HandSpec.for_world(robot.cell))
 
-    def grasps_for(robot):  # sensors only: the head camera
+    def grasps_for(robot):  # sensors only: the head camera; the pick behaviour's candidates
         res, _ = per.look()
-        return [g for o in res.objects if o.shape != "unknown" for g in planner.plan(o.shape, o.params, o.pose)], None, None
+        table_z = -res.plane.offset / res.plane.normal[2]
+        return [g for o in res.objects for g in candidates(planner, o, table_z)[0]], None, None
 
     rep = BaseRepositioner(robot, rmap, ik, grasps_for, ctl, RepositionConfig(position_noise=0.02),
                            rng=np.random.default_rng(0))
     assert rep.confirm(grasps_for(robot)[0]) is None  # out of reach where it stands
     start_obj = sim.object_pose("o").pos.copy()
-    r = rep.run()
+    with no_ground_truth(sim):
+        r = rep.run()
     assert r.success and r.reason == "" and r.moves >= 1
     commanded, reached = r.stances[-1]
     assert np.hypot(reached[0] - commanded[0], reached[1] - commanded[1]) < 0.12  # noise and tracking

@@ -102,3 +102,10 @@ class Pose:
     def inverse(self) -> Pose:
         R_inv = self.rotation.T
         return Pose.from_pos_mat(-R_inv @ self.pos, R_inv)
+
+
+def as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """A contiguous index array as a slice: views instead of copies in the control loop."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx

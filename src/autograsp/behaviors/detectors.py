@@ -11,7 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-EMPTY_CLOSURE = 0.985  # closure above this: the fingers met nothing (a 1.6 cm brick leaves 0.96)
+from autograsp.primitives.hand import EMPTY_CLOSURE
+from autograsp.primitives.robot import ContactDetector
+
+__all__ = ["ContactDetector", "EMPTY_CLOSURE"]  # (the primitives' own, used here too)
+
 MIN_MASS = 0.003  # [kg] below this the wrist cannot tell a held object from noise
 THIN_MASS = 0.03  # [kg] with the fingers closed as on nothing, only this much weight says held
 LIGHT_MASS = 0.012  # [kg] an object expected to weigh less is judged by the finger pads
@@ -28,23 +32,6 @@ def _gap_held(robot) -> bool:
 
 def _touch_text(robot) -> str:
     return "/".join(f"{f:.1f}" for f in robot.io.finger_touch())
-
-
-class ContactDetector:
-    """Contact when the tared wrist force, the hand's inertia taken out, exceeds
-    ``threshold`` [N]; call once per step (returns a reason, "" while free). ``peak``
-    keeps the largest force seen."""
-
-    def __init__(self, robot, threshold: float = 3.0) -> None:
-        self.robot, self.threshold, self.peak = robot, float(threshold), 0.0
-        self.force = robot.contact_force()  # the hand's own inertia taken out
-
-    def __call__(self, sim) -> str:
-        f = float(np.linalg.norm(self.force(sim)))
-        self.peak = max(self.peak, f)
-        if f > self.threshold:
-            return f"contact: {f:.1f} N at the wrist"
-        return ""
 
 
 @dataclass(frozen=True)

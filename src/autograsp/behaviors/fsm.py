@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Outcome
 
 Step = Callable[[], Outcome]
 

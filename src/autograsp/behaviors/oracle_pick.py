@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Outcome
 from autograsp.control.joint import JointPD
 from autograsp.control.trajectory import JointTrajectory
 from autograsp.kinematics.ik import IKSolver
@@ -153,7 +153,7 @@ class OraclePicker:
         blocked = ""
         if short > 0.01:
             hits = sorted({c.geom2 if c.body1 in sim.hand_body_names else c.geom1 for c in sim.hand_contacts()})
-            blocked = f"blocked: the hand stopped {short * 1000:.0f} mm short of the grasp, touching {', '.join(hits) or 'nothing'}; "
+            blocked = f" (the hand stopped {short * 1000:.0f} mm short of the grasp, touching {', '.join(hits) or 'nothing'})"
         z_before = sim.object_pose(name).pos[2]
         sim.close_hand()
         self.wait(0.8)
@@ -161,7 +161,7 @@ class OraclePicker:
         lifted = float(sim.object_pose(name).pos[2] - z_before)
         tel = dict(object=name, lift_dz_m=lifted, grasp=g, q_lift=plan[2], q_ready=q_ready)
         if lifted < 0.5 * LIFT_HEIGHT:
-            return Outcome.fail(f"{blocked}slipped: object rose {lifted * 1000:.0f} mm of {LIFT_HEIGHT * 1000:.0f}", **tel)
+            return Outcome.fail(f"slipped: object rose {lifted * 1000:.0f} mm of {LIFT_HEIGHT * 1000:.0f}{blocked}", **tel)
         return Outcome.ok(**tel)
 
     def pick(self, name: str) -> Outcome:

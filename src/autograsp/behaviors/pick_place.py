@@ -40,7 +40,7 @@ from autograsp.behaviors.detectors import (
     still_held,
 )
 from autograsp.behaviors.fsm import Retry, Sequence
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Failure, Outcome
 from autograsp.errors import ConfigError
 from autograsp.grasping.collision import HandSpheres, collision_free
 from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
@@ -446,7 +446,7 @@ class PickPlace:
         self._plan_with(self._field(view))
         open_q = self._spheres(gp.grasp).open_q
         out = self._goto(gp.q_pre, hand_q=open_q)
-        if not out.success and out.reason.startswith("no_path: goal"):
+        if out.is_(Failure.NO_PATH) and out.reason.startswith("no_path: goal"):
             k = next(i for i, o in enumerate(view.objects) if o is gp.target)
             self._plan_with(self._field(view, exclude=(k,)))
             out = self._goto(gp.q_pre, hand_q=open_q)
@@ -472,9 +472,9 @@ class PickPlace:
             X = gp.grasp.X_WG
             near = Pose(X.pos - 0.02 * gp.grasp.approach, X.quat)
             out = move_straight(r, near, speed=self.cfg.approach_speed, guard=touch)
-            if not out.success and not out.reason.startswith(("contact", "timed_out")):
+            if not out.success and not out.is_(Failure.CONTACT, Failure.TIMED_OUT):
                 return out
-            if not out.reason.startswith("contact"):
+            if not out.is_(Failure.CONTACT):
                 # (Stopped a little short, "timed_out", is held against something too: poke on.)
                 out = poke(r, gp.grasp.approach, 0.05, speed=self.cfg.poke_speed, threshold=self.cfg.contact_threshold,
                            tare=False)
@@ -491,10 +491,10 @@ class PickPlace:
                 move_straight(r, Pose(up.pos - back * gp.grasp.approach, up.quat), speed=0.05)
             return Outcome.ok(touched=True, **out.telemetry)
         out = move_straight(r, gp.grasp.X_WG, speed=self.cfg.approach_speed, guard=touch)
-        if out.reason.startswith(("contact", "timed_out")):
+        if out.is_(Failure.CONTACT, Failure.TIMED_OUT):
             # Touched the object (or the table) early, or held a little short against it:
             # grasp from here, as seed 001 does.
-            return Outcome.ok(touched=out.reason.split(":")[0], **out.telemetry)
+            return Outcome.ok(touched=out.failure.value, **out.telemetry)
         return out
 
     def _close(self, gp: GraspPlan) -> Outcome:
@@ -504,10 +504,10 @@ class PickPlace:
         if _preshape(gp.grasp) == "pinch_narrow":
             force = min(force, PINCH_NARROW_FORCE)
         out = force_grasp(self.robot, force, press=press, pinch=bool(gp.grasp.info.get("pinch")))
-        if not out.success and out.reason.startswith(("timed_out", "empty")):
+        if out.is_(Failure.TIMED_OUT, Failure.EMPTY):
             # Still creeping round the object, or closed as far as on nothing (which a thin
             # handle allows too): the lift and the wrist's weight decide.
-            return Outcome.ok(closed=out.reason.split(":")[0], **out.telemetry)
+            return Outcome.ok(closed=out.failure.value, **out.telemetry)
         return out
 
     def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
@@ -588,7 +588,7 @@ class PickPlace:
         r = self.robot
         q_drop = self._drop_q(gp)
         if q_drop is None:
-            return Outcome.fail("unreachable: no pose above the bin (or no bin)" if self.scene.bin is not None
+            return Outcome.fail("no_place: no pose above the bin reaches it" if self.scene.bin is not None
                                 else "no_bin: the scene has no bin to place into", final=True)
         # Around everything seen except the object now in the hand.
         k = next(i for i, o in enumerate(self.last_view.objects) if o is gp.target)
@@ -723,7 +723,7 @@ class PickPlace:
             # caller takes another object first.
             planned = bool(rec.grasp)
             return Outcome.fail(rec.reason, planned=planned,
-                                final=not planned or rec.reason.startswith(("no_bin", "unreachable: no pose above")))
+                                final=not planned or Failure.of(rec.reason) in (Failure.NO_BIN, Failure.NO_PLACE))
 
         def between(out: Outcome) -> None:
             self._recover()
@@ -770,7 +770,7 @@ class PickPlace:
                 deferred.append(order[0].pose.pos.copy())
             else:
                 given_up.append(out.telemetry.get("last_seen", order[0].pose.pos).copy())
-                if out.reason.startswith(("no_bin", "unreachable: no pose above")):
+                if out.is_(Failure.NO_BIN, Failure.NO_PLACE):
                     self._recover()
                     break
             self._recover() if not out.success else self.go_home()

@@ -32,7 +32,7 @@ import numpy as np
 
 from autograsp.behaviors.oracle_pick import object_in_bin
 from autograsp.behaviors.pick_place import PickConfig, PickPlace
-from autograsp.errors import ConfigError
+from autograsp.errors import AutograspError, ConfigError
 from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
@@ -115,14 +115,18 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
         settle(sim, pp.robot.joint)
         z0["z"] = sim.object_pose(name).pos[2]
         t0, w0 = sim.t, time.perf_counter()
-        attempts = pp.clear()
+        try:
+            attempts = pp.clear()
+            crashed = []
+        except AutograspError as err:  # a command the behaviour should not have sent
+            attempts, crashed = pp.attempts, [f"error: {err}"]
         ok = object_in_bin(sim, name)
         row = {
             "success": bool(ok), "attempts": len(attempts),
             "first_attempt": bool(ok and attempts and attempts[0].success),
             "cycle_s": (done["t"] - t0) if ok and done else None,
             "wall_s": (done["wall"] - w0) if ok and done else time.perf_counter() - w0,
-            "reasons": [a.reason for a in attempts if not a.success],
+            "reasons": [a.reason for a in attempts if not a.success] + crashed,
             "detector": [(e["held"], e["truly_held"]) for e in events if e["event"] == "lifted"],
             "mass_kg": world.objects[0].mass,
             "in_stroke": in_stroke(world),
@@ -155,11 +159,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_
         scene, label = _scene(i, seed, hand, specs, sensors)
         try:
             row = trial(scene, cfg)
-        except Exception as err:  # a scene that cannot be built or settled is a setup failure
-            from autograsp.errors import AutograspError
-
-            if not isinstance(err, AutograspError):
-                raise
+        except AutograspError as err:  # a scene that cannot be built or settled is a setup failure
             row = {"success": False, "attempts": 0, "first_attempt": False, "cycle_s": None, "wall_s": None,
                    "reasons": [f"setup: {err}"], "detector": [], "mass_kg": None, "setup_failed": True}
         rows.append(dict(row, case=i, object=label, scene_seed=scene.seed))

@@ -112,21 +112,34 @@ class GainSchedule:
         return prev
 
 
-def hand_wrench_W(robot, model: RobotModel, sensed: bool = False) -> np.ndarray:
-    """(6,) wrench the hand applies to its surroundings, world frame, before any tare: the
-    wrist F/T reading rotated by the sensor's pose (from the joint encoders through
-    ``model``), less the hand's own weight. ``sensed``: the model already holds the
-    current joint state."""
-    m = model
-    if not sensed:
-        m.set_state(robot.sensed_qpos())
-        m.kinematics()
-    R_WS = m.data.site_xmat[m.ft_site].reshape(3, 3)
+def hand_wrench_W(robot, model: RobotModel, sensed: bool = False, bias_S: np.ndarray | None = None) -> np.ndarray:
+    """(6,) wrench the hand applies to its surroundings, world frame: the wrist F/T
+    reading less ``bias_S`` (its zero, in the sensor's own frame), rotated by the sensor's
+    pose (from the joint encoders through ``model``), less the hand's own weight.
+    ``sensed``: the model already holds the current joint state."""
+    R_WS = sensor_rotation(robot, model, sensed)
     w = robot.wrench()
+    if bias_S is not None:
+        w = w - bias_S
     # The sensor carries the hand's weight; what is left is the contact wrench, which the
     # hand applies to the environment with the opposite sign.
-    f = R_WS @ w[:3] + m.hand_mass() * GRAVITY
+    f = R_WS @ w[:3] + model.hand_mass() * GRAVITY
     return np.concatenate([f, R_WS @ w[3:]])
+
+
+def sensor_rotation(robot, model: RobotModel, sensed: bool = False) -> np.ndarray:
+    """``R_WS``: the wrist sensor's orientation from the joint encoders."""
+    if not sensed:
+        model.set_state(robot.sensed_qpos())
+        model.kinematics()
+    return model.data.site_xmat[model.ft_site].reshape(3, 3).copy()
+
+
+def to_sensor_frame(wrench_W: np.ndarray, R_WS: np.ndarray) -> np.ndarray:
+    """A world-frame wrench in the sensor's frame. A sensor's offset lives in its own frame
+    and turns with the hand: zeroed in the world frame, a 0.5 N offset reads as up to 1 N
+    (100 g) once the wrist has turned."""
+    return np.concatenate([R_WS.T @ wrench_W[:3], R_WS.T @ wrench_W[3:]])
 
 
 class CartesianController:
@@ -140,7 +153,8 @@ class CartesianController:
         gains: the initial ``CartesianGains``.
         window: integration window dT [s].
         ik_gain: gain pulling the IK reference onto the target [1/s].
-        bias: the force sensor's zero from an earlier ``tare`` (default: tare now).
+        bias: the force sensor's zero from an earlier ``tare``, in the sensor frame
+            (default: tare now).
     """
 
     def __init__(self, robot, joint: JointPD, model: RobotModel, frame: Pose | None = None,
@@ -184,18 +198,19 @@ class CartesianController:
         return self._sense()
 
     def _raw_force_W(self) -> np.ndarray:
-        return hand_wrench_W(self.robot, self.model, sensed=True)
+        return hand_wrench_W(self.robot, self.model, sensed=True, bias_S=self._bias)
 
     def tare(self) -> None:
         """Zero the force sensor (seed 001 zeroes before every force-controlled sequence)."""
         self._sense()
-        self._bias = self._raw_force_W()
+        self._bias = np.zeros(6)
+        self._bias = to_sensor_frame(self._raw_force_W(), sensor_rotation(self.robot, self.model, sensed=True))
 
     def measured_force(self, X: Pose | None = None) -> np.ndarray:
         """(6,) force [N] and torque [N m] the hand applies, in the task frame ``X`` (default:
         measured now)."""
         R = (X if X is not None else self.pose()).rotation
-        fw = self._raw_force_W() - self._bias
+        fw = self._raw_force_W()
         return np.concatenate([R.T @ fw[:3], R.T @ fw[3:]])
 
     # --- targets -------------------------------------------------------------------------

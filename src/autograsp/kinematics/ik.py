@@ -31,8 +31,7 @@ import numpy as np
 
 from autograsp.errors import ConfigError
 from autograsp.kinematics.chain import FK, Chain, cross
-from autograsp.sim.simulator import _as_slice
-from autograsp.spatial import Pose
+from autograsp.spatial import Pose, as_slice
 
 DIRECTIONS = ("x", "y", "z", "rx", "ry", "rz")
 POS_TOL, ROT_TOL = 1e-5, 1e-4
@@ -136,7 +135,7 @@ class IKSolver:
         self.model, self.data = self.robot.model, self.robot.data
         cfg = world.robot
         self.qadr, self.dadr = self.robot.arm_qadr, self.robot.arm_dof
-        self._qslice, self._dslice = _as_slice(self.qadr), _as_slice(self.dadr)
+        self._qslice, self._dslice = as_slice(self.qadr), as_slice(self.dadr)
         # Scratch arrays of the fast loop (an IKSolver is not for concurrent use).
         self._work = (np.zeros(4), np.zeros(6), np.zeros(3), np.zeros((6, len(self.qadr))))
         self.site = self.robot.tcp

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Outcome
 from autograsp.control.cartesian import CartesianGains
 
 AXES = {"x": 0, "y": 1, "z": 2}

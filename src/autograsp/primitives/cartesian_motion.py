@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Outcome
 from autograsp.control.cartesian import CartesianGains
 from autograsp.spatial import Pose, rotation_error, slerp
 

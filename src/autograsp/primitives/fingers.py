@@ -3,10 +3,10 @@ each waiting until the fingers have stopped (or a timeout)."""
 
 from __future__ import annotations
 
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Outcome
 
 
-def _wait_stalled(robot, timeout: float, settle: float = 0.1) -> bool:
+def wait_stalled(robot, timeout: float, settle: float = 0.1) -> bool:
     """Run until the fingers have been still, or (force closing, tactile hand) every finger
     has pressed with its force, for ``settle`` [s]; False on timeout."""
     still = [0]
@@ -24,7 +24,7 @@ def _wait_stalled(robot, timeout: float, settle: float = 0.1) -> bool:
 def open_fingers(robot, timeout: float = 1.0, wide: bool = False) -> Outcome:
     """Open the hand (``wide``: the release opening, spread for the three-finger hand)."""
     robot.hand.open(wide=wide)
-    ok = _wait_stalled(robot, timeout)
+    ok = wait_stalled(robot, timeout)
     tel = dict(closure=robot.hand.closure())
     if not ok:
         return Outcome.fail(f"timed_out: the fingers still moved after {timeout:.1f} s", **tel)
@@ -34,7 +34,7 @@ def open_fingers(robot, timeout: float = 1.0, wide: bool = False) -> Outcome:
 def finger_force(robot, force: float, timeout: float = 2.0) -> Outcome:
     """Close every finger until it presses with ``force`` [N] (or closes on nothing)."""
     robot.hand.close_with_force(force)
-    ok = _wait_stalled(robot, timeout)
+    ok = wait_stalled(robot, timeout)
     tel = dict(closure=robot.hand.closure(), force_n=force)
     if not ok:
         return Outcome.fail(f"timed_out: the fingers still moved after {timeout:.1f} s", **tel)

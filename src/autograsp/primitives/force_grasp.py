@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from autograsp.behaviors.detectors import EMPTY_CLOSURE
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Outcome
 from autograsp.primitives.cartesian_force import force_gains
-from autograsp.primitives.fingers import _wait_stalled
+from autograsp.primitives.fingers import wait_stalled
+from autograsp.primitives.hand import EMPTY_CLOSURE
 
 
 def force_grasp(robot, force: float, press: float = 0.0, timeout: float = 1.3, pinch: bool = False) -> Outcome:
@@ -39,7 +39,7 @@ def force_grasp(robot, force: float, press: float = 0.0, timeout: float = 1.3, p
         robot.arm = _Press()
         robot.run(0.15)  # the press builds up before the fingers move
     robot.hand.close_with_force(force, pinch=pinch)
-    ok = _wait_stalled(robot, timeout)
+    ok = wait_stalled(robot, timeout)
     closure = robot.hand.closure()
     if pinch and ok:
         robot.hand.hold_grip()

@@ -3,7 +3,7 @@ switches through over time, e.g. stiffening the wrist once a grasp has closed.""
 
 from __future__ import annotations
 
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Outcome
 from autograsp.control.cartesian import CartesianGains, GainSchedule
 
 

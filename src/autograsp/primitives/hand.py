@@ -20,6 +20,7 @@ HOLD_STIFFNESS = 1.0  # [N m/rad] of a held pinch (about 100 N/m at the fingerti
 PINCH_THUMB = 1.2  # [rad] the thumb's tendon while pinching: curled 1.7 cm above the fingertips
 PINCH_NARROW = 0.0  # [rad] the side fingers' tendons in the narrow pinch: pads 4 cm apart (-0.29 open: 8 cm)
 PINCH_NARROW_WIDTH = 0.02  # [m] objects at most this across take the narrow pinch (1 cm of room each side)
+EMPTY_CLOSURE = 0.985  # closure above this: the fingers met nothing (a 1.6 cm brick leaves 0.96)
 RELEASE_MARGIN = 0.3  # [rad] letting go opens the tendons at least this far beyond where they are
 
 

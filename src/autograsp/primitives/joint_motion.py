@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Outcome
 
 
 def follow(robot, traj, collision_force: float = 25.0, tol: float = 0.02, settle: float = 0.15,

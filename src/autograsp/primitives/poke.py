@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from autograsp.behaviors.detectors import ContactDetector
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Failure, Outcome
 from autograsp.primitives.cartesian_motion import move_straight
+from autograsp.primitives.robot import ContactDetector
 from autograsp.spatial import Pose
 
 
@@ -29,7 +29,7 @@ def poke(robot, direction: np.ndarray, max_distance: float, speed: float = 0.05,
     out = move_straight(robot, Pose(X0.pos + max_distance * d, X0.quat), speed=speed, guard=detector,
                         collision_force=float("inf"))
     tel = dict(out.telemetry, force_n=detector.peak)
-    if out.reason.startswith("contact"):
+    if out.is_(Failure.CONTACT):
         return Outcome.ok(**tel)
     if out.success:
         return Outcome.fail(f"no_contact: moved {max_distance * 1000:.0f} mm without touching", **tel)

@@ -13,7 +13,13 @@ from collections import deque
 
 import numpy as np
 
-from autograsp.control.cartesian import CartesianController, CartesianGains, hand_wrench_W
+from autograsp.control.cartesian import (
+    CartesianController,
+    CartesianGains,
+    hand_wrench_W,
+    sensor_rotation,
+    to_sensor_frame,
+)
 from autograsp.control.joint import JointPD
 from autograsp.control.model import RobotModel
 from autograsp.kinematics.ik import IKSolver
@@ -86,7 +92,7 @@ class Robot:
         if settle > 0:
             self.run(settle)
         if average <= 0:
-            self._bias = hand_wrench_W(self.io, self.model)
+            self._bias = to_sensor_frame(hand_wrench_W(self.io, self.model), sensor_rotation(self.io, self.model))
             return
         # With the hand's inertia taken out, as the readings against this zero will be.
         m_hand, p = self.model.hand_mass(), deque(maxlen=ContactForce.WINDOW + 1)
@@ -97,7 +103,7 @@ class Robot:
             w = hand_wrench_W(io, self.model).copy()
             if len(p) == ContactForce.WINDOW + 1:
                 w[:3] -= m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * io.dt) ** 2
-                readings.append(w)
+                readings.append(to_sensor_frame(w, sensor_rotation(io, self.model, sensed=True)))
             return False
 
         self.run(average + ContactForce.WINDOW * self.io.dt, until=read)
@@ -105,8 +111,8 @@ class Robot:
 
     def wrench(self) -> np.ndarray:
         """(6,) force [N] and torque [N m] the hand applies to its surroundings, world
-        frame, since the last ``tare``."""
-        return hand_wrench_W(self.io, self.model) - self._bias
+        frame, since the last ``tare`` (whose zero is the sensor's, in its own frame)."""
+        return hand_wrench_W(self.io, self.model, bias_S=self._bias)
 
     def contact_force(self) -> ContactForce:
         """A per-step reader of the contact force at the wrist with the hand's own inertia
@@ -146,3 +152,20 @@ class ContactForce:
         if len(p) == self.WINDOW + 1:
             w = w - self.m_hand * (p[6] - 2 * p[3] + p[0]) / (3 * io.dt) ** 2
         return w
+
+
+class ContactDetector:
+    """Contact when the tared wrist force, the hand's inertia taken out, exceeds
+    ``threshold`` [N]; call once per step (returns a reason, "" while free). ``peak``
+    keeps the largest force seen."""
+
+    def __init__(self, robot, threshold: float = 3.0) -> None:
+        self.robot, self.threshold, self.peak = robot, float(threshold), 0.0
+        self.force = robot.contact_force()  # the hand's own inertia taken out
+
+    def __call__(self, sim) -> str:
+        f = float(np.linalg.norm(self.force(sim)))
+        self.peak = max(self.peak, f)
+        if f > self.threshold:
+            return f"contact: {f:.1f} N at the wrist"
+        return ""

@@ -3,7 +3,7 @@ forces and measure errors (a drill tip, a tool's edge, the fingertips)."""
 
 from __future__ import annotations
 
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Outcome
 from autograsp.control.cartesian import task_frame
 
 

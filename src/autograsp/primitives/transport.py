@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from autograsp.behaviors.outcome import Outcome
+from autograsp.outcome import Outcome
 from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.primitives.fingers import open_fingers
 from autograsp.primitives.joint_motion import follow

@@ -271,7 +271,7 @@ class SimRobot:
         return np.round(q / self._enc) * self._enc if self._enc else q
 
     def knuckle_torques(self) -> np.ndarray:
-        t = self._sim.knuckle_torques()
+        t = np.nan_to_num(self._sim.knuckle_torques(), nan=0.0)
         if self._knuckle_std and len(t):
             t = t + self._rng.normal(0, self._knuckle_std, t.shape)
         return t
@@ -281,7 +281,7 @@ class SimRobot:
         adr = self._sim.touch_adr
         if not adr:
             return np.zeros((0, 0))
-        f = np.array([d[a] for a in adr], dtype=float)
+        f = np.nan_to_num(np.array([d[a] for a in adr], dtype=float), nan=0.0)
         if self._touch_std:
             f = np.maximum(f + self._rng.normal(0, self._touch_std, f.shape), 0.0)
         return f
@@ -300,11 +300,15 @@ class SimRobot:
         f6 = np.zeros(6)
         for i in range(d.ncon):
             c = d.contact[i]
+            if c.efc_address < 0:  # in the margin, not in the solver: no force
+                continue
             for g in (c.geom1, c.geom2):
                 fp = pads.get(int(g))
                 if fp is None:
                     continue
                 mujoco.mj_contactForce(m, d, i, f6)
+                if not np.isfinite(f6[0]):  # the solver left this contact without a force
+                    continue
                 R = d.geom_xmat[g].reshape(3, 3)
                 force[fp] += f6[0]
                 centre[fp] += f6[0] * (R.T @ (c.pos - d.geom_xpos[g]))

@@ -84,12 +84,13 @@ def noisy_depth(z: np.ndarray, fx: float, fy: float, cx: float, cy: float, spec,
 
     Pixels on the far side of a depth jump over ``depth_edge_jump`` read nothing (the
     projector's shadow, mixed pixels), as do surfaces seen more than ``depth_grazing_deg``
-    off their normal; the rest get noise of ``depth_std_1m * z^2`` and are quantised to
-    ``depth_step_1m * z^2``.
+    off their normal; the rest get noise of ``depth_std_1m * z^2`` and are quantised in
+    disparity, to levels ``depth_step_1m * z^2`` apart.
     """
     z = z.astype(np.float32, copy=True)
     valid = z > 0
     missing = np.zeros_like(valid)
+    at_jump = np.zeros_like(valid)  # beside a jump: its normal is not the surface's
     if spec.depth_edge_jump > 0:
         big = np.where(valid, z, np.float32(np.inf))
         for axis in (0, 1):
@@ -101,9 +102,13 @@ def noisy_depth(z: np.ndarray, fx: float, fy: float, cx: float, cy: float, spec,
             if axis == 0:
                 missing[1:] |= far_hi
                 missing[:-1] |= far_lo
+                at_jump[1:] |= jump
+                at_jump[:-1] |= jump
             else:
                 missing[:, 1:] |= far_hi
                 missing[:, :-1] |= far_lo
+                at_jump[:, 1:] |= jump
+                at_jump[:, :-1] |= jump
     if spec.depth_grazing_deg < 90:
         h, w = z.shape
         u = (np.arange(w, dtype=np.float32) - cx) / fx
@@ -118,11 +123,13 @@ def noisy_depth(z: np.ndarray, fx: float, fy: float, cx: float, cy: float, spec,
         cos = np.abs(np.sum(n * ray, -1)) / (np.linalg.norm(n, axis=-1) * np.linalg.norm(ray, axis=-1) + 1e-12)
         inner = np.zeros_like(valid)
         inner[1:-1, 1:-1] = True
-        missing |= inner & (cos < np.cos(np.radians(spec.depth_grazing_deg)))
-    z2 = z * z
+        missing |= inner & ~at_jump & (cos < np.cos(np.radians(spec.depth_grazing_deg)))
     if spec.depth_std_1m > 0:
-        z = z + rng.standard_normal(z.shape).astype(np.float32) * np.float32(spec.depth_std_1m) * z2
+        z = z + rng.standard_normal(z.shape).astype(np.float32) * np.float32(spec.depth_std_1m) * z * z
     if spec.depth_step_1m > 0:
-        step = np.maximum(np.float32(spec.depth_step_1m) * z2, np.float32(1e-9))
-        z = np.round(z / step) * step
+        # Disparity (f b / z) in steps of the sub-pixel resolution: 1 / (step_1m z) steps,
+        # rounded; the depth levels are then step_1m z^2 apart.
+        k = np.float32(spec.depth_step_1m)
+        steps = np.round(1.0 / (k * np.maximum(z, np.float32(1e-6))))
+        z = np.where(steps > 0, 1.0 / (k * np.maximum(steps, 1.0)), 0.0)
     return np.where(valid & ~missing, z, 0.0).astype(np.float32)

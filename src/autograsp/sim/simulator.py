@@ -21,7 +21,7 @@ import numpy as np
 
 from autograsp.errors import CommandError, PlacementError
 from autograsp.sim.camera import Camera
-from autograsp.spatial import Pose
+from autograsp.spatial import Pose, as_slice
 from autograsp.world.build import World, head_aim
 
 ArmController = Callable[["Simulator"], np.ndarray]
@@ -43,13 +43,6 @@ def _ids(model, obj, names) -> np.ndarray:
     return np.array([mujoco.mj_name2id(model, obj, n) for n in names], dtype=int)
 
 
-def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
-    """A contiguous index array as a slice: views instead of copies in the control loop."""
-    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
-        return slice(int(idx[0]), int(idx[0]) + len(idx))
-    return idx
-
-
 class Simulator:
     """A running world.
 
@@ -68,9 +61,9 @@ class Simulator:
         m, r = self.model, world.robot
         J, A, S = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_ACTUATOR, mujoco.mjtObj.mjOBJ_SENSOR
         jid = _ids(m, J, r.arm_joints)
-        self.arm_qadr = _as_slice(m.jnt_qposadr[jid])
-        self.arm_dadr = _as_slice(m.jnt_dofadr[jid])
-        self.arm_act = _as_slice(_ids(m, A, r.arm_actuators))
+        self.arm_qadr = as_slice(m.jnt_qposadr[jid])
+        self.arm_dadr = as_slice(m.jnt_dofadr[jid])
+        self.arm_act = as_slice(_ids(m, A, r.arm_actuators))
         self.arm_limits = m.jnt_range[jid].copy()
         self.torque_limits = m.actuator_ctrlrange[self.arm_act].copy()
         self.hand_act = _ids(m, A, r.hand.actuators)
