@@ -192,19 +192,22 @@ def test_depth_template_search_gets_icp_out_of_a_local_minimum():
     assert f.inlier_ratio >= stuck.inlier_ratio
 
 
-def test_an_object_against_a_wall_is_not_taken_for_the_wall():
+@pytest.mark.parametrize("sensors, radius_tol", [("exact", 0.004), ("realistic", 0.005)])
+def test_an_object_against_a_wall_is_not_taken_for_the_wall(sensors, radius_tol):
     from autograsp.world.scene import WallSpec
 
+    # Realistic depth loses the sphere's rim at grazing angles: the cap it fits is smaller
+    # (5 mm is the perception bench's goal for sizes).
     scene = SceneSpec(objects=[ObjectSpec(kind="ball", size=(0.03,), name="s", place=PlacementHint(x=0.45, y=0.395))],
                       walls=[WallSpec("+y")], bin=None, robot=RobotSpec(hand="parallel"),
-                      cameras=[CameraSpec(name="head", mount="head", depth_noise=0.0015)])
+                      cameras=[CameraSpec(name="head", mount="head", depth_noise=0.0015)], sensors=SensorSpec(mode=sensors))
     sim = Simulator(build_world(scene))
     ctl = JointPD(sim)
     ctl.hold(np.array(sim.world.robot.home))
     settle(sim, ctl)
     res, _ = Perceiver(SimRobot(sim)).look()
     ball = _nearest(res, sim.object_pose("s").pos[:2])
-    assert ball.shape == "sphere" and abs(ball.params["radius"] - 0.03) < 0.004
+    assert ball.shape == "sphere" and abs(ball.params["radius"] - 0.03) < radius_tol
     assert np.linalg.norm(ball.pose.pos - sim.object_pose("s").pos) < 0.006
     assert len(res.obstacles) > 1000  # the wall's points, kept for planning
 

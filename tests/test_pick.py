@@ -12,8 +12,8 @@ import pytest
 
 from autograsp.behaviors.detectors import object_in_hand
 from autograsp.behaviors.fsm import Fallback, Retry, Sequence
-from autograsp.outcome import Failure, Outcome
 from autograsp.control.trajectory import JointTrajectory
+from autograsp.outcome import Failure, Outcome
 from autograsp.primitives import Robot, follow, force_grasp, lift, poke
 from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle

@@ -9,11 +9,11 @@ skills) reports this way; a failure to grasp is an ``Outcome``, never an excepti
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 
-class Failure(str, Enum):
+class Failure(StrEnum):
     """Why a routine failed (the value is the reason's first word)."""
 
     UNREACHABLE = "unreachable"  # no arm configuration reaches the target

@@ -68,7 +68,6 @@ def run_demo(out_dir: str | Path, seed: int = 0, hand: str = "three_finger", sce
         attempts: list[dict] = []
     else:
         from autograsp.behaviors.pick_place import PickConfig, PickPlace
-
         from autograsp.sim.robot import SimRobot
 
         picker = PickPlace(SimRobot(sim), config or PickConfig(), rng)

@@ -19,6 +19,10 @@ __all__ = ["ContactDetector", "EMPTY_CLOSURE"]  # (the primitives' own, used her
 MIN_MASS = 0.003  # [kg] below this the wrist cannot tell a held object from noise
 THIN_MASS = 0.03  # [kg] with the fingers closed as on nothing, only this much weight says held
 LIGHT_MASS = 0.012  # [kg] an object expected to weigh less is judged by the finger pads
+# [kg] lighter than this, a weight the wrist reads seconds after its tare may be mostly
+# drift (0.05 N per sqrt(s): 3 sigma is 27 g after 3 s): the fingers' own sensing decides
+# where the weight is ambiguous, and a release is not weighed.
+DRIFT_MASS = 0.05
 LIGHT_TOUCH = 0.33  # share of its commanded force each closing finger's pads must sense
 LIGHT_GAP = 0.0015  # [m] a force-closed gripper held this far apart holds something (on nothing: < 0.4 mm;
 # a brick caught at its corners by the pad ends: 2-3 mm)
@@ -28,6 +32,14 @@ STEADY_MASS = 0.002  # [kg] the wrist reading's range over 50 ms that counts as 
 
 def _gap_held(robot) -> bool:
     return robot.hand.force > 0 and robot.hand.gripper.width() > LIGHT_GAP
+
+
+def _hand_holds(robot) -> bool:
+    """The hand's own sensing says it closes on something: the tactile pads press with a
+    share of the force (three-finger hand), or the force-closed gripper is held apart."""
+    if robot.hand.gripper is not None:
+        return _gap_held(robot)
+    return robot.hand.touching(LIGHT_TOUCH)
 
 
 def _touch_text(robot) -> str:
@@ -40,6 +52,15 @@ class HeldCheck:
     reason: str
     closure: float
     mass_kg: float
+
+
+def _steady(readings: list[float]) -> bool:
+    """The reading's mean no longer moves: its two halves agree to ``STEADY_MASS`` beyond
+    what the sensor's own noise explains (two standard errors; a real wrist sensor's
+    samples scatter by 10 g, the arm's ringing swings them by 30)."""
+    a, b = np.array_split(np.asarray(readings), 2)
+    se = float(np.sqrt(a.var() / len(a) + b.var() / len(b)))
+    return abs(float(a.mean() - b.mean())) < STEADY_MASS + 2 * se
 
 
 def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMPTY_CLOSURE,
@@ -64,10 +85,10 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
     def stopped(sim) -> bool:
         still[0] = still[0] + 1 if robot.hand.stalled() else 0
         recent.append(float(robot.wrench()[2]) / 9.81)
-        n = max(1, int(round(0.05 / sim.dt)))
+        n = max(2, int(round(0.05 / sim.dt)))
         del recent[:-n]
-        creeping = bool(np.all(np.abs(robot.hand.velocity()) < CREEP))
-        steady = len(recent) == n and sim.t - t0 >= 0.1 and max(recent) - min(recent) < STEADY_MASS
+        creeping = robot.hand.stalled(CREEP)
+        steady = len(recent) == n and sim.t - t0 >= 0.1 and _steady(recent)
         return still[0] * sim.dt >= 0.05 or (creeping and steady)
 
     robot.run(0.3, until=stopped)
@@ -89,6 +110,11 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
                              f"the wrist {1000 * m:.0f} g", c, m)
         return HeldCheck(True, "", c, m)
     if m < min_mass:
+        # Lifted clear of the table with the fingers stopped short, and the pads (or the
+        # gripper's gap) say they close on something: held, with a weight the wrist's
+        # drift since its tare hides (a 13 g ball read as -3 g).
+        if _hand_holds(robot):
+            return HeldCheck(True, "", c, m)
         return HeldCheck(False, f"no_weight: the wrist senses {1000 * m:.0f} g (fingers at closure {c:.2f})", c, m)
     return HeldCheck(True, "", c, m)
 
@@ -134,6 +160,8 @@ def still_held(robot, mass: float, keep: float = 0.3, average: float = 0.1,
         return True, "", None
     m = robot.payload_mass(average)
     if m < max(MIN_MASS, keep * mass):
+        if mass < DRIFT_MASS and _hand_holds(robot):
+            return True, "", m  # a light object the hand still closes on: the wrist drifted
         return False, f"slipped: the wrist carries {1000 * m:.0f} g of the {1000 * mass:.0f} g it lifted", m
     return True, "", m
 
@@ -153,6 +181,6 @@ def place_success(robot, mass_before: float, loaded: float | None = None, tol: f
         return True, ""
     robot.run(settle)
     m = robot.payload_mass(average)
-    if loaded - m < (1 - tol) * mass_before:
+    if loaded - m < (1 - tol) * min(mass_before, loaded):
         return False, f"stuck: the hand still carries {1000 * m:.0f} g after opening ({1000 * loaded:.0f} g before)"
     return True, ""

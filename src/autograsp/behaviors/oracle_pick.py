@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autograsp.outcome import Outcome
 from autograsp.control.joint import JointPD
 from autograsp.control.trajectory import JointTrajectory
 from autograsp.kinematics.ik import IKSolver
+from autograsp.outcome import Outcome
 from autograsp.spatial import Pose
 
 APPROACH_HEIGHT = 0.15  # pre-grasp above the grasp [m]

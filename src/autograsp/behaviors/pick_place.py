@@ -31,6 +31,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from autograsp.behaviors.detectors import (
+    DRIFT_MASS,
     LIGHT_MASS,
     THIN_MASS,
     ContactDetector,
@@ -40,11 +41,11 @@ from autograsp.behaviors.detectors import (
     still_held,
 )
 from autograsp.behaviors.fsm import Retry, Sequence
-from autograsp.outcome import Failure, Outcome
 from autograsp.errors import ConfigError
 from autograsp.grasping.collision import HandSpheres, collision_free
 from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
 from autograsp.grasping.tabletop import candidates
+from autograsp.outcome import Failure, Outcome
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate, ParseResult, obstacle_field
 from autograsp.planning.cartesian import cartesian_path
@@ -563,7 +564,11 @@ class PickPlace:
         # Small objects take turns over the bin's quarters (they spread out instead of
         # stacking); long ones go to the middle.
         k = sum(a.success for a in self.attempts)
-        spread = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * np.maximum(size / 4 - ext.max() / 2, 0.0)
+        # The open hand, lowered in, stays off the walls (a gripper opened against one
+        # wedged a finger 4 mm into it).
+        room = np.maximum(size / 2 - (self.hand_spec.max_opening / 2 + 0.035), 0.0)
+        spread = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * np.minimum(
+            np.maximum(size / 4 - ext.max() / 2, 0.0), room)
         spot = np.array(b.center) + spread
         z = top + max(0.12, self._hang(gp) + 0.05)
 
@@ -600,11 +605,16 @@ class PickPlace:
         if not ok:
             return Outcome.fail(why, **out.telemetry)
         mass = held["mass_kg"]
+        if mass < DRIFT_MASS:
+            loaded = None  # lighter than the wrist's drift over the release: not weighed
+        # (Lowered, the object may rest on the bin's floor: the reading before lowering is
+        # the loaded one.)
         self._lower(gp)
         place(r, on_open=lambda: self.observer("opened", {}))
         # Judged with the hand free in the air again: an object caught on a finger comes
-        # up with it.
-        retreat(r, 0.1, direction=np.array([0.0, 0.0, 1.0]))
+        # up with it. Straight up out of the bin, brushing its wall if a finger opened
+        # against it (a gripper lowered by a wall read 26 N of friction and stopped there).
+        retreat(r, 0.1, direction=np.array([0.0, 0.0, 1.0]), collision_force=60.0)
         ok, why = place_success(r, mass, loaded)
         held["released"] = ok
         held["release_weighed"] = loaded is not None

@@ -180,9 +180,9 @@ def _base_placement(rmap, n: int, seed: int, progress: bool, sensors: str) -> li
     from autograsp.grasping.tabletop import candidates
     from autograsp.perception.pipeline import Perceiver
     from autograsp.perception.scene import ParseResult, obstacle_field
+    from autograsp.sim.robot import SimRobot
     from autograsp.sim.simulator import Simulator, settle
     from autograsp.world.objects import ObjectSpec, PlacementHint
-    from autograsp.sim.robot import SimRobot
     from autograsp.world.scene import CameraSpec, SensorSpec, TableSpec
 
     out = []

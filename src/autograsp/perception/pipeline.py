@@ -27,10 +27,13 @@ class Perceiver:
         robot_margin: extra radius around the robot's spheres whose points are dropped [m].
         stride: use every ``stride``-th pixel in each direction (2: a quarter of the points,
             still ~2 mm apart on the table from the head camera).
+        frames: depth frames averaged per view (the camera's temporal filter): noise of
+            2.9 mm at the head camera's 1.2 m leaves a 1 cm brick 3 sigma above the
+            table, and 4 frames halve it.
     """
 
     def __init__(self, robot, camera: str = "head", desc: SceneDescription | None = None, robot_margin: float = 0.02,
-                 stride: int = 2) -> None:
+                 stride: int = 2, frames: int = 4) -> None:
         self.robot, self.camera = robot, robot.camera(camera)
         self.desc = desc or SceneDescription()
         m = robot.cell.model
@@ -46,11 +49,16 @@ class Perceiver:
             raise ConfigError(f"stride: got {stride}; expected an integer >= 1")
         self.stride = int(stride)
         self.refine_below = 400  # objects with fewer strided points are fitted on every pixel
+        if frames < 1:
+            from autograsp.errors import ConfigError
+
+            raise ConfigError(f"frames: got {frames}; expected an integer >= 1")
+        self.frames = int(frames)
 
     def capture(self, camera: str | None = None) -> View:
         """Render one depth view from ``camera`` (default: the perceiver's) at the current state."""
         cam = self.camera if camera is None else self.robot.camera(camera)
-        return View(cam.name, cam.depth(), cam.intrinsics, cam.X_WC(), cam.max_depth)
+        return View(cam.name, cam.depth(frames=self.frames), cam.intrinsics, cam.X_WC(), cam.max_depth)
 
     def scan(self, aims: list[tuple[float, float]], controller, settle_s: float = 1.0,
              camera: str | None = None) -> list[View]:

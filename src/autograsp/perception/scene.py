@@ -319,6 +319,33 @@ def _percentiles(x: np.ndarray, qs: tuple[float, ...]) -> np.ndarray:
 _DIRS8 = np.stack([np.cos(np.arange(8) * np.pi / 8), np.sin(np.arange(8) * np.pi / 8)], 1)  # for a 2-D spread
 
 
+def _sphere_on_plane(P: np.ndarray, steps: int = 4) -> tuple[np.ndarray, float]:
+    """The sphere resting on the plane (centre (x, y, r) in the plane frame) nearest the
+    points: the algebraic solution of |p|^2 = 2 x p_x + 2 y p_y + 2 r p_z + k, then
+    Gauss-Newton on the geometric distances. A free algebraic fit of the cap a camera
+    sees, with its rim lost at grazing angles, grew a 3 cm ball by 4.5 mm and sank its
+    centre 5 mm under 2 mm of depth noise."""
+    A = np.empty((len(P), 4))
+    A[:, :3], A[:, 3] = 2 * P, 1.0
+    try:
+        sol = np.linalg.solve(A.T @ A, A.T @ np.einsum("ij,ij->i", P, P))
+    except np.linalg.LinAlgError:  # coplanar points: no sphere
+        return np.full(3, np.nan), float("nan")
+    x, y, r = sol[0], sol[1], max(float(sol[2]), 1e-4)
+    for _ in range(steps):
+        D = P - np.array([x, y, r])
+        dist = np.sqrt(np.einsum("ij,ij->i", D, D)) + 1e-12
+        res = dist - r
+        # d(res)/d(x, y, r): -(D_x, D_y, D_z + dist) / dist.
+        J = -np.column_stack([D[:, 0], D[:, 1], D[:, 2] + dist]) / dist[:, None]
+        try:
+            delta = np.linalg.solve(J.T @ J, -J.T @ res)
+        except np.linalg.LinAlgError:
+            break
+        x, y, r = x + delta[0], y + delta[1], max(r + delta[2], 1e-4)
+    return np.array([x, y, r]), float(r)
+
+
 def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, dict, np.ndarray, float, np.ndarray]]:
     """Fit every allowed shape to points ``P`` in the plane frame (z = height above the
     plane). Returns (shape, rms, params, centre (plane frame), yaw, extents) per shape that
@@ -331,15 +358,7 @@ def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, 
     specs = {s.kind: s for s in desc.shapes}
     if "sphere" in specs:
         s = specs["sphere"]
-        # Algebraic fit 2 c.p + k = |p|^2, by its 4x4 normal equations.
-        A = np.empty((len(P), 4))
-        A[:, :3], A[:, 3] = 2 * P, 1.0
-        try:
-            sol = np.linalg.solve(A.T @ A, A.T @ np.einsum("ij,ij->i", P, P))
-        except np.linalg.LinAlgError:  # coplanar points: no sphere
-            sol = np.full(4, np.nan)
-        c = sol[:3]
-        r = float(np.sqrt(max(sol[3] + c @ c, 0.0)))
+        c, r = _sphere_on_plane(P)
         D = P - c
         rms = float(np.sqrt(np.mean((np.sqrt(np.einsum("ij,ij->i", D, D)) - r) ** 2)))
         # Physically plausible: it rests on the plane (its bottom at height 0).
@@ -388,6 +407,27 @@ def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, 
     return sorted(out, key=lambda o: (o[1], order[o[0]]))
 
 
+def refine_plane(pts: np.ndarray, n: np.ndarray, d: float, band: float, iterations: int = 5) -> tuple[np.ndarray, float]:
+    """Least-squares refinement of RANSAC's plane (from three points), a few times over,
+    each time on the points within 2.5 robust standard deviations of the last fit (at
+    most ``band``, at least 1.5 mm). RANSAC's most-inliers plane in a 6 mm band leans
+    towards what stands a few millimetres above the table (a bin's floor: 0.5 deg with
+    2 mm of depth noise, 5 mm of height lost at a 1 cm brick); one fit of its band keeps
+    most of that lean."""
+    for _ in range(iterations):
+        r = pts @ n + d
+        Q = pts[np.abs(r) < band]
+        if len(Q) < 3:
+            break
+        centroid = np.ones(len(Q)) @ Q / len(Q)  # matrix products: numpy's axis-0 mean and cov are slower
+        _, V = np.linalg.eigh(Q.T @ Q / len(Q) - np.outer(centroid, centroid))
+        n = V[:, 0] if V[:, 0] @ n > 0 else -V[:, 0]
+        d = float(-n @ centroid)
+        res = Q @ n + d
+        band = float(np.clip(2.5 * 1.4826 * np.median(np.abs(res)), 0.0015, band))
+    return n, d
+
+
 def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None = None) -> ParseResult:
     """Plane, objects and obstacles from world points (N, 3) with their pixel indices (N,)."""
     desc = desc or SceneDescription()
@@ -409,15 +449,7 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
     if found is None:
         return ParseResult(None, [], np.zeros((0, 3)), "no plane within "
                            f"{desc.plane_max_tilt_deg:g} deg of {desc.plane_up} in the view")
-    n, d = found
-    height = pts @ n + d
-    inlier = np.abs(height) < desc.plane_distance
-    # Least-squares refinement on every inlier (RANSAC's plane is from three points).
-    Q = pts[inlier]
-    centroid = np.ones(len(Q)) @ Q / len(Q)  # matrix products: numpy's axis-0 mean and cov are slower
-    w, V = np.linalg.eigh(Q.T @ Q / len(Q) - np.outer(centroid, centroid))
-    n_ls = V[:, 0] if V[:, 0] @ n > 0 else -V[:, 0]
-    n, d = n_ls, float(-n_ls @ centroid)
+    n, d = refine_plane(pts, *found, desc.plane_distance)
     R = _plane_frame(n)
     height = pts @ n + d
     inlier = np.abs(height) < desc.plane_distance

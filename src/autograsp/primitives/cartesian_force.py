@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from autograsp.outcome import Outcome
 from autograsp.control.cartesian import CartesianGains
+from autograsp.outcome import Outcome
 
 AXES = {"x": 0, "y": 1, "z": 2}
 

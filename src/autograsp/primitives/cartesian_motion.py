@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from autograsp.outcome import Outcome
 from autograsp.control.cartesian import CartesianGains
+from autograsp.outcome import Outcome
 from autograsp.spatial import Pose, rotation_error, slerp
 
 

@@ -3,8 +3,8 @@ switches through over time, e.g. stiffening the wrist once a grasp has closed.""
 
 from __future__ import annotations
 
-from autograsp.outcome import Outcome
 from autograsp.control.cartesian import CartesianGains, GainSchedule
+from autograsp.outcome import Outcome
 
 
 def schedule_gains(robot, steps: list[tuple[float, CartesianGains, float]] | None) -> Outcome:

@@ -3,8 +3,8 @@ forces and measure errors (a drill tip, a tool's edge, the fingertips)."""
 
 from __future__ import annotations
 
-from autograsp.outcome import Outcome
 from autograsp.control.cartesian import task_frame
+from autograsp.outcome import Outcome
 
 
 def set_task_frame(robot, pos=(0.0, 0.0, 0.0), quat=(1.0, 0.0, 0.0, 0.0)) -> Outcome:

@@ -30,12 +30,13 @@ def lift(robot, height: float = 0.15, speed: float = 0.3) -> Outcome:
     return Outcome(out.success, out.reason, dict(out.telemetry, peak_mass_kg=peak[0]))
 
 
-def retreat(robot, distance: float = 0.1, direction: np.ndarray | None = None, speed: float = 0.3) -> Outcome:
+def retreat(robot, distance: float = 0.1, direction: np.ndarray | None = None, speed: float = 0.3,
+            collision_force: float = 25.0) -> Outcome:
     """Back the tcp off ``distance`` [m] along ``direction`` (default: against its approach,
-    the tcp's -z)."""
+    the tcp's -z), stopping on a wrist force over ``collision_force`` [N]."""
     X = robot.tcp()
     d = -X.rotation[:, 2] if direction is None else np.asarray(direction, dtype=float) / np.linalg.norm(direction)
-    return move_straight(robot, Pose(X.pos + distance * d, X.quat), speed=speed)
+    return move_straight(robot, Pose(X.pos + distance * d, X.quat), speed=speed, collision_force=collision_force)
 
 
 def transport(robot, planner, q_goal: np.ndarray, speed: float = 0.6, method: str = "auto",

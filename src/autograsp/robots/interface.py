@@ -47,8 +47,9 @@ class CameraSensor(Protocol):
     intrinsics: Intrinsics
     max_depth: float
 
-    def depth(self) -> np.ndarray:
-        """(H, W) float32 depth along the optical axis [m]; 0 where nothing was read."""
+    def depth(self, frames: int = 1) -> np.ndarray:
+        """(H, W) float32 depth along the optical axis [m]; 0 where nothing was read;
+        ``frames``: the mean of that many consecutive frames (a temporal filter)."""
         ...
 
     def rgb(self) -> np.ndarray:

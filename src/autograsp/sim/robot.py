@@ -19,7 +19,7 @@ from dataclasses import replace
 import mujoco
 import numpy as np
 
-from autograsp.errors import CommandError, UnknownNameError
+from autograsp.errors import CommandError, ConfigError, UnknownNameError
 from autograsp.robots.interface import ArmController, HandController
 from autograsp.sim.camera import _MJ_TO_CV, Camera
 from autograsp.sim.sensors import WrenchNoise, WrenchSensor, noisy_depth, wrench_noise
@@ -56,11 +56,25 @@ class RobotCamera:
             R = _rot(np.radians(rng.normal(0, spec.camera_rot_std_deg, 3)))
             self._calib = Pose.from_pos_mat(dp, R)
 
-    def depth(self) -> np.ndarray:
+    def depth(self, frames: int = 1) -> np.ndarray:
+        """The depth image; ``frames`` > 1: the camera's temporal filter, the mean of that
+        many consecutive frames where at least half of them read (the scene held still
+        meanwhile: one render, fresh sensor noise in each frame)."""
+        if frames < 1:
+            raise ConfigError(f"frames: got {frames}; expected an integer >= 1")
         if self._spec.exact:
             return self._cam.depth()  # the camera's own Gaussian noise, where it has one
         K = self.intrinsics
-        return noisy_depth(self._cam.depth(exact=True), K.fx, K.fy, K.cx, K.cy, self._model, self._rng)
+        z = self._cam.depth(exact=True)
+        if frames == 1:
+            return noisy_depth(z, K.fx, K.fy, K.cx, K.cy, self._model, self._rng)
+        total = np.zeros(z.shape, np.float32)
+        count = np.zeros(z.shape, np.int16)
+        for _ in range(frames):
+            f = noisy_depth(z, K.fx, K.fy, K.cx, K.cy, self._model, self._rng)
+            total += f
+            count += f > 0
+        return np.where(2 * count >= frames, total / np.maximum(count, 1), 0.0).astype(np.float32)
 
     def rgb(self) -> np.ndarray:
         return self._cam.rgb()

@@ -94,7 +94,8 @@ def noisy_depth(z: np.ndarray, fx: float, fy: float, cx: float, cy: float, spec,
     if spec.depth_edge_jump > 0:
         big = np.where(valid, z, np.float32(np.inf))
         for axis in (0, 1):
-            d = np.diff(big, axis=axis)
+            with np.errstate(invalid="ignore"):  # inf - inf between two empty pixels
+                d = np.diff(big, axis=axis)
             jump = np.abs(np.nan_to_num(d, nan=np.inf, posinf=np.inf, neginf=np.inf)) > spec.depth_edge_jump
             # The farther pixel of each jump is the one in the shadow.
             far_hi = jump & (d > 0)  # the later pixel is farther
@@ -110,22 +111,25 @@ def noisy_depth(z: np.ndarray, fx: float, fy: float, cx: float, cy: float, spec,
                 at_jump[:, 1:] |= jump
                 at_jump[:, :-1] |= jump
     if spec.depth_grazing_deg < 90:
+        # The angle between the surface normal and the viewing ray from the depth
+        # gradients: with P = z r(u, v), a = z / fx, b = z / fy and z_u, z_v the central
+        # differences, n = (-z_u b, -a z_v, z_u b r_x + a z_v r_y + a b) and n . r = a b.
         h, w = z.shape
-        u = (np.arange(w, dtype=np.float32) - cx) / fx
-        v = (np.arange(h, dtype=np.float32) - cy) / fy
-        P = np.stack([u[None, :] * z, v[:, None] * z, z], axis=-1)
-        du = np.zeros_like(P)
-        dv = np.zeros_like(P)
-        du[:, 1:-1] = P[:, 2:] - P[:, :-2]
-        dv[1:-1] = P[2:] - P[:-2]
-        n = np.cross(du, dv)
-        ray = np.stack(np.broadcast_arrays(u[None, :], v[:, None], np.ones_like(z)), axis=-1)
-        cos = np.abs(np.sum(n * ray, -1)) / (np.linalg.norm(n, axis=-1) * np.linalg.norm(ray, axis=-1) + 1e-12)
+        rx = ((np.arange(w, dtype=np.float32) - cx) / fx)[None, :]
+        ry = ((np.arange(h, dtype=np.float32) - cy) / fy)[:, None]
+        zu = np.zeros_like(z)
+        zv = np.zeros_like(z)
+        zu[:, 1:-1] = 0.5 * (z[:, 2:] - z[:, :-2])
+        zv[1:-1] = 0.5 * (z[2:] - z[:-2])
+        a, b = z / np.float32(fx), z / np.float32(fy)
+        nx, ny = zu * b, a * zv
+        nz = nx * rx + ny * ry + a * b
+        cos2 = (a * b) ** 2 / ((nx * nx + ny * ny + nz * nz) * (rx * rx + ry * ry + 1) + np.float32(1e-30))
         inner = np.zeros_like(valid)
         inner[1:-1, 1:-1] = True
-        missing |= inner & ~at_jump & (cos < np.cos(np.radians(spec.depth_grazing_deg)))
+        missing |= inner & ~at_jump & (cos2 < np.float32(np.cos(np.radians(spec.depth_grazing_deg)) ** 2))
     if spec.depth_std_1m > 0:
-        z = z + rng.standard_normal(z.shape).astype(np.float32) * np.float32(spec.depth_std_1m) * z * z
+        z = z + rng.standard_normal(z.shape, dtype=np.float32) * np.float32(spec.depth_std_1m) * z * z
     if spec.depth_step_1m > 0:
         # Disparity (f b / z) in steps of the sub-pixel resolution: 1 / (step_1m z) steps,
         # rounded; the depth levels are then step_1m z^2 apart.
