@@ -20,11 +20,18 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# Every recorded benchmark at the README's size into benchmarks/results/ (about 45 min
+# on 2 cores), then the README's figure tables rendered from them.
 bench: $(STAMP)
-	$(BIN)/autograsp bench sim
+	$(BIN)/autograsp bench record --results benchmarks/results
+	$(BIN)/autograsp bench readme --results benchmarks/results
 
+# ruff; the layering contracts of ../shared/ARCHITECTURE.md (pyproject's importlinter);
+# mypy over src/.
 lint: $(STAMP)
 	$(BIN)/ruff check src tests
+	$(BIN)/lint-imports
+	$(BIN)/mypy
 
 clean:
 	rm -rf $(VENV) runs

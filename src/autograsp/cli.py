@@ -185,7 +185,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     if args.depth:
         d = cam.depth()
         valid = d > 0
-        img = np.zeros(d.shape, np.uint8)
+        img: np.ndarray = np.zeros(d.shape, np.uint8)
         if valid.any():
             lo, hi = d[valid].min(), d[valid].max()
             img[valid] = (255 * (1 - (d[valid] - lo) / max(hi - lo, 1e-6))).astype(np.uint8)
@@ -195,7 +195,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
     tmp = out.with_name(f".{out.name}.part.png")
     iio.imwrite(tmp, img)
     tmp.replace(out)
-    print(f"wrote {out} ({args.camera}, {'depth' if args.depth else 'rgb'}, {img.shape[1]}x{img.shape[0]})")
+    h, w = int(img.shape[0]), int(img.shape[1])
+    print(f"wrote {out} ({args.camera}, {'depth' if args.depth else 'rgb'}, {w}x{h})")
     return 0
 
 

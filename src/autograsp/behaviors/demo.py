@@ -16,6 +16,7 @@ import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -62,6 +63,7 @@ def run_demo(out_dir: str | Path, seed: int = 0, hand: str = "three_finger", sce
     world = build_world(scene)
     sim = Simulator(world)
     rng = np.random.default_rng(scene.seed)
+    picker: Any  # OraclePicker or PickPlace: the two share the demo's recording, not an interface
     if perception == "oracle":
         picker = OraclePicker(sim, rng)
         ctl = picker.ctl

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
@@ -53,8 +54,7 @@ from autograsp.planning.collision import FieldChecker
 from autograsp.planning.planner import MotionPlanner
 from autograsp.primitives import Robot, follow, force_grasp, lift, open_fingers, place, poke, retreat
 from autograsp.primitives.cartesian_motion import move_straight
-from autograsp.primitives.hand import PINCH_NARROW_WIDTH
-from autograsp.sim.simulator import hand_posture_qadr
+from autograsp.robots.config import HandConfig, hand_posture_qadr
 from autograsp.spatial import Pose
 
 PINCH_LIFT = 0.0015  # [m] the pinch's back-off from the table before closing
@@ -208,12 +208,12 @@ def _densify(path: np.ndarray, step_rad: float) -> np.ndarray:
     return np.array(out)
 
 
-def _preshape(g: Grasp) -> str:
-    """The hand's preshape for a grasp (``grasping.collision.PRESHAPES``)."""
+def _preshape(g: Grasp, hand: HandConfig) -> str:
+    """The hand's preshape for a grasp (``robots.hands.PRESHAPES``)."""
     if g.info.get("span"):
         return "span"
     if g.info.get("pinch"):
-        return "pinch_narrow" if g.width <= PINCH_NARROW_WIDTH else "pinch"
+        return "pinch_narrow" if g.width <= hand.pinch_narrow_width else "pinch"
     return "open"
 
 
@@ -246,6 +246,7 @@ class PickPlace:
         self.observer = observer or (lambda event, info: None)
         world = robot.cell
         self.scene = world.scene
+        self.hand = world.robot.hand
         if camera not in world.cameras:
             raise ConfigError(f"camera: {camera!r} is not in this scene; it has {', '.join(world.cameras) or 'none'}")
         self.perceiver = Perceiver(robot, camera=camera)
@@ -268,12 +269,18 @@ class PickPlace:
         self.on_attempt = None
 
     # --- perception ----------------------------------------------------------------------
-    def _in_bin(self, p: np.ndarray) -> bool:
+    def _in_bin(self, obj: ObjectEstimate) -> bool:
+        """In the bin, or a piece of its wall: the estimate's centre within 1 cm of the
+        bin's footprint, or most of its points within 2.5 cm of it (under depth noise the
+        outer face of a wall is fitted as a shape standing beside the bin)."""
         b = self.scene.bin
         if b is None:
             return False
-        half = np.array(b.size[:2]) / 2 + 0.01
-        return bool(np.all(np.abs(p[:2] - np.array(b.center)) < half))
+        c, half = np.array(b.center), np.array(b.size[:2]) / 2
+        if np.all(np.abs(obj.pose.pos[:2] - c) < half + 0.01):
+            return True
+        P = np.asarray(obj.points, dtype=float)
+        return bool(len(P) and np.mean(np.all(np.abs(P[:, :2] - c) < half + 0.025, axis=1)) > 0.5)
 
     def perceive(self) -> tuple[list[ObjectEstimate], ParseResult, float]:
         """Objects on the table (the bin's contents and unexplained fragments left out),
@@ -286,15 +293,21 @@ class PickPlace:
         ms = 1000 * (time.perf_counter() - t0)
         self.last_view = result
         base = self.planner.chain.base_p
-        objs = [o for o in result.objects if not self._in_bin(o.pose.pos)
+        objs = [o for o in result.objects if not self._in_bin(o)
                 and (o.shape != "unknown" or float(np.max(o.extents)) > 0.02)]
-        dist = {}
+        dist: dict[int, float] = {}
         for o in objs:
             d = float(np.linalg.norm(o.pose.pos[:2] - base[:2]))
             dist[o.group] = min(dist.get(o.group, d), d)
         objs.sort(key=lambda o: (float(np.linalg.norm(o.pose.pos[:2] - base[:2])) if o.group < 0 else dist[o.group],
                                  o.group, -float(o.extents[0] * o.extents[1])))
         return objs, result, ms
+
+    def _view(self) -> ParseResult:
+        """The last view parsed (an attempt always starts with one)."""
+        if self.last_view is None:
+            raise RuntimeError("PickPlace: no view yet (perceive() first)")
+        return self.last_view
 
     # --- grasp planning ------------------------------------------------------------------
     def _candidates(self, obj: ObjectEstimate, table_z: float) -> tuple[list[Grasp], bool]:
@@ -315,7 +328,7 @@ class PickPlace:
         """The best grasp on ``obj`` that is collision-free and reachable; skips grasps near
         the ones in ``skip`` (tried and failed)."""
         t0 = time.perf_counter()
-        table_z = -view.plane.offset / view.plane.normal[2]
+        table_z = view.table_z
         grasps, flat = self._candidates(obj, table_z)
         n_cand = len(grasps)
         if not grasps:
@@ -326,8 +339,8 @@ class PickPlace:
         # no collision-free grasp (every finger "in" the wall).
         sdf = self._field(view, exclude=(k,), table=False, around=obj.pose.pos)
         free = []
-        for key in sorted({_preshape(g) for g in grasps}):
-            some = [g for g in grasps if _preshape(g) == key]
+        for key in sorted({_preshape(g, self.hand) for g in grasps}):
+            some = [g for g in grasps if _preshape(g, self.hand) == key]
             free += collision_free(some, self._spheres(some[0]), sdf, margin=0.0)
         n_free = len(free)
         if not free:  # in clutter: the least-colliding ones
@@ -385,7 +398,7 @@ class PickPlace:
 
     def _spheres(self, g: Grasp) -> HandSpheres:
         """The open hand's spheres for grasp ``g``, in its preshape (built when first needed)."""
-        key = _preshape(g)
+        key = _preshape(g, self.hand)
         if key not in self._preshape_spheres:
             self._preshape_spheres[key] = HandSpheres.open_hand(self.io.cell, preshape=key)
         return self._preshape_spheres[key]
@@ -395,7 +408,7 @@ class PickPlace:
         """The obstacle field of a view: bounded to the arm's reach over the table at 2 cm,
         or, ``around`` a point, 25 cm round it at 1 cm (the hand's reach from a grasp)."""
         base = self.planner.chain.base_p
-        z = -view.plane.offset / view.plane.normal[2] if view.plane is not None else base[2]
+        z = view.table_z if view.plane is not None else base[2]
         v = ParseResult(view.plane if table else None, view.objects, view.obstacles)
         if around is not None:
             lo = (around[0] - 0.25, around[1] - 0.25, z - 0.06)
@@ -456,7 +469,7 @@ class PickPlace:
     def _preshape(self, gp: GraspPlan) -> Outcome:
         """Open the hand (for a pinch, turn the side fingers to face each other); the
         fingers move while the arm goes to the pre-grasp."""
-        key = _preshape(gp.grasp)
+        key = _preshape(gp.grasp, self.hand)
         self.robot.hand.open(pinch=key.startswith("pinch"), span=key == "span", narrow=key == "pinch_narrow")
         return Outcome.ok()
 
@@ -495,20 +508,20 @@ class PickPlace:
         if out.is_(Failure.CONTACT, Failure.TIMED_OUT):
             # Touched the object (or the table) early, or held a little short against it:
             # grasp from here, as seed 001 does.
-            return Outcome.ok(touched=out.failure.value, **out.telemetry)
+            return Outcome.ok(touched=str(out.failure), **out.telemetry)
         return out
 
     def _close(self, gp: GraspPlan) -> Outcome:
         force = self.cfg.finger_force if self.hand_spec.kind == "three_finger" else self.cfg.gripper_force
         press = self.cfg.press_force or (2.0 if self.hand_spec.kind == "three_finger" else 15.0)
         press = press if gp.flat and not (gp.grasp.info.get("pinch") or gp.grasp.info.get("span")) else 0.0
-        if _preshape(gp.grasp) == "pinch_narrow":
+        if _preshape(gp.grasp, self.hand) == "pinch_narrow":
             force = min(force, PINCH_NARROW_FORCE)
         out = force_grasp(self.robot, force, press=press, pinch=bool(gp.grasp.info.get("pinch")))
         if out.is_(Failure.TIMED_OUT, Failure.EMPTY):
             # Still creeping round the object, or closed as far as on nothing (which a thin
             # handle allows too): the lift and the wrist's weight decide.
-            return Outcome.ok(closed=out.failure.value, **out.telemetry)
+            return Outcome.ok(closed=str(out.failure), **out.telemetry)
         return out
 
     def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
@@ -542,8 +555,7 @@ class PickPlace:
     def _hang(self, gp: GraspPlan) -> float:
         """How far the held object reaches below the tcp [m]: as far as the grasp was above
         the table it stood on."""
-        view = self.last_view
-        return float(gp.grasp.X_WG.pos[2] + view.plane.offset / view.plane.normal[2])
+        return float(gp.grasp.X_WG.pos[2] - self._view().table_z)
 
     def _drop_q(self, gp: GraspPlan) -> np.ndarray | None:
         """A configuration above the bin that puts the held object's centre over a drop
@@ -596,8 +608,9 @@ class PickPlace:
             return Outcome.fail("no_place: no pose above the bin reaches it" if self.scene.bin is not None
                                 else "no_bin: the scene has no bin to place into", final=True)
         # Around everything seen except the object now in the hand.
-        k = next(i for i, o in enumerate(self.last_view.objects) if o is gp.target)
-        self._plan_with(self._field(self.last_view, exclude=(k,)))
+        view = self._view()
+        k = next(i for i, o in enumerate(view.objects) if o is gp.target)
+        self._plan_with(self._field(view, exclude=(k,)))
         out = self._goto(q_drop, guard=SlipMonitor(r))
         if not out.success:
             return out
@@ -628,8 +641,7 @@ class PickPlace:
         hangs as far below the tcp as the grasp was above the table) or touches anything
         first, so that it is set down rather than dropped and bounces out."""
         r = self.robot
-        view = self.last_view
-        table_z = -view.plane.offset / view.plane.normal[2]
+        table_z = self._view().table_z
         hang = self._hang(gp)
         X = r.tcp()
         z = table_z + hang + 0.03
@@ -712,7 +724,7 @@ class PickPlace:
     # --- behaviours ----------------------------------------------------------------------
     def pick_one(self, objs: list[ObjectEstimate], view: ParseResult, perception_ms: float) -> Outcome:
         """Pick the first object (retrying with the next grasp, re-perceiving between)."""
-        state = {"objs": objs, "view": view, "ms": perception_ms, "target": objs[0].pose.pos.copy()}
+        state: dict[str, Any] = {"objs": objs, "view": view, "ms": perception_ms, "target": objs[0].pose.pos.copy()}
         skip: list[Pose] = []
 
         def step(k: int) -> Outcome:

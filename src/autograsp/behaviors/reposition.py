@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from autograsp.errors import ConfigError
+from autograsp.grasping.parametric import Grasp
 from autograsp.reach.base import best_stances, table_stances
 from autograsp.spatial import Pose
 
@@ -55,7 +56,7 @@ class RepositionResult:
     success: bool
     reason: str  # "" on success; else why (e.g. "unreachable after 3 moves")
     moves: int
-    grasp: object | None = None  # the confirmed grasp
+    grasp: Grasp | None = None  # the confirmed grasp
     q: np.ndarray | None = None  # its IK solution
     stances: list = field(default_factory=list)  # (commanded, reached) per move, (x, y, yaw)
     log: list = field(default_factory=list)

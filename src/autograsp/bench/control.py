@@ -63,7 +63,7 @@ def _random_pairs(world, n: int, rng: np.random.Generator) -> list[tuple[np.ndar
     limits = np.array([world.model.jnt_range[world.model.joint(j).id] for j in world.robot.arm_joints])
     rng_lo, rng_hi = limits[:, 0], limits[:, 1]
     links = [model.model.joint(j).bodyid[0] for j in model.config.arm_joints]
-    pairs = []
+    pairs: list[tuple[np.ndarray, np.ndarray]] = []
     while len(pairs) < n:
         a = rng.uniform(rng_lo + 0.1, rng_hi - 0.1)
         b = np.clip(a + rng.uniform(-1.0, 1.0, size=a.shape), rng_lo + 0.05, rng_hi - 0.05)
@@ -90,7 +90,10 @@ def joint_tracking(n: int, seed: int, feedforward: bool = True, mass_scale: floa
         kp, kd = low_gains(RobotModel(world), a)
         ctl = JointPD(sim, kp, kd, feedforward=feedforward, model=RobotModel(world, mass_scale=mass_scale))
         ctl.follow(JointTrajectory(np.array([0.0, 1.0]), np.array([a, b])), sim.t)
-        sim.run(ctl, 1.0, on_step=lambda s, c=ctl: errs.append(c.last_error.copy()))
+        def log(s, c=ctl) -> None:
+            errs.append(c.last_error.copy())
+
+        sim.run(ctl, 1.0, on_step=log)
     return float(np.sqrt(np.mean(np.square(errs))))
 
 

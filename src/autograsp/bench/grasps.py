@@ -63,8 +63,10 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
         for shape, params in (("sphere", {"radius": rng.uniform(0.02, 0.035)}),
                               ("cylinder", {"radius": rng.uniform(0.02, 0.035), "height": rng.uniform(0.06, 0.2)}),
                               ("box", {"size": tuple(rng.uniform(0.03, 0.07, 2)) + (rng.uniform(0.04, 0.2),)})):
-            h = {"sphere": 2 * params.get("radius", 0), "cylinder": params.get("height", 0)}.get(shape) or params["size"][2]
-            X = Pose(np.array([rng.uniform(0.3, 0.6), rng.uniform(-0.3, 0.3), 0.75 + h / 2]), (1.0, 0.0, 0.0, 0.0))
+            dims: dict = params
+            h = float({"sphere": 2 * dims.get("radius", 0), "cylinder": dims.get("height", 0)}.get(shape)
+                      or dims["size"][2])
+            X = Pose(np.array([rng.uniform(0.3, 0.6), rng.uniform(-0.3, 0.3), 0.75 + h / 2]), np.array([1.0, 0.0, 0.0, 0.0]))
             t0 = time.perf_counter()
             b = planner.plan_batch(shape, params, X)
             t1 = time.perf_counter()
@@ -161,7 +163,7 @@ def _antipodal_ms(spec: HandSpec) -> float:
         model = build_object(ObjectSpec(kind=kind), kind)
         mesh = trimesh.util.concatenate([_part_mesh(p) for p in model.parts])
         pts, face = trimesh.sample.sample_surface(mesh, 1500, seed=k)
-        normals = mesh.face_normals[face]
+        normals = np.asarray(mesh.face_normals)[face]  # type: ignore[attr-defined]  # (trimesh's stub: a Trimesh here)
         sampler.plan_batch(pts, normals)  # warm
         t0 = time.perf_counter()
         b = sampler.plan_batch(pts, normals)
@@ -185,7 +187,7 @@ def _base_placement(rmap, n: int, seed: int, progress: bool, sensors: str) -> li
     from autograsp.world.objects import ObjectSpec, PlacementHint
     from autograsp.world.scene import CameraSpec, SensorSpec, TableSpec
 
-    out = []
+    out: list[dict] = []
     table = TableSpec(size=(1.0, 1.4), center=(0.75, 0.0))
     robot = RobotSpec(hand="parallel", base="mobile", base_pose=(-0.1, 0.0, 0.0))
     empty = build_world(SceneSpec(objects=[], bin=None, table=table, robot=robot, cameras=[]))
@@ -205,13 +207,14 @@ def _base_placement(rmap, n: int, seed: int, progress: bool, sensors: str) -> li
         spec = ObjectSpec(kind=kind, size=size, name="target", place=PlacementHint(x=xy[0], y=xy[1], yaw=draws.uniform(0, 3)))
         # Keep only objects out of reach of the start (ground truth labels the scene: the
         # true primitive's grasps, IK from the starting stance).
+        params: dict
         if kind == "box":
             shape, params, half_h = "box", {"size": size}, size[2] / 2
         elif kind == "cylinder":
             shape, params, half_h = "cylinder", {"radius": size[0], "height": size[1]}, size[1] / 2
         else:
             shape, params, half_h = "sphere", {"radius": size[0]}, size[0]
-        X = Pose(np.array([xy[0], xy[1], table.top_z + half_h]), (1.0, 0.0, 0.0, 0.0))
+        X = Pose(np.array([xy[0], xy[1], table.top_z + half_h]), np.array([1.0, 0.0, 0.0, 0.0]))
         if any(check_ik.solve(g.X_WG, rng=draws, restarts=4).success for g in check_planner.plan(shape, params, X)[::3]):
             continue
         scene = SceneSpec(objects=[spec], bin=None, table=table, seed=int(draws.integers(1 << 30)), robot=robot,
@@ -241,7 +244,7 @@ def _base_placement(rmap, n: int, seed: int, progress: bool, sensors: str) -> li
                 # force-controlled approach).
                 others = ParseResult(None, res.objects, res.obstacles)
                 sdf = obstacle_field(others, exclude=(k,), lo=(lo[0] - 0.3, lo[1] - 0.3, 0.3), hi=(hi[0] + 0.3, hi[1] + 0.3, 1.5))
-                g, _ = candidates(planner, o, -res.plane.offset / res.plane.normal[2])
+                g, _ = candidates(planner, o, res.table_z)
                 planned += len(g)
                 grasps += collision_free(g, hand_spheres, sdf, margin=0.0)
             seen.append({"objects": [(o.shape, np.round(o.pose.pos, 3).tolist()) for o in res.objects],

@@ -73,7 +73,8 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
     rng = np.random.default_rng([seed, 1])
     lo, hi = ik.limits[:, 0], ik.limits[:, 1]
     q0 = 0.5 * (lo + hi)
-    times, ok, qs, reasons = [], [], [], {}
+    times, ok, qs = [], [], []
+    reasons: dict[str, int] = {}
     for X in tqdm(targets, desc="ik fast", disable=not progress):
         t0 = time.perf_counter()
         r = ik.solve(X, q0, rng, restarts=50)

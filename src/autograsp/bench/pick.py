@@ -164,10 +164,10 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_
                    "reasons": [f"setup: {err}"], "detector": [], "mass_kg": None, "setup_failed": True}
         rows.append(dict(row, case=i, object=label, scene_seed=scene.seed))
     metrics = summarise(rows, hand)
-    config = {"hand": hand, "objects": objects or "library", "kinds": list(BENCH_KINDS) if specs is None else None,
-              "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)}, "sensors": sensors,
-              "pick": cfg.to_dict()}
-    return metrics, config, rows
+    settings = {"hand": hand, "objects": objects or "library", "kinds": list(BENCH_KINDS) if specs is None else None,
+                "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)}, "sensors": sensors,
+                "pick": cfg.to_dict()}
+    return metrics, settings, rows
 
 
 def summarise(rows: list[dict], hand: str = "three_finger") -> dict:

@@ -112,10 +112,10 @@ def _goals(name: str) -> dict[str, str]:
 def render_table(key: str, docs: dict[str, dict]) -> str:
     """The markdown of table ``key`` from the loaded result documents."""
     table = TABLES[key]
-    cols = [(h, docs.get(f)) for h, f in table.columns]
-    missing = [f for (_, f), (_, d) in zip(table.columns, cols) if d is None]
+    missing = [f for _, f in table.columns if f not in docs]
     if missing:
         raise ConfigError(f"figures {key!r}: no result {', '.join(m + '.json' for m in missing)} (run `make bench`)")
+    cols = [(h, docs[f]) for h, f in table.columns]
     first = cols[0][1]
     goals = _goals(first["benchmark"])
     names = table.metrics or tuple(k for k, v in first["metrics"].items() if isinstance(v, int | float))

@@ -112,7 +112,7 @@ class JointPD:
             self.last_tau = tau
             return tau
         if self.traj is None:
-            q_des, qd_des, qdd_des = self.q_hold, 0.0, np.zeros(self.n)
+            q_des, qd_des, qdd_des = self.q_hold, np.zeros(self.n), np.zeros(self.n)
         else:
             q_des, qd_des, qdd_des = self.traj.sample(robot.t - self.t0)
         err = np.subtract(q_des, q, out=self.last_error)

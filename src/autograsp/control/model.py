@@ -47,18 +47,21 @@ class RobotModel:
             m.body_mass[b] *= s
             m.body_inertia[b] *= s
         # Where each of the model's joints lives in the simulation's qpos / qvel.
-        self._q_model, self._q_sim, self._v_model, self._v_sim = [], [], [], []
+        q_model: list[int] = []
+        q_sim: list[int] = []
+        v_model: list[int] = []
+        v_sim: list[int] = []
         for j in range(m.njnt):
             name = m.joint(j).name
             sj = sm.joint(name)
             n = {0: 7, 1: 4, 2: 1, 3: 1}[int(m.jnt_type[j])]
             nv = {0: 6, 1: 3, 2: 1, 3: 1}[int(m.jnt_type[j])]
-            self._q_model += range(m.jnt_qposadr[j], m.jnt_qposadr[j] + n)
-            self._q_sim += range(sm.jnt_qposadr[sj.id], sm.jnt_qposadr[sj.id] + n)
-            self._v_model += range(m.jnt_dofadr[j], m.jnt_dofadr[j] + nv)
-            self._v_sim += range(sm.jnt_dofadr[sj.id], sm.jnt_dofadr[sj.id] + nv)
-        self._q_model, self._q_sim = np.array(self._q_model), np.array(self._q_sim)
-        self._v_model, self._v_sim = np.array(self._v_model), np.array(self._v_sim)
+            q_model += range(m.jnt_qposadr[j], m.jnt_qposadr[j] + n)
+            q_sim += range(sm.jnt_qposadr[sj.id], sm.jnt_qposadr[sj.id] + n)
+            v_model += range(m.jnt_dofadr[j], m.jnt_dofadr[j] + nv)
+            v_sim += range(sm.jnt_dofadr[sj.id], sm.jnt_dofadr[sj.id] + nv)
+        self._q_model, self._q_sim = np.array(q_model), np.array(q_sim)
+        self._v_model, self._v_sim = np.array(v_model), np.array(v_sim)
         jid = [m.joint(j).id for j in self.config.arm_joints]
         self.arm_dof = m.jnt_dofadr[jid].copy()
         self.arm_qadr = m.jnt_qposadr[jid].copy()

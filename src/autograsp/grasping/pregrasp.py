@@ -56,7 +56,7 @@ class Pregrasp:
             return float(self.width)
         # The full extent along the closing direction (in the object frame, axis-aligned here).
         y = np.abs(self.closing) / np.linalg.norm(self.closing)
-        return float(self.width_rel * 2 * (y @ np.asarray(half_extents, dtype=float)))
+        return float((self.width_rel or 0.0) * 2 * (y @ np.asarray(half_extents, dtype=float)))
 
 
 def _vec(entry: dict, key: str, where: str) -> np.ndarray | None:
@@ -119,8 +119,8 @@ class PregraspDB:
                 if abs(a @ c) > 1e-6 * np.linalg.norm(a) * np.linalg.norm(c):
                     raise ConfigError(f"{at}: closing {c.tolist()} must be perpendicular to approach {a.tolist()}")
                 w, wr = e.get("width"), e.get("width_rel")
-                if (w is None) == (wr is None) or not (isinstance(w if w is not None else wr, (int, float))
-                                                       and (w if w is not None else wr) > 0):
+                given = w if w is not None else wr
+                if (w is None) == (wr is None) or not (isinstance(given, int | float) and given > 0):
                     raise ConfigError(f"{at}: give exactly one of width [m] or width_rel, a positive number")
                 out.setdefault(str(model), []).append(
                     Pregrasp(str(model), name, hand, a, c, seq, pos, rel,

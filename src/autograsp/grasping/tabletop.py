@@ -128,9 +128,9 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
             # there, a brick pivots up out of the fingertips more often), for a brick whose
             # narrow side faces a wall the fingers cannot reach behind.
             if g.width <= min(PINCH_MAX_WIDTH, 1.25 * float(np.min(obj.extents[:2])) + 0.002):
-                out.append(pinch(g, planner.hand.pinch_offset))
+                out.append(pinch(g, float(planner.hand.pinch_offset or 0.0)))
             elif g.width <= PINCH_ENDS_MAX_WIDTH:
-                p = pinch(g, planner.hand.pinch_offset)
+                p = pinch(g, float(planner.hand.pinch_offset or 0.0))
                 out.append(replace(p, info={**p.info, "fallback": True}))
             continue
         out.append(g)
@@ -160,7 +160,7 @@ def spans(planner: ParametricPlanner, shape: str, params: dict, pose: Pose, tabl
     above, the tcp at the table (the fingertips reach it there in the span preshape; the
     poke finds it), across widths up to the span opening."""
     hand = planner.hand
-    wide = ParametricPlanner(replace(hand, max_opening=hand.span_opening), planner.count, planner.spacing,
+    wide = ParametricPlanner(replace(hand, max_opening=float(hand.span_opening or 0.0)), planner.count, planner.spacing,
                              planner.safe_edge, planner.angles, clearance=SPAN_CLEARANCE)
     grasps = wide.plan(shape, params, pose)
     out = []

@@ -146,8 +146,8 @@ class Chain:
         s, c = np.sin(q), np.cos(q)
         axes = np.empty((B, self.n, 3))
         origins = np.empty((B, self.n, 3))
-        fR = np.empty((B, self.n, 3, 3)) if frames else None
-        fp = np.empty((B, self.n, 3)) if frames else None
+        fR = np.empty((B, self.n, 3, 3)) if frames else np.empty((0, self.n, 3, 3))
+        fp = np.empty((B, self.n, 3)) if frames else np.empty((0, self.n, 3))
         eye = np.eye(3)
         R = np.ascontiguousarray(R)
 

@@ -189,7 +189,7 @@ class IKSolver:
         if q0.shape != (self.chain.n,) or not np.all(np.isfinite(q0)):
             raise ConfigError(f"IK initial guess: got {q0.tolist()}; expected {self.chain.n} finite joint angles")
         p_t = target.pos
-        R_t = target.rotation if masked else None
+        R_t = target.rotation if masked else np.eye(3)
         quat_t = np.asarray(target.quat, dtype=float)
         d, m = self.data, self.model
         site, qadr, dadr = self.site, self._qslice, self._dslice
@@ -204,7 +204,7 @@ class IKSolver:
         n_starts = 1 + (restarts if rng is not None else 0)
         total_it = 0
         for k in range(n_starts):
-            q = np.clip(q0, lo, hi) if k == 0 else rng.uniform(lo, hi)
+            q = np.clip(q0, lo, hi) if k == 0 or rng is None else rng.uniform(lo, hi)
             prev = np.inf
             for it in range(max_iter):
                 total_it += 1

@@ -61,10 +61,11 @@ class ObjectCloud:
         mesh = trimesh.util.concatenate([_part_mesh(p) for p in model.parts])
         pts, _ = trimesh.sample.sample_surface(mesh, n, seed=seed)
         try:
-            T, prob = trimesh.poses.compute_stable_poses(mesh.convex_hull, seed=seed)
+            T, prob = trimesh.poses.compute_stable_poses(mesh.convex_hull, seed=seed)  # type: ignore[attr-defined]
         except Exception:  # degenerate hulls: fall back to the library's resting pose
             T, prob = [np.eye(4)], [1.0]
-        rests, probs = [], []
+        rests: list = []
+        probs: list = []
         for t, pr in zip(T, prob):
             if pr < min_probability and rests:
                 continue

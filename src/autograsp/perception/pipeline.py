@@ -142,7 +142,9 @@ class Perceiver:
                 pts.append(p)
                 pix.append(px)
             if sum(len(p) for p in pts):
-                result.objects[k] = refit(obj, np.concatenate(pts), np.concatenate(pix), result.plane, self.desc)
+                plane = result.plane
+                assert plane is not None  # _refine runs on results with a plane
+                result.objects[k] = refit(obj, np.concatenate(pts), np.concatenate(pix), plane, self.desc)
 
     def _off_robot(self, pts: np.ndarray) -> np.ndarray:
         """Points farther than the margin from every sphere of the robot (placed by the

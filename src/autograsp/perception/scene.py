@@ -156,6 +156,14 @@ class ParseResult:
     rejected: list[str] = field(default_factory=list)  # clusters too small to fit, and why
     views: list = field(default_factory=list)  # the ``clouds.View``s parsed, with their pixel offsets
 
+    @property
+    def table_z(self) -> float:
+        """Height of the table plane under the origin of x, y [m] (the plane is level to
+        within its tilt)."""
+        if self.plane is None:
+            raise ConfigError(f"table_z: no table plane was found ({self.reason or 'no reason given'})")
+        return -self.plane.offset / float(self.plane.normal[2])
+
     def mask(self, index: int, shape: tuple[int, int] | None = None, view: int = 0) -> np.ndarray:
         """(H, W) mask of object ``index`` in the ``view``-th image (``shape`` is needed
         only for results of ``parse`` called on raw points, which have no views)."""
@@ -350,7 +358,7 @@ def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, 
     """Fit every allowed shape to points ``P`` in the plane frame (z = height above the
     plane). Returns (shape, rms, params, centre (plane frame), yaw, extents) per shape that
     meets its constraints, best first."""
-    out = []
+    out: list[tuple[str, float, dict, np.ndarray, float, np.ndarray]] = []
     h = P[:, 2]
     # The top: the median of the highest layer (a high percentile would carry the noise).
     p99 = float(_percentiles(h, (99.0,))[0])
@@ -398,10 +406,10 @@ def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, 
         # Distance to the nearest face: a side, or the top (every point lies in the footprint).
         d = np.minimum(np.min(np.abs(np.abs(local) - half), axis=1), np.abs(h - hmax))
         rms = float(np.sqrt(np.mean(d**2)))
-        dims = (size[0], size[1], hmax)
-        if all(s.min_extent <= v <= s.max_extent for v in dims) and np.linalg.norm(dims) <= s.max_diameter:
-            out.append(("box", rms, {"size": (float(size[0]), float(size[1]), hmax)}, np.array([c2[0], c2[1], hmax / 2]),
-                        yaw, np.array(dims)))
+        box = (float(size[0]), float(size[1]), hmax)
+        if all(s.min_extent <= v <= s.max_extent for v in box) and np.linalg.norm(box) <= s.max_diameter:
+            out.append(("box", rms, {"size": box}, np.array([c2[0], c2[1], hmax / 2]),
+                        yaw, np.array(box)))
     order = {k: i for i, k in enumerate(specs)}
     out = [o for o in out if o[1] <= specs[o[0]].max_rms]
     return sorted(out, key=lambda o: (o[1], order[o[0]]))
@@ -480,7 +488,8 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
         grid[tuple(keys.T)] = True
         labels, count = ndimage.label(grid, structure=np.ones((3, 3, 3)))
         lab = labels[tuple(keys.T)]
-        segments, cache = [], {}
+        segments: list = []
+        cache: dict = {}
         for k in range(1, count + 1):
             sel = np.flatnonzero(lab == k)
             if len(sel) < desc.noise_points or (len(sel) < desc.min_points and P_all[sel, 2].max() < desc.noise_height):
@@ -719,8 +728,8 @@ def obstacle_field(result: ParseResult, exclude: tuple[int, ...] = (), resolutio
         slab = (h <= 0.5 * resolution) & (h > -table_thickness)
         hull = ConvexHull(result.plane.hull)
         uv = P[slab] @ R[:, :2]
-        inside = np.all(uv @ hull.equations[:, :2].T + hull.equations[:, 2] <= 0.5 * resolution, 1)
-        occ.reshape(-1)[np.flatnonzero(slab)[inside]] = True
+        in_hull = np.all(uv @ hull.equations[:, :2].T + hull.equations[:, 2] <= 0.5 * resolution, 1)
+        occ.reshape(-1)[np.flatnonzero(slab)[in_hull]] = True
     if len(pts):
         ijk = np.floor((pts - lo) / resolution).astype(int)
         ok = np.all((ijk >= 0) & (ijk < shape), 1)

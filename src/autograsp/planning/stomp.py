@@ -178,14 +178,14 @@ class Stomp:
         W = c.waypoints
         u = np.linspace(0, 1, W)[:, None]
         # Piecewise-linear start -> via -> goal, waypoints spread by joint-space length.
-        paths = []
+        lines = []
         for v in vias:
-            l1, l2 = np.linalg.norm(v - start), np.linalg.norm(goal - v)
+            l1, l2 = float(np.linalg.norm(v - start)), float(np.linalg.norm(goal - v))
             k = l1 / max(l1 + l2, 1e-12)
             first = np.clip(u / max(k, 1e-12), 0, 1)
             second = np.clip((u - k) / max(1 - k, 1e-12), 0, 1)
-            paths.append(np.where(u <= k, start + first * (v - start), v + second * (goal - v)))
-        paths = np.array(paths)
+            lines.append(np.where(u <= k, start + first * (v - start), v + second * (goal - v)))
+        paths = np.array(lines)
         _, depth = self._costs(paths)
         return paths[int(np.argmin(depth.sum(1)))].copy()
 

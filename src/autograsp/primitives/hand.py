@@ -11,15 +11,13 @@ from __future__ import annotations
 import numpy as np
 
 from autograsp.control.fingers import FingerController, GripperController
-from autograsp.errors import CommandError
+from autograsp.errors import CommandError, ConfigError
+from autograsp.robots.hands import preshape_command
 
 # Tendon (proximal + distal) positions of the three-finger hand, measured: open -0.29 rad,
 # closed on nothing 2.96 rad.
 TF_OPEN, TF_CLOSED = -0.29, 2.96
 HOLD_STIFFNESS = 1.0  # [N m/rad] of a held pinch (about 100 N/m at the fingertip)
-PINCH_THUMB = 1.2  # [rad] the thumb's tendon while pinching: curled 1.7 cm above the fingertips
-PINCH_NARROW = 0.0  # [rad] the side fingers' tendons in the narrow pinch: pads 4 cm apart (-0.29 open: 8 cm)
-PINCH_NARROW_WIDTH = 0.02  # [m] objects at most this across take the narrow pinch (1 cm of room each side)
 EMPTY_CLOSURE = 0.985  # closure above this: the fingers met nothing (a 1.6 cm brick leaves 0.96)
 RELEASE_MARGIN = 0.3  # [rad] letting go opens the tendons at least this far beyond where they are
 
@@ -30,16 +28,22 @@ class Hand:
         self.config = robot.cell.robot.hand
         self.kind = self.config.kind
         self.max_opening = float(self.config.max_opening)
+        self.fingers: FingerController | None = None
+        self.gripper: GripperController | None = None
         if self.kind == "three_finger":
             self.fingers = FingerController(robot, kp=0.0, kd=0.05, lp=0.3)
-            self.gripper = None
         else:
-            self.fingers = None
             self.gripper = GripperController(robot)
         self.force = 0.0
         m = robot.cell.model
         self._ctrl_lo = m.actuator_ctrlrange[[m.actuator(a).id for a in self.config.actuators], 0].copy()
         self._release = np.array(self.config.release_ctrl or self.config.open_ctrl)
+
+    def _tendons(self) -> FingerController:
+        """The tendon hand's finger controller (this hand is not a gripper)."""
+        if self.fingers is None:
+            raise CommandError(f"the {self.kind} hand has no tendon-driven fingers")
+        return self.fingers
 
     # --- commands ------------------------------------------------------------------------
     def open(self, wide: bool = False, pinch: bool = False, span: bool = False, narrow: bool = False) -> None:
@@ -47,36 +51,30 @@ class Hand:
         hand then also spreads, freeing an object wedged between its side fingers, and
         opens at least ``RELEASE_MARGIN`` beyond where its fingers are), or the ``pinch``
         preshape (the two side fingers turned to face each other; ``narrow``: their pads
-        4 cm apart instead of 8, for objects at most ``PINCH_NARROW_WIDTH`` across, beside
+        4 cm apart instead of 8, for objects at most ``pinch_narrow_width`` across, beside
         a wall), or the ``span`` preshape (the fingers bent back as far as they go)."""
         self.force = 0.0
         self.io.hand_controller = None
         if self.gripper is not None:
             self.gripper.set(self.gripper.max_width, self.gripper.max_force)
             return
-        self.fingers.kp = np.zeros(3)
+        fingers = self._tendons()
+        fingers.kp = np.zeros(3)
         if wide:
             # Beyond where the fingers are: a spanned book is held at the release opening.
-            at = self.fingers.position()
+            at = fingers.position()
             self.io.release_hand()
             self.io.set_hand(np.maximum(self._ctrl_lo, np.minimum(self._release, at - RELEASE_MARGIN)))
             return
+        name = "span" if span else ("pinch_narrow" if narrow else "pinch") if pinch else "open"
+        try:
+            cmd = preshape_command(self.config, name)
+        except ConfigError as err:
+            raise CommandError(str(err)) from None
         self.io.open_hand()
-        if span:
-            ctrl = self.config.span_ctrl
-            if ctrl is None:
-                raise CommandError("span: this hand has no span preshape (HandConfig.span_ctrl)")
-            self.io.set_hand(np.array(ctrl))
-        if pinch:
-            spread = self.config.pinch_spread
-            if spread is None or self.config.spread_actuator is None:
-                raise CommandError("pinch: this hand has no pinch (HandConfig.pinch_spread)")
-            self.io.set_spread(spread)
-            # The thumb curls up out of the way: open, its tip is the lowest point of a
-            # slightly tilted hand, and the poke stopped on it short of the table.
-            self.io.set_hand_ctrl(2, PINCH_THUMB)
-            if narrow:
-                self.io.set_hand_ctrl(slice(0, 2), PINCH_NARROW)
+        self.io.set_hand(np.array(cmd.ctrl))
+        if cmd.spread is not None:
+            self.io.set_spread(cmd.spread)
 
     def close_with_force(self, force: float, pinch: bool = False) -> None:
         """Close until the fingers press with ``force`` [N] each (the contact force);
@@ -84,19 +82,24 @@ class Hand:
         self.force = float(force)
         if self.gripper is not None:
             self.gripper.set(0.0, min(force, self.gripper.max_force))
-        elif pinch:
-            self.fingers.kp = np.array([0.0, 0.0, HOLD_STIFFNESS])  # the thumb held curled
-            self.fingers.set_position(np.array([0.0, 0.0, PINCH_THUMB]))
-            self.fingers.set_force(np.array([force, force, 0.0]))
-            self.io.hand_controller = self.fingers
+            return
+        fingers = self._tendons()
+        if pinch:
+            thumb = self.config.thumb
+            held = np.zeros(3)
+            held[thumb] = HOLD_STIFFNESS  # the thumb held curled
+            fingers.kp = held
+            fingers.set_position(np.where(np.arange(3) == thumb, self.config.pinch_thumb, 0.0))
+            fingers.set_force(np.where(np.arange(3) == thumb, 0.0, force))
+            self.io.hand_controller = fingers
         else:
             # The thumb (f3) opposes two fingers. Pressing with their sum would balance
             # the forces on a wide object, but on a thin one it wraps over the top and
             # squeezes the object out upwards; 1.5x holds both (measured on the library).
             # At rest statics has the two fingers share the thumb's force.
-            self.fingers.kp = np.zeros(3)
-            self.fingers.set_force(np.array([force, force, 1.5 * force]))
-            self.io.hand_controller = self.fingers
+            fingers.kp = np.zeros(3)
+            fingers.set_force(np.array([force, force, 1.5 * force]))
+            self.io.hand_controller = fingers
 
     def hold_grip(self, stiffness: float = HOLD_STIFFNESS) -> None:
         """Keep the force and add a position stiffness [N m/rad] about where the fingers
@@ -111,7 +114,7 @@ class Hand:
     def position(self) -> np.ndarray:
         if self.gripper is not None:
             return np.array([self.gripper.width()])
-        return self.fingers.position()
+        return self._tendons().position()
 
     def velocity(self) -> np.ndarray:
         qd = self.io.hand_qd()
@@ -123,7 +126,7 @@ class Hand:
         """0 = open, 1 = closed on nothing (the most closed finger)."""
         if self.gripper is not None:
             return float(1.0 - self.gripper.width() / self.gripper.max_width)
-        return float(np.max((self.fingers.position() - TF_OPEN) / (TF_CLOSED - TF_OPEN)))
+        return float(np.max((self._tendons().position() - TF_OPEN) / (TF_CLOSED - TF_OPEN)))
 
     def touching(self, share: float = 0.5) -> bool:
         """Every finger's tactile pads sense at least ``share`` of the commanded force (False

@@ -41,7 +41,7 @@ class Robot:
         self.model = RobotModel(io.cell)
         self.joint = JointPD(io)
         self.joint.hold(io.arm_q())
-        self.arm = self.joint  # the controller that drives the arm now
+        self.arm: JointPD | CartesianController = self.joint  # the controller that drives the arm now
         self.hand = Hand(io)
         self.ik = IKSolver.for_robot(io)
         # No tare yet (a robot is often made before its scene has settled): the reading is
@@ -95,7 +95,8 @@ class Robot:
             self._bias = to_sensor_frame(hand_wrench_W(self.io, self.model), sensor_rotation(self.io, self.model))
             return
         # With the hand's inertia taken out, as the readings against this zero will be.
-        m_hand, p = self.model.hand_mass(), deque(maxlen=ContactForce.WINDOW + 1)
+        m_hand = self.model.hand_mass()
+        p: deque[np.ndarray] = deque(maxlen=ContactForce.WINDOW + 1)
         readings = []
 
         def read(io) -> bool:
@@ -128,7 +129,11 @@ class Robot:
             return float(self.wrench()[2] / G)
         force = self.contact_force()
         readings = []
-        self.run(average, until=lambda io: readings.append(force(io)[2]) and False)
+        def read(io) -> bool:
+            readings.append(force(io)[2])
+            return False
+
+        self.run(average, until=read)
         valid = readings[ContactForce.WINDOW:] or readings
         return float(np.mean(valid) / G)
 

@@ -284,7 +284,7 @@ class ReachMap:
                         & P[1:-1, 1:-1, 2 * sz:2 * sz + n[2]])
         self._grid = _Grid(np.asarray(self.origin, dtype=float) - self.voxel / 2, self.voxel / 2, fine.shape[:3])
         self._cap_grid = _Grid(np.asarray(self.origin, dtype=float) - self.voxel, self.voxel, tuple(n + 2))
-        self._cap = None
+        self._cap: tuple[np.ndarray, np.ndarray] | None = None
         self._bits = None
         self._bytes = fine.reshape(-1, fine.shape[3])
         if D <= 64:
@@ -314,11 +314,11 @@ class ReachMap:
             idx = np.stack(np.meshgrid(*(np.arange(k) for k in n), indexing="ij"), -1).reshape(-1, 3)
             centres = np.asarray(self.origin, dtype=float) + (idx + 0.5) * self.voxel
             D = len(self.dirs)
-            count = np.zeros(len(centres), dtype=np.uint8 if D < 256 else np.uint16)
+            count: np.ndarray = np.zeros(len(centres), dtype=np.uint8 if D < 256 else np.uint16)
             for d in range(D):
                 count += self._reachable(centres, np.broadcast_to(self.dirs[d], centres.shape))
-            count = count.reshape(n)
-            self._cap = (np.pad(count, 1).reshape(-1), count / D)
+            grid = count.reshape(n)
+            self._cap = (np.pad(grid, 1).reshape(-1), grid / D)
         return self._cap
 
     # --- files ----------------------------------------------------------------------------
@@ -366,7 +366,7 @@ def build(chain, voxel: float = 0.05, n_dirs: int = 64, samples: int = DEFAULT_S
     from tqdm import tqdm
 
     base = Pose.from_pos_mat(chain.base_p, chain.base_R)
-    chain.set_base(Pose(np.zeros(3), (1.0, 0.0, 0.0, 0.0)))
+    chain.set_base(Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])))
     try:
         reach = sum(np.linalg.norm(p) for p in chain.p_fix) + np.linalg.norm(chain.p_tip)
         origin = -np.full(3, np.ceil(reach / voxel) * voxel)

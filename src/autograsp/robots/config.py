@@ -9,6 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
+import numpy as np
+
 ASSETS = Path(__file__).parent / "assets"
 
 # Collision bits: static world 1, robot 2, objects 4. The robot does not collide with
@@ -43,6 +46,13 @@ class HandConfig:
             they go, to close on a low object wider than ``max_opening`` from the table up,
             a book); None: the hand has none.
         span_opening: the distance between opposing fingertip pads in the span preshape [m].
+        thumb: index of the thumb's actuator (the finger opposing the others).
+        pinch_thumb: the thumb's command while pinching: curled away, 1.7 cm above the
+            fingertips [rad of tendon]; None: no pinch.
+        pinch_narrow_ctrl: the pinching fingers' command in the narrow pinch (their pads 4
+            cm apart instead of 8) [rad of tendon].
+        pinch_narrow_width: objects at most this across take the narrow pinch [m] (1 cm of
+            room each side).
     """
 
     kind: str
@@ -62,6 +72,10 @@ class HandConfig:
     pinch_offset: float = 0.0
     span_ctrl: tuple[float, ...] | None = None
     span_opening: float = 0.0
+    thumb: int = 0
+    pinch_thumb: float | None = None
+    pinch_narrow_ctrl: float = 0.0
+    pinch_narrow_width: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -123,8 +137,31 @@ def three_finger_hand(prefix: str = "hand/") -> HandConfig:
         pinch_offset=0.042,  # the finger bases' y in three_finger.xml
         span_ctrl=(-0.9, -0.9, -0.9),
         span_opening=0.20,  # measured: the fingertip pads' inner faces at -0.9 rad
+        thumb=2,
+        pinch_thumb=1.2,
+        pinch_narrow_ctrl=0.0,
+        pinch_narrow_width=0.02,
     )
 
 
 HAND_FILES = {"parallel": ASSETS / "parallel_gripper.xml", "three_finger": ASSETS / "three_finger.xml"}
 HAND_CONFIGS = {"parallel": parallel_hand, "three_finger": three_finger_hand}
+
+
+def hand_posture_qadr(m: mujoco.MjModel, robot) -> np.ndarray:
+    """qpos addresses of every hand joint (the fingers' of ``HandConfig.joints``, then the
+    spread's): the hand's posture for collision checks."""
+    fingers = m.jnt_qposadr[[m.joint(j).id for j in robot.hand.joints]]
+    extra = [j for j in range(m.njnt) if _in_hand(m, int(m.jnt_bodyid[j]), robot.tcp_site)
+             and m.jnt_qposadr[j] not in fingers]
+    return np.concatenate([fingers, m.jnt_qposadr[extra]]).astype(int)
+
+
+def _in_hand(m, body: int, tcp_site: str) -> bool:
+    """Whether ``body`` is the hand's root (the tcp site's body) or below it."""
+    root = int(m.site(tcp_site).bodyid[0])
+    while body > 0:
+        if body == root:
+            return True
+        body = int(m.body_parentid[body])
+    return False

@@ -31,21 +31,36 @@ HandController = Callable[["RobotInterface"], None]
 
 
 class Intrinsics(Protocol):
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
+    """Pinhole intrinsics [px]."""
+
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def fx(self) -> float: ...
+    @property
+    def fy(self) -> float: ...
+    @property
+    def cx(self) -> float: ...
+    @property
+    def cy(self) -> float: ...
 
 
 @runtime_checkable
 class CameraSensor(Protocol):
     """An RGB-D camera of the robot or the cell."""
 
-    name: str
-    intrinsics: Intrinsics
-    max_depth: float
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def intrinsics(self) -> Intrinsics: ...
+
+    @property
+    def max_depth(self) -> float:
+        """Largest depth the camera reads [m]."""
+        ...
 
     def depth(self, frames: int = 1) -> np.ndarray:
         """(H, W) float32 depth along the optical axis [m]; 0 where nothing was read;

@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from autograsp.errors import CommandError, ConfigError, UnknownNameError
-from autograsp.robots.interface import ArmController, HandController
+from autograsp.robots.interface import ArmController, HandController, RobotInterface
 from autograsp.sim.camera import _MJ_TO_CV, Camera
 from autograsp.sim.sensors import WrenchNoise, WrenchSensor, noisy_depth, wrench_noise
 from autograsp.sim.simulator import Simulator
@@ -164,8 +164,8 @@ class SimRobot:
             self._update_odometry()
 
     def run(self, controller: ArmController | None, duration: float,
-            until: Callable[[SimRobot], bool] | None = None,
-            on_step: Callable[[SimRobot], None] | None = None) -> bool:
+            until: Callable[[RobotInterface], bool] | None = None,
+            on_step: Callable[[RobotInterface], None] | None = None) -> bool:
         n = int(round(duration / self.dt))
         ctl = self._wrap(controller)
         mobile = len(self._base_qadr) > 0

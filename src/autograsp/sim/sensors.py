@@ -74,7 +74,9 @@ def wrench_noise(spec, rng: np.random.Generator) -> WrenchNoise:
     if spec.exact:
         return WrenchNoise()
     bias = np.concatenate([rng.normal(0, spec.ft_bias_force, 3), rng.normal(0, spec.ft_bias_torque, 3)])
-    return WrenchNoise(spec.ft_force_std, spec.ft_torque_std, tuple(float(b) for b in bias), spec.ft_drift_force,
+    b6 = tuple(float(b) for b in bias)
+    return WrenchNoise(spec.ft_force_std, spec.ft_torque_std, (b6[0], b6[1], b6[2], b6[3], b6[4], b6[5]),
+                       spec.ft_drift_force,
                        spec.ft_drift_torque)
 
 

@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from autograsp.errors import CommandError, PlacementError
+from autograsp.robots.config import hand_posture_qadr
 from autograsp.sim.camera import Camera
 from autograsp.spatial import Pose, as_slice
 from autograsp.world.build import World, head_aim
@@ -345,7 +346,7 @@ class Simulator:
             c = specs.get(name)
             if c is None:
                 return Camera(self, name, 640, 480, None, 0.0, self.rng)  # raises, naming the cameras
-            self._cameras[name] = Camera(self, name, c.width, c.height, c.fovy, c.depth_noise,
+            self._cameras[name] = Camera(self, name, c.width, c.height, c.fovy, c.depth_noise or 0.0,
                                          np.random.default_rng([self.world.scene.seed, 2, len(self._cameras)]))
         return self._cameras[name]
 
@@ -409,22 +410,3 @@ def settle(sim: Simulator, controller: ArmController | None, speed_tol: float = 
             raise PlacementError(f"object {n!r} is still moving after {scene.physics.settle_time} s "
                                  f"({v:.3f} m/s, {w:.2f} rad/s)")
     return SettleReport(True, sim.t, speeds[0], disp)
-
-
-def hand_posture_qadr(m: mujoco.MjModel, robot) -> np.ndarray:
-    """qpos addresses of every hand joint (the fingers' of ``HandConfig.joints``, then the
-    spread's): the hand's posture for collision checks."""
-    fingers = m.jnt_qposadr[_ids(m, mujoco.mjtObj.mjOBJ_JOINT, robot.hand.joints)]
-    extra = [j for j in range(m.njnt) if _in_hand(m, int(m.jnt_bodyid[j]), robot.tcp_site)
-             and m.jnt_qposadr[j] not in fingers]
-    return np.concatenate([fingers, m.jnt_qposadr[extra]]).astype(int)
-
-
-def _in_hand(m, body: int, tcp_site: str) -> bool:
-    """Whether ``body`` is the hand's root (the tcp site's body) or below it."""
-    root = int(m.site(tcp_site).bodyid[0])
-    while body > 0:
-        if body == root:
-            return True
-        body = int(m.body_parentid[body])
-    return False

@@ -68,7 +68,8 @@ def expand_objects(scene: SceneSpec, rng: np.random.Generator) -> list[ObjectSpe
             p = PRESETS[kind]
             scale = rng.uniform(1 - r.size_jitter, 1 + r.size_jitter)
             specs.append(ObjectSpec(kind=kind, size=tuple(float(s * scale) for s in p.size)))
-    named, counts = [], {}
+    named: list[ObjectSpec] = []
+    counts: dict[str, int] = {}
     taken = {s.name for s in specs if s.name}
     for s in specs:
         if s.name is None:
@@ -116,9 +117,9 @@ def _add_static(spec: mujoco.MjSpec, scene: SceneSpec) -> None:
     table = wb.add_body(name="table", pos=[*t.center, top])
     _add_box(table, "table_top", (t.size[0] / 2, t.size[1] / 2, thick / 2), (0, 0, -thick / 2),
              (0.78, 0.7, 0.58, 1), friction=t.friction)
-    for i, (sx, sy) in enumerate([(1, 1), (1, -1), (-1, 1), (-1, -1)]):
+    for i, (lx, ly) in enumerate([(1, 1), (1, -1), (-1, 1), (-1, -1)]):
         table.add_geom(name=f"table_leg{i}", type=G.mjGEOM_BOX, size=[0.025, 0.025, (top - thick) / 2],
-                       pos=[sx * (t.size[0] / 2 - 0.04), sy * (t.size[1] / 2 - 0.04), -thick - (top - thick) / 2],
+                       pos=[lx * (t.size[0] / 2 - 0.04), ly * (t.size[1] / 2 - 0.04), -thick - (top - thick) / 2],
                        rgba=[0.4, 0.35, 0.3, 1], contype=0, conaffinity=0)
     for w in scene.walls:
         axis = 0 if w.edge[1] == "x" else 1
@@ -134,7 +135,7 @@ def _add_static(spec: mujoco.MjSpec, scene: SceneSpec) -> None:
         _add_box(body, f"obstacle_{o.name}", tuple(v / 2 for v in o.size), (0, 0, 0), (0.55, 0.6, 0.5, 1))
     if scene.bin is not None:
         b = scene.bin
-        sx, sy, sz = (s / 2 for s in b.size)
+        sx, sy, sz = (float(s) / 2 for s in b.size)
         tw = b.wall / 2
         body = wb.add_body(name="bin", pos=[*b.center, top])
         c = (0.35, 0.45, 0.6, 1)
@@ -170,7 +171,8 @@ def add_robot(spec: mujoco.MjSpec, scene: SceneSpec) -> RobotConfig:
     mount_z = r.mount_height if r.mount_height is not None else scene.table.height
     bx, by, byaw = r.base_pose
     base = spec.worldbody.add_body(name="base", pos=[bx, by, 0.0], quat=list(quat_from_yaw(byaw)))
-    base_joints, base_acts = (), ()
+    base_joints: tuple[str, ...] = ()
+    base_acts: tuple[str, ...] = ()
     if r.base == "mobile":
         base.mass, base.inertia, base.ipos = 30.0, [2.0, 2.0, 2.0], [0, 0, mount_z / 2]
         base.explicitinertial = True
@@ -219,7 +221,8 @@ def add_robot(spec: mujoco.MjSpec, scene: SceneSpec) -> RobotConfig:
     spec.attach(hand_spec, prefix="hand/", site=spec.site(flange))
     hand = HAND_CONFIGS[r.hand]("hand/")
 
-    head_joints = head_acts = ()
+    head_joints: tuple[str, ...] = ()
+    head_acts: tuple[str, ...] = ()
     head_cam = None
     if r.head:
         head = mujoco.MjSpec.from_file(str(ASSETS / "head.xml"))
@@ -284,6 +287,7 @@ def _add_object(spec: mujoco.MjSpec, model: ObjectModel, place: Placement, table
                   contype=CONTYPE_OBJECT, conaffinity=CONAFFINITY_OBJECT, condim=4)
         if p.type == "mesh":
             mesh_name = f"{model.name}/m{i}"
+            assert p.vertices is not None  # a mesh part carries its vertices
             spec.add_mesh(name=mesh_name, uservert=p.vertices.astype(float).ravel().tolist())
             kw["meshname"] = mesh_name
             if model.visual_mesh is not None:

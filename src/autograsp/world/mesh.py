@@ -85,7 +85,7 @@ def _decompose(mesh, key: str) -> list[np.ndarray]:
     verts = [np.asarray(v, dtype=float) for v, _ in parts]
     cache.parent.mkdir(parents=True, exist_ok=True)
     tmp = cache.with_suffix(".tmp.npz")
-    np.savez(tmp, **{f"p{i}": v for i, v in enumerate(verts)})
+    np.savez(tmp, **{f"p{i}": v for i, v in enumerate(verts)})  # type: ignore[arg-type]  # (numpy's stub)
     tmp.replace(cache)
     return verts
 

@@ -365,13 +365,13 @@ def build_object(spec: ObjectSpec, name: str, base_dir: Path | None = None) -> O
         mesh = load_mesh_object(spec, base_dir)
         parts = list(mesh.parts)
         volume = mesh.volume  # of the closed mesh, not of its (overlapping) convex parts
-        collision_volume = sum(_hull_volume(p.vertices) for p in parts)
+        collision_volume = float(sum(_hull_volume(p.vertices) for p in parts if p.vertices is not None))
         visual = (mesh.vertices, mesh.faces)
         density = spec.density if spec.density is not None else 500.0
     else:
         parts = recentre(primitive_parts(spec))
-        volume = collision_volume = sum(part_volume(p) for p in parts)
-        density = spec.density
+        volume = collision_volume = float(sum(part_volume(p) for p in parts))
+        density = spec.density if spec.density is not None else 500.0  # (resolved specs carry the preset's)
     mass = spec.mass if spec.mass is not None else density * volume
     lo, hi = bounds(parts)
     return ObjectModel(spec, name, tuple(parts), float(mass), float(collision_volume), (hi - lo) / 2, visual)

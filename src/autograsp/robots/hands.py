@@ -1,0 +1,130 @@
+"""What a hand is like, asked of the hand: its preshapes and the shape it takes in each.
+
+``preshape_command`` is the one place that says how a hand forms a preshape ("open",
+"span", "pinch", "pinch_narrow"): the finger commands and the spread. ``hand_spheres``
+settles the hand alone (its own MJCF, no arm, gravity off) into a preshape and returns
+its collision geometry as spheres in the tcp frame with the posture it took; it is
+computed once per hand and preshape. Nothing here needs a simulator of the world.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from autograsp.errors import ConfigError
+from autograsp.robots.config import HAND_FILES, HandConfig
+
+PRESHAPES = ("open", "span", "pinch", "pinch_narrow")
+
+
+@dataclass(frozen=True)
+class Preshape:
+    """Finger actuator commands and the spread (None: the hand has no spread)."""
+
+    ctrl: tuple[float, ...]
+    spread: float | None
+
+
+def preshape_command(hand: HandConfig, name: str) -> Preshape:
+    """How ``hand`` forms preshape ``name``.
+
+    open: the fingers open for a grasp; span: bent back as far as they go (a low object
+    wider than the opening); pinch: the two side fingers turned to face each other, the
+    thumb curled away; pinch_narrow: the same with their pads closer.
+    """
+    if name not in PRESHAPES:
+        raise ConfigError(f"preshape: got {name!r}; allowed: {', '.join(PRESHAPES)}")
+    spread = 0.0 if hand.spread_actuator else None
+    if name == "open":
+        return Preshape(tuple(hand.open_ctrl), spread)
+    if name == "span":
+        if hand.span_ctrl is None:
+            raise ConfigError(f"span: the {hand.kind} hand has no span preshape (HandConfig.span_ctrl)")
+        return Preshape(tuple(hand.span_ctrl), spread)
+    if hand.pinch_spread is None or hand.spread_actuator is None or hand.pinch_thumb is None:
+        raise ConfigError(f"{name}: the {hand.kind} hand has no pinch (HandConfig.pinch_spread)")
+    ctrl = list(hand.open_ctrl)
+    # The thumb curls up out of the way: open, its tip is the lowest point of a slightly
+    # tilted hand, and a poke stopped on it short of the table.
+    ctrl[hand.thumb] = hand.pinch_thumb
+    if name == "pinch_narrow":
+        for k in range(len(ctrl)):
+            if k != hand.thumb:
+                ctrl[k] = hand.pinch_narrow_ctrl
+    return Preshape(tuple(ctrl), hand.pinch_spread)
+
+
+@dataclass(frozen=True)
+class HandShape:
+    """The hand in a preshape: spheres covering its collision geoms, in the tcp frame, and
+    its posture (``HandConfig.joints``, then the spread)."""
+
+    centres: np.ndarray  # (S, 3) [m]
+    radii: np.ndarray  # (S,) [m]
+    posture: np.ndarray
+
+
+def _local(name: str) -> str:
+    """A robot name without the prefix the hand was attached under ("hand/f1" -> "f1")."""
+    return name.split("/", 1)[1] if "/" in name else name
+
+
+@functools.lru_cache(maxsize=32)
+def hand_spheres(hand: HandConfig, preshape: str = "open", settle_s: float = 3.0) -> HandShape:
+    """The hand alone settled into ``preshape`` (at most ``settle_s``: the spread takes
+    1.5 s to turn the fingers for a pinch, and spheres of a half-turned hand missed a
+    finger in a bin's wall), as spheres in the tcp frame."""
+    if hand.kind not in HAND_FILES:
+        raise ConfigError(f"hand: no model of a {hand.kind!r} hand; known: {', '.join(HAND_FILES)}")
+    cmd = preshape_command(hand, preshape)
+    spec = mujoco.MjSpec.from_file(str(HAND_FILES[hand.kind]))
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    acts = [m.actuator(_local(a)).id for a in hand.actuators]
+    d.ctrl[acts] = cmd.ctrl
+    if cmd.spread is not None and hand.spread_actuator:
+        d.ctrl[m.actuator(_local(hand.spread_actuator)).id] = cmd.spread
+    fingers = [m.joint(_local(j)).qposadr[0] for j in hand.joints]
+    others = [m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_qposadr[j] not in fingers]
+    adr = np.array(fingers + others, dtype=int)
+    last = d.qpos[adr].copy()
+    block = max(1, int(round(0.05 / m.opt.timestep)))
+    for _ in range(int(settle_s / (block * m.opt.timestep))):
+        mujoco.mj_step(m, d, block)
+        q = d.qpos[adr].copy()
+        if d.time > 0.2 and float(np.max(np.abs(q - last))) < 1e-3:
+            break
+        last = q
+    mujoco.mj_kinematics(m, d)
+    tcp = m.site(_local(hand.tcp_site)).id
+    R_WT, p_WT = d.site_xmat[tcp].reshape(3, 3), d.site_xpos[tcp]
+    centres, radii = [], []
+    for g in range(m.ngeom):
+        if int(m.geom_bodyid[g]) == 0 or not m.geom_contype[g]:
+            continue
+        R, p = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g]
+        t, size = int(m.geom_type[g]), m.geom_size[g]
+        if t == mujoco.mjtGeom.mjGEOM_SPHERE:
+            pts, r = [p], size[0]
+        elif t == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            n = max(2, int(np.ceil(2 * size[1] / size[0])) + 1)
+            pts, r = [p + R[:, 2] * s for s in np.linspace(-size[1], size[1], n)], size[0]
+        else:  # boxes, cylinders: spheres along the longest half extent
+            ext = size if t == mujoco.mjtGeom.mjGEOM_BOX else np.array([size[0], size[0], size[1]])
+            j = int(np.argmax(ext))
+            r = float(np.linalg.norm(np.delete(ext, j)))
+            half = max(0.0, ext[j] - r)
+            n = max(1, int(np.ceil(2 * half / max(r, 1e-3))) + 1)
+            pts = [p + R[:, j] * s for s in np.linspace(-half, half, n)]
+        for q in pts:
+            centres.append(R_WT.T @ (q - p_WT))
+            radii.append(float(r))
+    shape = HandShape(np.array(centres), np.array(radii), d.qpos[adr].copy())
+    for a in (shape.centres, shape.radii, shape.posture):
+        a.flags.writeable = False
+    return shape
