@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from autograsp.errors import ConfigError
-from autograsp.grasping.parametric import HandSpec, ParametricPlanner
+from autograsp.grasping.parametric import GraspKind, HandSpec, ParametricPlanner
 from autograsp.spatial import Pose
 
 X_WO = Pose(np.array([0.45, 0.0, 0.8]), (np.cos(0.2), 0.0, 0.0, np.sin(0.2)))  # yawed 0.4 rad
@@ -65,8 +65,8 @@ def test_bad_shape_and_parameters_are_named():
         _planner().plan("torus", {}, X_WO)
     with pytest.raises(ConfigError, match="count"):
         _planner(count=0)
-    with pytest.raises(ConfigError, match="unknown hand kind 'claw'"):
-        HandSpec("claw", 0.08)
+    # A hand is described by its geometry, not its name: a user's "claw" plans grasps.
+    assert _planner().hand.kind == "parallel" and HandSpec("claw", 0.08).max_opening == 0.08
     with pytest.raises(ConfigError, match="max_opening"):
         HandSpec("parallel", 0.0)
 
@@ -219,36 +219,36 @@ def test_small_flat_objects_get_the_two_finger_pinch():
     brick = _box_estimate((0.032, 0.016, 0.0115), (0.5, 0.1, table + 0.00575), 0.4)
     tf = ParametricPlanner(HandSpec("three_finger", 0.12, 0.03, pinch_offset=0.042), clearance=0.01)
     grasps, flat = candidates(tf, brick, table)
-    assert flat and grasps and all(g.info.get("pinch") for g in grasps)
+    assert flat and grasps and all(g.kind is GraspKind.PINCH for g in grasps)
     short = brick.pose.rotation[:, 1]  # the brick's 1.6 cm side
-    assert any(g.info.get("fallback") for g in grasps) and not all(g.info.get("fallback") for g in grasps)
+    assert any(g.fallback for g in grasps) and not all(g.fallback for g in grasps)
     for g in grasps:
         R = g.X_WG.rotation
         # The pinching fingers close along the tcp's x, across the narrow side (end to end
         # for the fallbacks), and meet where the grasp centre is: 4.2 cm along the tcp's
         # y, on the object.
         along = abs(R[:, 0] @ short)
-        assert (along < 0.01 if g.info.get("fallback") else along > 0.99) and g.approach[2] < -0.99
+        assert (along < 0.01 if g.fallback else along > 0.99) and g.approach[2] < -0.99
         meet = g.X_WG.pos + 0.042 * R[:, 1]
-        np.testing.assert_allclose(meet, g.info["centre_W"], atol=1e-9)
+        np.testing.assert_allclose(meet, g.centre_W, atol=1e-9)
         assert np.linalg.norm(meet[:2] - brick.pose.pos[:2]) < 0.02
     # A flat tool is pinched across its handle too; a flat box wider than the pinch, a
     # tall object and the gripper (no pinch) keep the regular grasps.
     tool = _box_estimate((0.18, 0.025, 0.02), (0.5, 0.1, table + 0.01), 0.0)
     g_tool = candidates(tf, tool, table)[0]
-    assert g_tool and all(g.info.get("pinch") and abs(g.X_WG.rotation[:, 0] @ [0, 1, 0]) > 0.99 for g in g_tool)
-    assert not any(g.info.get("fallback") for g in g_tool)  # 18 cm: no end-to-end pinch
+    assert g_tool and all(g.kind is GraspKind.PINCH and abs(g.X_WG.rotation[:, 0] @ [0, 1, 0]) > 0.99 for g in g_tool)
+    assert not any(g.fallback for g in g_tool)  # 18 cm: no end-to-end pinch
     wide = _box_estimate((0.10, 0.07, 0.02), (0.5, 0.1, table + 0.01), 0.0)
     tall = _box_estimate((0.03, 0.02, 0.06), (0.5, 0.1, table + 0.03), 0.0)
     par = ParametricPlanner(HandSpec("parallel", 0.08), clearance=0.004)
     for planner, obj in ((tf, wide), (par, brick)):
         g = candidates(planner, obj, table)[0]
-        assert g and not any(x.info.get("pinch") for x in g)
+        assert g and not any(x.kind is GraspKind.PINCH for x in g)
     # A small object that is not flat: regular grasps, and pinches from above only as
     # fallbacks (for one against a wall).
     g = candidates(tf, tall, table)[0]
-    pinches = [x for x in g if x.info.get("pinch")]
-    assert len(pinches) < len(g) and pinches and all(x.info.get("fallback") and x.approach[2] < -0.99 for x in pinches)
+    pinches = [x for x in g if x.kind is GraspKind.PINCH]
+    assert len(pinches) < len(g) and pinches and all(x.fallback and x.approach[2] < -0.99 for x in pinches)
 
 
 def test_low_objects_wider_than_the_hand_are_spanned_from_the_table_up():
@@ -260,7 +260,7 @@ def test_low_objects_wider_than_the_hand_are_spanned_from_the_table_up():
     grasps, _ = candidates(tf, book, table)
     # Only the 16 cm side fits the 20 cm span (less its 2 cm clearance); none of the
     # regular grasps fit the 12 cm opening.
-    assert grasps and all(g.info.get("span") for g in grasps)
+    assert grasps and all(g.kind is GraspKind.SPAN for g in grasps)
     short = book.pose.rotation[:, 0]
     for g in grasps:
         assert abs(g.X_WG.rotation[:, 1] @ short) > 0.99 and g.approach[2] < -0.98
@@ -269,11 +269,11 @@ def test_low_objects_wider_than_the_hand_are_spanned_from_the_table_up():
     no_span = ParametricPlanner(HandSpec("three_finger", 0.12, 0.03, pinch_offset=0.042), clearance=0.01)
     assert candidates(no_span, book, table)[0] == []
     tall = _box_estimate((0.16, 0.235, 0.07), (0.5, 0.1, table + 0.035), 0.3)
-    assert not any(g.info.get("span") for g in candidates(tf, tall, table)[0])
+    assert not any(g.kind is GraspKind.SPAN for g in candidates(tf, tall, table)[0])
     box = _box_estimate((0.09, 0.07, 0.04), (0.5, 0.1, table + 0.02), 0.0)
     g_box = candidates(tf, box, table)[0]
-    assert g_box and not any(g.info.get("span") for g in g_box)
+    assert g_box and not any(g.kind is GraspKind.SPAN for g in g_box)
     # An object the regular opening takes across one side is not spanned across the other.
     long_box = _box_estimate((0.037, 0.118, 0.037), (0.5, 0.1, table + 0.0185), 0.0)
     g_long = candidates(tf, long_box, table)[0]
-    assert g_long and not any(g.info.get("span") for g in g_long)
+    assert g_long and not any(g.kind is GraspKind.SPAN for g in g_long)

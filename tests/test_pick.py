@@ -164,10 +164,10 @@ def test_autonomous_clear_puts_both_objects_in_the_bin(cleared):
 
 
 def test_retry_takes_the_next_grasp_after_an_injected_failure():
-    from autograsp.behaviors import pick_place
+    from autograsp.behaviors import recipes
 
     sim, pp = _picker(ObjectSpec("box", name="b", place=PlacementHint(x=0.55, y=0.1, yaw=0.0)), "parallel", seed=5)
-    real = pick_place.force_grasp
+    real = recipes.force_grasp
     calls = []
 
     def flaky(robot, force, press=0.0, timeout=2.0, pinch=False):
@@ -178,11 +178,11 @@ def test_retry_takes_the_next_grasp_after_an_injected_failure():
             return Outcome.fail("stuck: injected failure")
         return real(robot, force, press=press, timeout=timeout, pinch=pinch)
 
-    pick_place.force_grasp = flaky
+    recipes.force_grasp = flaky
     try:
         attempts = pp.clear()
     finally:
-        pick_place.force_grasp = real
+        recipes.force_grasp = real
     sim.close()
     assert attempts[0].reason == "stuck: injected failure"
     assert attempts[1].success, attempts[1].reason
@@ -323,7 +323,7 @@ def test_a_book_wider_than_the_hand_opens_is_spanned_into_the_bin():
 
 
 def test_mass_centre_leans_towards_the_bulk_of_what_was_seen():
-    from autograsp.behaviors.pick_place import _mass_centre
+    from autograsp.grasping.ranking import mass_centre
     from autograsp.perception.scene import ObjectEstimate
 
     # A screwdriver seen from above, 22 cm along x: a 2.8 cm handle over x < 0 (45 %), a
@@ -334,12 +334,12 @@ def test_mass_centre_leans_towards_the_bulk_of_what_was_seen():
     pts = np.array([[x, y, table + (0.028 if x < -0.11 + 0.099 else 0.01)] for x in xs for y in ys])
     box = ObjectEstimate("unknown", {}, Pose.from_pos_mat(np.array([0.0, 0.0, table + 0.014]), np.eye(3)),
                          np.array([0.22, 0.012, 0.028]), pts, np.zeros(len(pts), dtype=int), float("nan"))
-    c = _mass_centre(box)
+    c = mass_centre(box)
     assert -0.06 < c[0] < -0.02 and abs(c[1]) < 1e-3 and abs(c[2] - box.pose.pos[2]) < 1e-9
     # Flat on top everywhere: the middle.
     flat = ObjectEstimate("box", {}, box.pose, box.extents, np.column_stack([pts[:, :2], np.full(len(pts), table + 0.028)]),
                           box.pixels, 0.001)
-    assert np.linalg.norm(_mass_centre(flat)[:2] - np.mean(pts[:, :2], axis=0)) < 1e-9
+    assert np.linalg.norm(mass_centre(flat)[:2] - np.mean(pts[:, :2], axis=0)) < 1e-9
 
 
 def test_the_gripper_judges_a_brick_too_light_to_weigh_by_its_finger_gap():

@@ -136,7 +136,7 @@ class SlipMonitor:
         # A force-closed three-finger hand keeps wrapping round a thin object until it reads
         # as closed (a screwdriver from 0.65 to 0.99, still held); the gripper's width does
         # not move while it holds.
-        if self.robot.hand.kind == "three_finger" or self.closure0 > 0.8:
+        if not self.robot.hand.config.slips_by_closure or self.closure0 > 0.8:
             return ""
         c = self.robot.hand.closure()
         if c > EMPTY_CLOSURE:

@@ -9,12 +9,13 @@ ground-truth read with perception and the fixed sequence with force-controlled p
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from autograsp.control.joint import JointPD
 from autograsp.control.trajectory import JointTrajectory
+from autograsp.grasping.tabletop import grasp_height
 from autograsp.kinematics.ik import IKSolver
 from autograsp.outcome import Outcome
 from autograsp.spatial import Pose
@@ -52,14 +53,9 @@ def top_down_grasp(sim, name: str) -> TopDownGrasp:
     x = np.cross(c, z)
     top = X_WO.pos[2] + hz
     table = sim.world.scene.table.top_z
-    hand = sim.world.robot.hand.kind
-    if hand == "parallel":
-        # Pads (45 mm long) centred 2 cm below the top, their lower ends clear of the table.
-        gz = max(top - 0.02, table + 0.026)
-    else:
-        # Fingertip pads at the object's middle; the finger ends (1.7 cm below the pads)
-        # stay clear of the table while they sweep closed.
-        gz = max(X_WO.pos[2], table + 0.022)
+    # The hand's grasp depth, without the palm limit the autonomous path keeps.
+    hand = replace(sim.world.robot.hand, palm_depth=None)
+    gz = grasp_height(hand, float(X_WO.pos[2]), float(top), table)
     pos = np.array([X_WO.pos[0], X_WO.pos[1], gz])
     return TopDownGrasp(Pose.from_pos_mat(pos, np.column_stack([x, c, z])), width)
 

@@ -39,7 +39,7 @@ class FingerController:
 
     def __init__(self, robot, kp=0.0, kd=0.02, lp=2.0, ki_touch: float = 3.0) -> None:
         hand = robot.cell.robot.hand
-        if hand.kind != "three_finger":
+        if hand.driver != "tendon":
             raise ConfigError(f"FingerController: the hand is {hand.kind!r}; it drives the three_finger hand "
                               "(use GripperController for the parallel gripper)")
         m = robot.cell.model
@@ -154,7 +154,7 @@ class GripperController:
 
     def __init__(self, robot) -> None:
         hand = robot.cell.robot.hand
-        if hand.kind != "parallel":
+        if hand.driver != "gripper":
             raise ConfigError(f"GripperController: the hand is {hand.kind!r}; it drives the parallel gripper")
         m = robot.cell.model
         self.robot = robot

@@ -136,7 +136,7 @@ class AntipodalSampler:
         width, quality = w[ii], q[ii] + 0.1 * np.cos(phi)  # antipodal first, then the more vertical
         contacts = np.stack([P[i], P[j]], 1)[ii]
         normals = np.stack([N[i], N[j]], 1)[ii]
-        if self.hand.kind == "three_finger" and len(R):
+        if self.hand.paired_fingers and len(R):
             # Two fingers at contact 2 +- spacing/2 along x: each needs a contact inside the cone.
             ok = np.ones(len(R), dtype=bool)
             for sgn in (1.0, -1.0):

@@ -7,7 +7,7 @@ hand settled in its preshape (``robots.hands.hand_spheres``: the hand alone, onc
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -20,7 +20,7 @@ from autograsp.spatial import Pose
 class HandSpheres:
     centres: np.ndarray  # (S, 3) in the tcp frame [m]
     radii: np.ndarray  # (S,)
-    open_q: np.ndarray | None = None  # the hand's posture when open (``Simulator.hand_posture``)
+    open_q: np.ndarray = field(default_factory=lambda: np.zeros(0))  # the hand's posture in the preshape
 
     @classmethod
     def open_hand(cls, world, settle_s: float = 3.0, preshape: str = "open") -> HandSpheres:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
@@ -28,7 +29,7 @@ class HandSpec:
     """What the planner needs of a hand.
 
     Attributes:
-        kind: "parallel" or "three_finger".
+        kind: the hand's name ("parallel", "three_finger", ...); nothing here depends on it.
         max_opening: largest distance between opposing contact surfaces [m].
         finger_depth: how far the contact surfaces reach along the approach beyond the tcp
             towards the palm [m] (the depth a grasp can take before the palm touches).
@@ -38,6 +39,7 @@ class HandSpec:
             hand has no pinch (``HandConfig.pinch_spread``).
         span_opening: the opening of the span preshape [m] (``HandConfig.span_ctrl``);
             None: the hand has none.
+        depth_below_top, tip_clearance, palm_depth, paired_fingers: as ``HandConfig``'s.
     """
 
     kind: str
@@ -46,10 +48,12 @@ class HandSpec:
     roll: float = 0.0
     pinch_offset: float | None = None
     span_opening: float | None = None
+    depth_below_top: float | None = 0.02
+    tip_clearance: float = 0.026
+    palm_depth: float | None = None
+    paired_fingers: bool = False
 
     def __post_init__(self) -> None:
-        if self.kind not in ("parallel", "three_finger"):
-            raise ConfigError(f"hand: unknown hand kind {self.kind!r}; allowed: parallel, three_finger")
         if not (self.max_opening > 0 and self.finger_depth >= 0 and np.isfinite(self.roll)):
             raise ConfigError(f"hand: max_opening {self.max_opening!r} must be > 0 m, finger_depth "
                               f"{self.finger_depth!r} >= 0 m and roll finite")
@@ -59,8 +63,21 @@ class HandSpec:
         h = world.robot.hand
         pinch = float(h.pinch_offset) if h.pinch_spread is not None else None
         span = float(h.span_opening) if h.span_ctrl is not None else None
-        return cls(h.kind, float(h.max_opening), 0.02 if h.kind == "parallel" else 0.03, pinch_offset=pinch,
-                   span_opening=span)
+        return cls(h.kind, float(h.max_opening), h.finger_depth, pinch_offset=pinch, span_opening=span,
+                   depth_below_top=h.depth_below_top, tip_clearance=h.tip_clearance, palm_depth=h.palm_depth,
+                   paired_fingers=h.paired_fingers)
+
+
+class GraspKind(StrEnum):
+    """How a grasp is executed (``behaviors.recipes``): ``regular`` approach and close;
+    ``flat``: poke to the table, close pressing down; ``pinch``: two fingers facing, across
+    a small flat object's narrow side; ``span``: fingers bent back, closing on a low object
+    wider than the opening from the table up."""
+
+    REGULAR = "regular"
+    FLAT = "flat"
+    PINCH = "pinch"
+    SPAN = "span"
 
 
 @dataclass(frozen=True)
@@ -73,6 +90,10 @@ class Grasp:
         pregrasp_offset: distance [m] to back off along -approach before the final motion.
         width: the object's extent across the closing direction [m] (preshape = width + margin).
         hand: hand kind; score: higher is better; provenance: who made it and how.
+        kind: the primitive sequence that executes it (``behaviors.recipes``).
+        fallback: taken only where the others collide (ranked last).
+        centre_W: where the fingers close, if not at the tcp (a pinch's, off to the side).
+        info: what the sampler knows of it (contacts, normals, a database entry).
     """
 
     X_OG: Pose
@@ -83,7 +104,15 @@ class Grasp:
     pregrasp_offset: float = 0.08
     score: float = 0.0
     provenance: str = ""
+    kind: GraspKind = GraspKind.REGULAR
+    fallback: bool = False
+    centre_W: np.ndarray | None = None
     info: dict = field(default_factory=dict)
+
+    @property
+    def closes_at(self) -> np.ndarray:
+        """Where the fingers close on the object, in the world [m]."""
+        return self.X_WG.pos if self.centre_W is None else self.centre_W
 
     def pregrasp(self) -> Pose:
         return Pose(self.X_WG.pos - self.pregrasp_offset * self.approach, self.X_WG.quat)

@@ -21,7 +21,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from autograsp.grasping.parametric import Grasp, ParametricPlanner
+from autograsp.grasping.parametric import Grasp, GraspKind, ParametricPlanner
 from autograsp.spatial import Pose
 
 
@@ -67,7 +67,7 @@ def pinch(g: Grasp, offset: float) -> Grasp:
     R_W, R_O = g.X_WG.rotation @ Q, g.X_OG.rotation @ Q
     return replace(g, X_WG=Pose.from_pos_mat(g.X_WG.pos - offset * R_W[:, 1], R_W),
                    X_OG=Pose.from_pos_mat(g.X_OG.pos - offset * R_O[:, 1], R_O),
-                   provenance=g.provenance + "/pinch", info={**g.info, "pinch": True, "centre_W": g.X_WG.pos})
+                   provenance=g.provenance + "/pinch", kind=GraspKind.PINCH, centre_W=g.X_WG.pos)
 
 
 def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float = np.radians(35),
@@ -100,7 +100,7 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     if planner.hand.span_opening is not None and height <= SPAN_MAX_HEIGHT and too_wide:
         grasps = grasps + spans(planner, shape, params, obj.pose, table_z, top)
     for g in grasps:
-        if g.info.get("span"):
+        if g.kind is GraspKind.SPAN:
             out.append(g)
             continue
         side = abs(g.approach[2]) < 0.1
@@ -112,15 +112,11 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
             out.append(replace(g, X_WG=Pose(np.array([g.X_WG.pos[0], g.X_WG.pos[1], z]), g.X_WG.quat),
                                pregrasp_offset=0.08))
             continue
-        # The hand's grasp depth (its closure signature against the table): a parallel
-        # gripper's pads centred 2 cm under the top, their ends clear of the table; the
-        # three-finger hand's fingertip pads at the object's middle, the finger ends clear
-        # while they sweep closed, and the palm (8.3 cm behind the tcp) above the top.
-        # Flat objects: the poke finds the table.
-        if planner.hand.kind == "parallel":
-            z = max(top - 0.02, table_z + 0.026)
-        else:
-            z = max(obj.pose.pos[2], table_z + 0.022, top - 0.07)
+        # The hand's grasp depth (its closure signature against the table): a gripper's
+        # pads under the top, their ends clear of the table; a tendon hand's fingertip pads
+        # at the object's middle, the finger ends clear while they sweep closed, the palm
+        # above the top. Flat objects: the poke finds the table.
+        z = grasp_height(planner.hand, float(obj.pose.pos[2]), float(top), table_z)
         pos = g.X_WG.pos + g.approach * ((z - g.X_WG.pos[2]) / g.approach[2])
         g = replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.05 + max(0.0, top - z))
         if pinching:
@@ -130,19 +126,26 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
             if g.width <= min(PINCH_MAX_WIDTH, 1.25 * float(np.min(obj.extents[:2])) + 0.002):
                 out.append(pinch(g, float(planner.hand.pinch_offset or 0.0)))
             elif g.width <= PINCH_ENDS_MAX_WIDTH:
-                p = pinch(g, float(planner.hand.pinch_offset or 0.0))
-                out.append(replace(p, info={**p.info, "fallback": True}))
+                out.append(replace(pinch(g, float(planner.hand.pinch_offset or 0.0)), fallback=True))
             continue
-        out.append(g)
+        out.append(replace(g, kind=GraspKind.FLAT) if flat else g)
         if planner.hand.pinch_offset is not None and g.approach[2] < -0.99 and g.width <= PINCH_MAX_WIDTH:
             # The pinch as a fallback for small objects against a wall: its fingers close
             # in one line, the palm on the open side, where the regular grasp puts a
             # finger or the thumb into the wall.
-            p = pinch(g, planner.hand.pinch_offset)
-            out.append(replace(p, info={**p.info, "fallback": True}))
-    if planner.hand.kind == "three_finger":
-        out = [g for g in out if g.info.get("pinch") or g.info.get("span") or _pair_on(g, obj)]
+            out.append(replace(pinch(g, planner.hand.pinch_offset), fallback=True))
+    if planner.hand.paired_fingers:
+        out = [g for g in out if g.kind in (GraspKind.PINCH, GraspKind.SPAN) or _pair_on(g, obj)]
     return out, flat
+
+
+def grasp_height(hand, middle: float, top: float, table_z: float) -> float:
+    """The tcp's height in a grasp from above of an object with its middle and top at
+    these heights [m] (``HandSpec`` or ``HandConfig``: ``depth_below_top``,
+    ``tip_clearance``, ``palm_depth``)."""
+    z = top - hand.depth_below_top if hand.depth_below_top is not None else middle
+    z = max(z, table_z + hand.tip_clearance)
+    return max(z, top - hand.palm_depth) if hand.palm_depth is not None else z
 
 
 def _pair_on(g: Grasp, obj) -> bool:
@@ -169,5 +172,5 @@ def spans(planner: ParametricPlanner, shape: str, params: dict, pose: Pose, tabl
             continue
         pos = g.X_WG.pos + g.approach * ((table_z + 0.005 - g.X_WG.pos[2]) / g.approach[2])
         out.append(replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.05 + max(0.0, top - pos[2]),
-                           provenance=g.provenance + "/span", info={**g.info, "span": True}))
+                           provenance=g.provenance + "/span", kind=GraspKind.SPAN))
     return out

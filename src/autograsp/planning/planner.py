@@ -18,7 +18,7 @@ import numpy as np
 from autograsp.control.trajectory import SplineTrajectory
 from autograsp.errors import ConfigError
 from autograsp.kinematics.ik import IKSolver
-from autograsp.planning.collision import CollisionChecker
+from autograsp.planning.collision import CollisionChecker, FieldChecker
 from autograsp.planning.rrt import RRTConnect
 from autograsp.planning.sdf import ArmSpheres, SignedDistanceField, occupancy_from_world
 from autograsp.planning.stomp import PlanResult, Stomp, StompConfig
@@ -44,7 +44,8 @@ class MotionPlanner:
         self.world = world
         self.ik = IKSolver(world)
         self.chain = self.ik.chain
-        self.checker = CollisionChecker(world, margin=margin, allow=allow)
+        self._world_checker = CollisionChecker(world, margin=margin, allow=allow)
+        self.checker: CollisionChecker | FieldChecker = self._world_checker
         rm = self.ik.model
         robot = {b for b in range(rm.nbody) if rm.body(b).name.startswith(("arm/", "hand/"))}
         self.spheres = ArmSpheres.from_model(rm, self.chain, robot)
@@ -53,13 +54,34 @@ class MotionPlanner:
             mujoco.mj_kinematics(world.model, d)
             base = self.chain.base_p
             lo, hi = bounds or ((base[0] - 0.6, base[1] - 0.95, base[2] - 0.45), (base[0] + 1.05, base[1] + 0.95, base[2] + 1.15))
-            skip = self.checker.robot_bodies | {int(world.model.body(n).id) for n in allow}
+            skip = self._world_checker.robot_bodies | {int(world.model.body(n).id) for n in allow}
             occ, origin = occupancy_from_world(world.model, d, lo, hi, resolution, skip)
             sdf = SignedDistanceField.from_occupancy(occ, origin, resolution)
         self.sdf = sdf
         self.stomp = Stomp(self.chain, self.spheres, sdf, self.checker, stomp)
         self._rrt: RRTConnect | None = None
         self.max_vel, self.max_acc = PANDA_MAX_VEL, PANDA_MAX_ACC
+
+    def with_obstacles(self, sdf: SignedDistanceField, checker: CollisionChecker | FieldChecker | None = None) -> None:
+        """Plan from now on around ``sdf`` (what the camera saw), with ``checker`` for the
+        exact checks (a ``FieldChecker`` of the furniture and ``sdf``; default: the
+        world's own checker). STOMP and RRT-Connect both use them."""
+        self.sdf = self.stomp.sdf = sdf
+        chk = checker if checker is not None else self._world_checker
+        self.checker = self.stomp.checker = chk
+        if self._rrt is not None:
+            self._rrt.checker = chk
+
+    def with_checker(self, checker: CollisionChecker | FieldChecker) -> None:
+        """Exact checks by ``checker`` alone (the distance field kept)."""
+        self.checker = self.stomp.checker = checker
+        if self._rrt is not None:
+            self._rrt.checker = checker
+
+    @property
+    def world_checker(self) -> CollisionChecker:
+        """The exact checker of the world's own geometry (the furniture)."""
+        return self._world_checker
 
     @property
     def rrt(self) -> RRTConnect:

@@ -30,7 +30,7 @@ class Hand:
         self.max_opening = float(self.config.max_opening)
         self.fingers: FingerController | None = None
         self.gripper: GripperController | None = None
-        if self.kind == "three_finger":
+        if self.config.driver == "tendon":
             self.fingers = FingerController(robot, kp=0.0, kd=0.05, lp=0.3)
         else:
             self.gripper = GripperController(robot)
@@ -93,12 +93,10 @@ class Hand:
             fingers.set_force(np.where(np.arange(3) == thumb, 0.0, force))
             self.io.hand_controller = fingers
         else:
-            # The thumb (f3) opposes two fingers. Pressing with their sum would balance
-            # the forces on a wide object, but on a thin one it wraps over the top and
-            # squeezes the object out upwards; 1.5x holds both (measured on the library).
-            # At rest statics has the two fingers share the thumb's force.
+            # The thumb presses ``thumb_ratio`` times as hard (``HandConfig``); at rest
+            # statics has the fingers it opposes share its force.
             fingers.kp = np.zeros(3)
-            fingers.set_force(np.array([force, force, 1.5 * force]))
+            fingers.set_force(np.where(np.arange(3) == self.config.thumb, self.config.thumb_ratio * force, force))
             self.io.hand_controller = fingers
 
     def hold_grip(self, stiffness: float = HOLD_STIFFNESS) -> None:

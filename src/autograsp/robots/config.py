@@ -53,6 +53,29 @@ class HandConfig:
             cm apart instead of 8) [rad of tendon].
         pinch_narrow_width: objects at most this across take the narrow pinch [m] (1 cm of
             room each side).
+        driver: "gripper" (width with a force limit) or "tendon" (force-controlled
+            underactuated fingers with knuckle gauges).
+        grip_force: closing force of a grasp [N] (a tendon hand's: per finger, the thumb
+            pressing ``thumb_ratio`` times as hard).
+        thumb_ratio: the thumb's force over the other fingers' (1: no thumb).
+        press_force: downward force while closing on a flat object [N]: a tendon hand's
+            fingertips must slide along the table as they curl (6 and 15 N held them
+            back); a gripper's pads slide freely (4 N let them lift the hand).
+        clearance: the preshape's opening beyond the object, each side [m] (perception is
+            good to about 1 mm; 1 cm would leave the 8 cm gripper nothing over 7 cm).
+        slips_by_closure: closing onto nothing while carrying means a slip (a gripper's
+            width holds still while it holds; force-closed fingers keep wrapping).
+        finger_depth: how far the contact surfaces reach along the approach beyond the tcp
+            towards the palm [m].
+        depth_below_top: a grasp from above puts the tcp this far under the object's top
+            [m] (a gripper's pads centred 2 cm below it); None: at the object's middle (a
+            tendon hand's fingertip pads).
+        tip_clearance: the tcp's least height over the table in a grasp from above [m]
+            (the finger ends clear of it while they close).
+        palm_depth: the palm's distance behind the tcp [m] (kept above the object's top);
+            None: not a limit.
+        paired_fingers: two side-by-side fingers oppose the thumb (both must be on the
+            object; the antipodal sampler needs a contact under each).
     """
 
     kind: str
@@ -73,6 +96,17 @@ class HandConfig:
     span_ctrl: tuple[float, ...] | None = None
     span_opening: float = 0.0
     thumb: int = 0
+    driver: str = "gripper"
+    grip_force: float = 20.0
+    thumb_ratio: float = 1.0
+    press_force: float = 15.0
+    clearance: float = 0.004
+    slips_by_closure: bool = True
+    finger_depth: float = 0.02
+    depth_below_top: float | None = 0.02
+    tip_clearance: float = 0.026
+    palm_depth: float | None = None
+    paired_fingers: bool = False
     pinch_thumb: float | None = None
     pinch_narrow_ctrl: float = 0.0
     pinch_narrow_width: float = 0.0
@@ -138,6 +172,20 @@ def three_finger_hand(prefix: str = "hand/") -> HandConfig:
         span_ctrl=(-0.9, -0.9, -0.9),
         span_opening=0.20,  # measured: the fingertip pads' inner faces at -0.9 rad
         thumb=2,
+        driver="tendon",
+        # The thumb opposes two fingers. Pressing with their sum would balance the forces
+        # on a wide object, but on a thin one it wraps over the top and squeezes the
+        # object out upwards; 1.5x holds both (measured on the library).
+        grip_force=8.0,
+        thumb_ratio=1.5,
+        press_force=2.0,
+        clearance=0.01,
+        slips_by_closure=False,
+        finger_depth=0.03,
+        depth_below_top=None,
+        tip_clearance=0.022,
+        palm_depth=0.07,
+        paired_fingers=True,
         pinch_thumb=1.2,
         pinch_narrow_ctrl=0.0,
         pinch_narrow_width=0.02,

@@ -114,7 +114,7 @@ class SimRobot:
         m = sim.model
         self._d = sim.data
         cfg = world.robot
-        self._tendon = np.array([m.actuator_trnid[a, 0] for a in sim.hand_act]) if cfg.hand.kind == "three_finger" \
+        self._tendon = np.array([m.actuator_trnid[a, 0] for a in sim.hand_act]) if cfg.hand.driver == "tendon" \
             else None
         hj = [m.joint(j).id for j in cfg.head_joints]
         self._head_qadr, self._head_dadr = m.jnt_qposadr[hj].astype(int), m.jnt_dofadr[hj].astype(int)

@@ -1,0 +1,126 @@
+"""Carrying a held object to the bin and letting go: a drop pose over a free spot of the
+bin, the transfer around what was seen (a slip watched on the way), the held check at
+rest, a guarded descent, the release and its check."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from autograsp.behaviors.detectors import DRIFT_MASS, SlipMonitor, place_success, still_held
+from autograsp.outcome import Failure, Outcome
+from autograsp.primitives import place, retreat
+from autograsp.primitives.cartesian_motion import move_straight
+from autograsp.spatial import Pose
+
+if TYPE_CHECKING:
+    from autograsp.behaviors.pick_config import GraspPlan
+    from autograsp.behaviors.pick_place import PickPlace
+
+
+def hang(pp: PickPlace, gp: GraspPlan) -> float:
+    """How far the held object reaches below the tcp [m]: as far as the grasp was above
+    the table it stood on."""
+    return float(gp.grasp.X_WG.pos[2] - pp.view().table_z)
+
+
+def _rz(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
+    """A configuration above the bin that puts the held object's centre over a drop spot,
+    its long axis along the bin's longer side, high enough that what hangs below the hand
+    clears the rim; None without a bin or an IK solution clear of the furniture."""
+    b = pp.scene.bin
+    if b is None:
+        return None
+    top = pp.scene.table.top_z + b.size[2]
+    obj, X_WG = gp.target, gp.grasp.X_WG
+    R_now = pp.robot.tcp().rotation
+    # Where the object is in the hand (from the estimate and the grasp it was taken by).
+    c_G = X_WG.rotation.T @ (obj.pose.pos - X_WG.pos)
+    ext = np.asarray(obj.extents, dtype=float)
+    a_G = X_WG.rotation.T @ obj.pose.rotation[:, int(np.argmax(ext[:2]))]
+    size = np.array(b.size[:2]) - 2 * b.wall
+    long_side = np.eye(3)[int(np.argmax(size))]
+    # Small objects take turns over the bin's quarters (they spread out instead of
+    # stacking); long ones go to the middle. The open hand, lowered in, stays off the
+    # walls (a gripper opened against one wedged a finger 4 mm into it).
+    k = sum(a.success for a in pp.attempts)
+    room = np.maximum(size / 2 - (pp.hand.max_opening / 2 + 0.035), 0.0)
+    spread = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * np.minimum(
+        np.maximum(size / 4 - ext.max() / 2, 0.0), room)
+    spot = np.array(b.center) + spread
+    z = top + max(0.12, hang(pp, gp) + 0.05)
+    yaws = np.radians(np.arange(0, 360, 45))
+    yaws = np.where(yaws > np.pi, yaws - 2 * np.pi, yaws)
+    # Long axis along the bin's longer side first, then the least wrist turn.
+    order = sorted(yaws, key=lambda y: (-round(abs((_rz(y) @ R_now @ a_G) @ long_side), 1), abs(y)))
+    q0 = pp.robot.q()
+    for yaw in order:
+        R = _rz(yaw) @ R_now
+        xy = spot - (R @ c_G)[:2]
+        r = pp.robot.ik.solve(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), R), q0, pp.rng, restarts=6)
+        if r.success and not pp.transfer.furniture.in_collision(r.q):
+            return r.q
+    return None
+
+
+def lower(pp: PickPlace, gp: GraspPlan) -> Outcome:
+    """Lower the object into the bin until it nearly touches the floor (the object hangs
+    as far below the tcp as the grasp was above the table) or touches anything first, so
+    that it is set down rather than dropped and bounces out."""
+    r = pp.robot
+    X = r.tcp()
+    z = pp.view().table_z + hang(pp, gp) + 0.03
+    if X.pos[2] - z < 0.01:
+        return Outcome.ok()
+    w0 = r.wrench()[:3].copy()
+
+    def touched(io) -> str:
+        f = float(np.linalg.norm(r.wrench()[:3] - w0))
+        return f"contact: {f:.1f} N" if f > pp.cfg.contact_threshold else ""
+
+    return move_straight(r, Pose(np.array([X.pos[0], X.pos[1], z]), X.quat), speed=pp.cfg.lower_speed, guard=touched)
+
+
+def carry_and_place(pp: PickPlace, gp: GraspPlan, held: dict) -> Outcome:
+    """Carry the held object over the bin, check it is still held, set it down, let go,
+    back off and check it let go (``held`` gains ``released`` and ``release_weighed``)."""
+    r = pp.robot
+    q = drop_q(pp, gp)
+    if q is None:
+        if pp.scene.bin is None:
+            return Outcome.fail(Failure.NO_BIN, "the scene has no bin to place into", final=True)
+        return Outcome.fail(Failure.NO_PLACE, "no pose above the bin reaches it", final=True)
+    # Around everything seen except the object now in the hand.
+    view = pp.view()
+    k = next(i for i, o in enumerate(view.objects) if o is gp.target)
+    pp.transfer.around(pp.transfer.field(view, exclude=(k,)))
+    out = pp.transfer.goto(q, guard=SlipMonitor(r))
+    if not out.success:
+        return out
+    ok, why, loaded = still_held(r, held["mass_kg"], light=held["light"])
+    if not ok:
+        return Outcome.fail(why, **out.telemetry)
+    mass = held["mass_kg"]
+    if mass < DRIFT_MASS:
+        loaded = None  # lighter than the wrist's drift over the release: not weighed
+    # (Lowered, the object may rest on the bin's floor: the reading before lowering is the
+    # loaded one.)
+    lower(pp, gp)
+    place(r, on_open=lambda: pp.observer("opened", {}))
+    # Judged with the hand free in the air again: an object caught on a finger comes up
+    # with it. Straight up out of the bin, brushing its wall if a finger opened against it
+    # (a gripper lowered by a wall read 26 N of friction and stopped there).
+    retreat(r, 0.1, direction=np.array([0.0, 0.0, 1.0]), collision_force=60.0)
+    ok, why = place_success(r, mass, loaded)
+    held["released"] = ok
+    held["release_weighed"] = loaded is not None
+    pp.observer("released", dict(released=ok))
+    if not ok:
+        return Outcome.fail(why, **out.telemetry)
+    return Outcome.ok(**out.telemetry)

@@ -1,0 +1,154 @@
+"""Grasp recipes: the primitive sequence that executes a grasp, one class per
+``GraspKind`` (seed 001 §3.6's force grasp and its flat-object variant, the pinch and
+the span). A recipe forms the preshape, approaches from the pre-grasp and closes; the
+pick behaviour plans, lifts, carries and checks around it. A new kind of grasp is a new
+recipe registered in ``RECIPES``; the pick loop does not change.
+
+  regular: tare, approach along the grasp's axis until the grasp pose or a touch, close
+    with force.
+  flat (lower than ``flat_height``; screwdrivers, hammers): tare, quickly to 2 cm short,
+    poke until the fingers touch the table, close while servoing a downward force.
+  pinch (flat objects at most 4.5 cm across): the two side fingers facing each other, the
+    thumb curled away; poke to the table, back off 1.5 mm, close the two fingers.
+  span (low objects wider than the opening: books): the fingers bent back as far as they
+    go; poke to the table, back off 1 cm, close on the object's sides from the table up.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from autograsp.grasping.parametric import Grasp, GraspKind
+from autograsp.outcome import Failure, Outcome
+from autograsp.primitives import force_grasp, poke
+from autograsp.primitives.cartesian_motion import move_straight
+from autograsp.primitives.robot import ContactDetector
+from autograsp.robots.config import HandConfig
+from autograsp.spatial import Pose
+
+if TYPE_CHECKING:
+    from autograsp.behaviors.pick_config import GraspPlan, PickConfig
+    from autograsp.primitives import Robot
+
+
+def preshape(g: Grasp, hand: HandConfig) -> str:
+    """The hand's preshape for a grasp (``robots.hands.PRESHAPES``)."""
+    if g.kind is GraspKind.SPAN:
+        return "span"
+    if g.kind is GraspKind.PINCH:
+        return "pinch_narrow" if g.width <= hand.pinch_narrow_width else "pinch"
+    return "open"
+
+
+class Recipe:
+    """Regular: approach until the grasp pose or a touch, close with the hand's force."""
+
+    kind = GraspKind.REGULAR
+    back_off = 0.0  # [m] off the table after the poke, before closing
+    press = False  # servo a downward force while closing
+
+    def open(self, robot: Robot, g: Grasp) -> Outcome:
+        """Form the preshape; the fingers move while the arm goes to the pre-grasp."""
+        key = preshape(g, robot.hand.config)
+        robot.hand.open(pinch=key.startswith("pinch"), span=key == "span", narrow=key == "pinch_narrow")
+        return Outcome.ok()
+
+    def pokes(self, gp: GraspPlan) -> bool:
+        """Whether the approach ends with a poke down to the table (flat objects)."""
+        return gp.flat
+
+    def approach(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> Outcome:
+        # The hand is free at the pre-grasp. After the transfer the free approach reads at
+        # most 0.7 N off this zero (the touch threshold is 4 N).
+        robot.tare(settle=0.04, average=0.03)
+        touch = ContactDetector(robot, cfg.contact_threshold)
+        g = gp.grasp
+        if not self.pokes(gp):
+            out = move_straight(robot, g.X_WG, speed=cfg.approach_speed, guard=touch)
+            if out.is_(Failure.CONTACT, Failure.TIMED_OUT):
+                # Touched the object (or the table) early, or held a little short against
+                # it: grasp from here, as seed 001 does.
+                return Outcome.ok(touched=str(out.failure), **out.telemetry)
+            return out
+        # Quickly to 2 cm short of the grasp, then poke slowly along the approach until the
+        # fingers touch the table (or the object): a fast touch bounces off.
+        near = Pose(g.X_WG.pos - 0.02 * g.approach, g.X_WG.quat)
+        out = move_straight(robot, near, speed=cfg.approach_speed, guard=touch)
+        if not out.success and not out.is_(Failure.CONTACT, Failure.TIMED_OUT):
+            return out
+        if not out.is_(Failure.CONTACT):
+            # (Stopped a little short, "timed_out", is held against something too: poke on.)
+            out = poke(robot, g.approach, 0.05, speed=cfg.poke_speed, threshold=cfg.contact_threshold, tare=False)
+            if not out.success:
+                return out
+        back = self.back_off_m(cfg)
+        if back:
+            # Back off so that the fingertips sweep just over the table instead of dragging
+            # on it.
+            up = robot.tcp()
+            move_straight(robot, Pose(up.pos - back * g.approach, up.quat), speed=0.05)
+        return Outcome.ok(touched=True, **out.telemetry)
+
+    def back_off_m(self, cfg: PickConfig) -> float:
+        return 0.0
+
+    def force(self, robot: Robot, g: Grasp, cfg: PickConfig) -> float:
+        """The closing force [N] (per finger for a tendon hand)."""
+        return cfg.grip_force if cfg.grip_force is not None else robot.hand.config.grip_force
+
+    def close(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> Outcome:
+        hand = robot.hand.config
+        press = (cfg.press_force or hand.press_force) if self.press and gp.flat else 0.0
+        out = force_grasp(robot, self.force(robot, gp.grasp, cfg), press=press, pinch=self.kind is GraspKind.PINCH)
+        if out.is_(Failure.TIMED_OUT, Failure.EMPTY):
+            # Still creeping round the object, or closed as far as on nothing (which a thin
+            # handle allows too): the lift and the wrist's weight decide.
+            return Outcome.ok(closed=str(out.failure), **out.telemetry)
+        return out
+
+
+class Flat(Recipe):
+    """Flat: poke to the table, close while pressing down (seed 001 §3.6)."""
+
+    kind = GraspKind.FLAT
+    press = True
+
+
+class Pinch(Recipe):
+    """Pinch: poke to the table (flat objects), back off, close two fingers; the narrow
+    pinch closes gently (at 8 N the tendons curl the distal phalanges and a 1 cm brick
+    is met on its top edge and tips out)."""
+
+    kind = GraspKind.PINCH
+
+    def back_off_m(self, cfg: PickConfig) -> float:
+        # Pinching, the fingertips dip 1 mm, then rise as they close (dragged, the distal
+        # phalanges curl and flick the object up).
+        return cfg.pinch_back_off
+
+    def force(self, robot: Robot, g: Grasp, cfg: PickConfig) -> float:
+        f = super().force(robot, g, cfg)
+        if preshape(g, robot.hand.config) == "pinch_narrow":
+            f = min(f, cfg.pinch_narrow_force)
+        return f
+
+
+class Span(Recipe):
+    """Span: fingers bent back, poke to the table, back off, close from the table up."""
+
+    kind = GraspKind.SPAN
+
+    def pokes(self, gp: GraspPlan) -> bool:
+        return True
+
+    def back_off_m(self, cfg: PickConfig) -> float:
+        # Bent back, the fingertips sink 1 cm as they close the first 1 cm (dragged, they
+        # stall on the table short of the object).
+        return cfg.span_back_off
+
+
+RECIPES: dict[GraspKind, Recipe] = {r.kind: r for r in (Recipe(), Flat(), Pinch(), Span())}
+
+
+def recipe_for(g: Grasp) -> Recipe:
+    return RECIPES[g.kind]

@@ -1,0 +1,67 @@
+"""Which grasp can the arm execute: the first of a ranked list with an IK solution for
+the pre-grasp clear of the furniture, a continuous straight approach in joint space and a
+straight lift. Why each checked grasp was given up is counted, so an empty answer says
+which check every grasp failed."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from autograsp.grasping.parametric import Grasp
+from autograsp.planning.cartesian import cartesian_path
+from autograsp.spatial import Pose
+
+READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])  # IK seed: the arm over the table
+CHECKS = ("no IK solution for the pre-grasp", "the arm in the furniture at the pre-grasp",
+          "no straight approach in joint space", "no straight lift")
+
+
+@dataclass(frozen=True)
+class Executable:
+    """A grasp with its pre-grasp and grasp configurations; ``checked``: grasps tried."""
+
+    grasp: Grasp
+    q_pre: np.ndarray
+    q_grasp: np.ndarray
+    X_pre: Pose
+    checked: int
+
+
+def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Grasp], None], rng: np.random.Generator,
+                     lift_height: float, max_checks: int) -> tuple[Executable | None, dict[str, int]]:
+    """The first of ``grasps`` (best first) the arm can execute, or None, and how many
+    were lost to each check (``CHECKS``). ``furniture`` is an exact collision checker of
+    the cell; ``hand_at(g)`` puts its hand in ``g``'s preshape."""
+    lost = dict.fromkeys(CHECKS, 0)
+    for checked, g in enumerate(grasps[:max_checks], start=1):
+        hand_at(g)
+        X_pre = g.pregrasp()
+        # (Seed 001's optimal IK here, best manipulability and clearance, put the arm in
+        # poses that rang longer after the transfer and light bricks fell below the
+        # wrist's resolution: the first solution from a fixed seed.)
+        r_pre = ik.solve(X_pre, READY_Q, rng, restarts=6)
+        if not r_pre.success:
+            lost[CHECKS[0]] += 1
+            continue
+        if furniture.in_collision(r_pre.q):
+            lost[CHECKS[1]] += 1
+            continue
+        # The approach must be a continuous straight line in joint space too; the grasp
+        # configuration is where that line ends (solved on its own from the pre-grasp,
+        # IK near a folded arm's limits lands on another branch, a false "no").
+        line = cartesian_path(ik, r_pre.q, g.X_WG, step_m=0.01)
+        if not line.success:
+            lost[CHECKS[2]] += 1
+            continue
+        q_g = line.path[-1]
+        # The lift is a straight line too (from a folded arm near the robot, one yaw's
+        # jumps branches 4 cm up and another's does not).
+        up = cartesian_path(ik, q_g, Pose(g.X_WG.pos + [0, 0, lift_height], g.X_WG.quat), step_m=0.01)
+        if not up.success:
+            lost[CHECKS[3]] += 1
+            continue
+        return Executable(g, r_pre.q, q_g, X_pre, checked), lost
+    return None, lost
