@@ -154,14 +154,14 @@ def _antipodal_ms(spec: HandSpec) -> float:
     import trimesh
 
     from autograsp.grasping.antipodal import AntipodalSampler
-    from autograsp.perception.models import _part_mesh
+    from autograsp.perception.models import part_mesh
     from autograsp.world.objects import ObjectSpec, build_object
 
     sampler = AntipodalSampler(spec)
     ts = []
     for k, kind in enumerate(("mug", "banana", "hammer", "bottle", "cracker_box", "tape_roll")):
         model = build_object(ObjectSpec(kind=kind), kind)
-        mesh = trimesh.util.concatenate([_part_mesh(p) for p in model.parts])
+        mesh = trimesh.util.concatenate([part_mesh(p) for p in model.parts])
         pts, face = trimesh.sample.sample_surface(mesh, 1500, seed=k)
         normals = np.asarray(mesh.face_normals)[face]  # type: ignore[attr-defined]  # (trimesh's stub: a Trimesh here)
         sampler.plan_batch(pts, normals)  # warm

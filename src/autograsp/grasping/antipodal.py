@@ -20,7 +20,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from autograsp.errors import ConfigError
-from autograsp.grasping.parametric import Grasp, GraspBatch, HandSpec, _rolls
+from autograsp.grasping.parametric import Grasp, GraspBatch, HandSpec, rolls
 
 
 class AntipodalSampler:
@@ -147,7 +147,7 @@ class AntipodalSampler:
                 ok &= hit & (np.einsum("ij,ij->i", N[nn], R[:, :, 1]) >= cos_cone)
             R, p, width, quality, contacts, normals = R[ok], p[ok], width[ok], quality[ok], contacts[ok], normals[ok]
         if self.hand.roll:
-            R = _rolls(R, np.full(len(R), self.hand.roll))
+            R = rolls(R, np.full(len(R), self.hand.roll))
         best = np.argsort(-quality, kind="stable")[:count]
         R, p = R[best], p[best]
         batch = GraspBatch(R, p, R, p, width[best], [f"antipodal/{self.hand.kind}"] * len(best), self.hand.kind)

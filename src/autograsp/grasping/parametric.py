@@ -126,7 +126,7 @@ def _frames(z: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.stack([np.cross(y, z), y, z], axis=2)
 
 
-def _rolls(R: np.ndarray, angles: np.ndarray) -> np.ndarray:
+def rolls(R: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Each R (N, 3, 3) rolled about its own z by angles (N,)."""
     c, s = np.cos(angles), np.sin(angles)
     out = R.copy()
@@ -245,7 +245,7 @@ class ParametricPlanner:
         keep = w + self.clearance <= self.hand.max_opening  # else too big for the hand across this direction
         R, p, w = R[keep], p[keep], w[keep]
         if self.hand.roll:
-            R = _rolls(R, np.full(len(R), self.hand.roll))
+            R = rolls(R, np.full(len(R), self.hand.roll))
         R_WO = X_WO.rotation
         R_W = np.einsum("ij,njk->nik", R_WO, R)
         p_W = p @ R_WO.T + X_WO.pos
@@ -257,7 +257,7 @@ class ParametricPlanner:
     @functools.cached_property
     def _sphere_frames(self) -> tuple[np.ndarray, list]:
         n_roll = max(1, self.angles // 2)
-        rolls = [np.pi * np.arange(n_roll) / n_roll]
+        roll_sets = [np.pi * np.arange(n_roll) / n_roll]
         normals, bases, names = [np.tile([0.0, 0.0, 1.0], (n_roll, 1))], [np.tile([1.0, 0.0, 0.0], (n_roll, 1))], []
         names += ["lat90"] * n_roll
         az = 2 * np.pi * np.arange(self.angles) / self.angles
@@ -266,9 +266,9 @@ class ParametricPlanner:
             nrm = np.repeat(nrm, 2, axis=0)  # rolls 0 and pi/2 at each azimuth
             normals.append(nrm)
             bases.append(np.cross([0.0, 0.0, 1.0], nrm))
-            rolls.append(np.tile([0.0, np.pi / 2], len(az)))
+            roll_sets.append(np.tile([0.0, np.pi / 2], len(az)))
             names += [f"lat{np.degrees(lat):.0f}"] * len(nrm)
-        return _rolls(_frames(-np.concatenate(normals), np.concatenate(bases)), np.concatenate(rolls)), names
+        return rolls(_frames(-np.concatenate(normals), np.concatenate(bases)), np.concatenate(roll_sets)), names
 
     @functools.cached_property
     def _cylinder_frames(self) -> tuple[np.ndarray, np.ndarray]:

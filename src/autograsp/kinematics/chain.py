@@ -25,13 +25,13 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
-def _quat_mat(q: np.ndarray) -> np.ndarray:
+def quat_mat(q: np.ndarray) -> np.ndarray:
     m = np.zeros(9)
     mujoco.mju_quat2Mat(m, np.asarray(q, dtype=float))
     return m.reshape(3, 3)
 
 
-def _body_chain(model: mujoco.MjModel, child: int, ancestor: int, joints_at_zero: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def body_chain(model: mujoco.MjModel, child: int, ancestor: int, joints_at_zero: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Fixed transform (R, p) of ``child`` in ``ancestor``'s frame; no joints in between
     (or, with ``joints_at_zero``, those joints at their reference position)."""
     R, p = np.eye(3), np.zeros(3)
@@ -45,7 +45,7 @@ def _body_chain(model: mujoco.MjModel, child: int, ancestor: int, joints_at_zero
     for b in reversed(path):
         if b != child and model.body_jntnum[b] > 0 and not joints_at_zero:
             raise ConfigError(f"body {model.body(b).name!r} between two arm joints has its own joint")
-        Rb = _quat_mat(model.body_quat[b])
+        Rb = quat_mat(model.body_quat[b])
         p = p + R @ model.body_pos[b]
         R = R @ Rb
     return R, p
@@ -97,16 +97,16 @@ class Chain:
         self.jpos = model.jnt_pos[ids].copy()
         self.R_fix, self.p_fix = [], []
         self._base_body = int(model.body_parentid[bodies[0]])
-        R, p = _body_chain(model, bodies[0], self._base_body)
+        R, p = body_chain(model, bodies[0], self._base_body)
         self.R_fix.append(R)
         self.p_fix.append(p)
         for a, b in zip(bodies[:-1], bodies[1:]):
-            R, p = _body_chain(model, b, a)
+            R, p = body_chain(model, b, a)
             self.R_fix.append(R)
             self.p_fix.append(p)
         sid = model.site(site).id
-        R, p = _body_chain(model, int(model.site_bodyid[sid]), bodies[-1]) if model.site_bodyid[sid] != bodies[-1] else (np.eye(3), np.zeros(3))
-        self.R_tip = R @ _quat_mat(model.site_quat[sid])
+        R, p = body_chain(model, int(model.site_bodyid[sid]), bodies[-1]) if model.site_bodyid[sid] != bodies[-1] else (np.eye(3), np.zeros(3))
+        self.R_tip = R @ quat_mat(model.site_quat[sid])
         self.p_tip = p + R @ model.site_pos[sid]
         # Skew matrices of the axes for Rodrigues' formula.
         self._K = np.array([[[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]] for a in self.axis])

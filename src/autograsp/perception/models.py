@@ -20,12 +20,12 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
-from autograsp.perception.scene import ObjectEstimate, Plane, _plane_frame
+from autograsp.perception.scene import ObjectEstimate, Plane, plane_frame
 from autograsp.spatial import Pose, quat_to_mat
 from autograsp.world.objects import ObjectModel
 
 
-def _part_mesh(p) -> trimesh.Trimesh:
+def part_mesh(p) -> trimesh.Trimesh:
     if p.type == "box":
         m = trimesh.creation.box(extents=2 * np.asarray(p.size))
     elif p.type == "sphere":
@@ -58,7 +58,7 @@ class ObjectCloud:
 
     @classmethod
     def from_model(cls, model: ObjectModel, n: int = 1500, seed: int = 0, min_probability: float = 0.05) -> ObjectCloud:
-        mesh = trimesh.util.concatenate([_part_mesh(p) for p in model.parts])
+        mesh = trimesh.util.concatenate([part_mesh(p) for p in model.parts])
         pts, _ = trimesh.sample.sample_surface(mesh, n, seed=seed)
         try:
             T, prob = trimesh.poses.compute_stable_poses(mesh.convex_hull, seed=seed)  # type: ignore[attr-defined]
@@ -96,7 +96,7 @@ class ModelFit:
 
 
 def _plane_points(obs: ObjectEstimate, plane: Plane, max_points: int) -> np.ndarray:
-    R_p = _plane_frame(plane.normal)
+    R_p = plane_frame(plane.normal)
     Q = np.column_stack([obs.points @ R_p[:, :2], obs.points @ plane.normal + plane.offset])  # plane frame
     if len(Q) > max_points:
         Q = Q[np.random.default_rng(0).choice(len(Q), max_points, replace=False)]
@@ -199,7 +199,7 @@ def register(cloud: ObjectCloud, obs: ObjectEstimate, plane: Plane, inlier_dista
     from ``yaws`` initial yaws each. Where the best fit keeps fewer than
     ``fallback_below`` of the points as inliers (a local minimum, or the wrong model), ICP
     runs again from the depth-template search's best candidates (``template_search``)."""
-    R_p = _plane_frame(plane.normal)
+    R_p = plane_frame(plane.normal)
     Q = _plane_points(obs, plane, max_points)
     centre = Q[:, :2].mean(0)
     best = None

@@ -15,7 +15,7 @@ import numpy as np
 from scipy import ndimage
 
 from autograsp.errors import ConfigError
-from autograsp.kinematics.chain import Chain, _body_chain, _quat_mat
+from autograsp.kinematics.chain import Chain, body_chain, quat_mat
 
 
 @dataclass
@@ -150,8 +150,8 @@ class ArmSpheres:
                 if c not in chain.bodies:
                     continue  # the base, below the first joint
                 k = chain.bodies.index(c)
-                R_b, p_b = _body_chain(model, b, c, joints_at_zero=True) if c == last else (np.eye(3), np.zeros(3))
-            R_g = R_b @ _quat_mat(model.geom_quat[g])
+                R_b, p_b = body_chain(model, b, c, joints_at_zero=True) if c == last else (np.eye(3), np.zeros(3))
+            R_g = R_b @ quat_mat(model.geom_quat[g])
             p_g = p_b + R_b @ model.geom_pos[g]
             t, size = int(model.geom_type[g]), model.geom_size[g]
             if model.geom_rbound[g] < min_radius:  # small parts (finger pads): one bounding sphere
