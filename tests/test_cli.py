@@ -66,3 +66,30 @@ def test_every_subcommand_has_help():
     for args in (["--help"], ["demo", "--help"], ["bench", "--help"], ["render", "--help"], ["scene", "check", "--help"]):
         r = run_cli(*args)
         assert r.returncode == 0 and "usage" in r.stdout
+
+
+@pytest.mark.parametrize("text, message", [
+    ("fingerforce: 3\n", "pick: unknown key 'fingerforce'; allowed keys are grip_force"),
+    ("grip_force: fast\n", "pick.grip_force: got 'fast'"),
+    ("grip_force: -2\n", "pick.grip_force: got -2.0; expected a force > 0 N"),
+    ("ik_checks: 0\n", "pick.ik_checks: got 0; expected an integer >= 1"),
+])
+def test_a_bad_pick_config_is_one_line_exit_2_and_writes_nothing(tmp_path, text, message):
+    cfg = tmp_path / "pick.yaml"
+    cfg.write_text(text)
+    for args in (["demo", "--config", str(cfg), "--out", str(tmp_path / "demo")],
+                 ["bench", "pick", "--n", "1", "--config", str(cfg), "--out", str(tmp_path / "bench")]):
+        r = subprocess.run([sys.executable, "-m", "autograsp.cli", *args], capture_output=True, text=True)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
+        assert "Traceback" not in r.stderr
+    assert not (tmp_path / "demo").exists() and not (tmp_path / "bench").exists()
+
+
+def test_a_bad_sensor_setting_is_named(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "autograsp.cli", "bench", "pick", "--n", "1", "--sensors", "noisy",
+                        "--out", str(tmp_path / "b")], capture_output=True, text=True)
+    assert r.returncode == 2 and "--sensors: got 'noisy'; allowed: realistic, exact" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "autograsp.cli", "bench", "ik", "--n", "1", "--sensors", "exact",
+                        "--out", str(tmp_path / "b")], capture_output=True, text=True)
+    assert r.returncode == 2 and "--sensors: benchmark 'ik' does not take it" in r.stderr
+    assert not (tmp_path / "b").exists()

@@ -7,7 +7,7 @@ the benchmarks, so both judge the same candidates.
 Flat objects slip between the three-finger hand's two side-by-side fingers when the thumb
 pushes them (a brick: their inner edges are 3 cm apart) or out from under its curling
 fingertips (a screwdriver): for flat objects with a narrow side the hand pinches instead,
-the two fingers turned to face each other (``pinch``; screwdrivers 2/5 -> 5/5).
+the two fingers turned to face each other (``pinch``).
 
 Low objects wider than the hand opens (a book, 13-17 cm) are spanned: the three-finger
 hand's fingers bent back as far as they go (``span``, 20 cm between the fingertip pads)
@@ -37,8 +37,8 @@ PINCH_MAX_WIDTH = 0.06  # [m] the pinching fingertips open about 8 cm apart
 PINCH_ENDS_MAX_WIDTH = 0.04  # [m] end to end: bricks only
 # The three-finger hand's two side fingers: their inner edges 1.5 cm either side of the
 # tcp's y-z plane (three_finger.xml). Off the object's centre along the tcp's x, one of
-# them leaves the object and the thumb turns it into the gap between them (a 4.5 cm box
-# 1.3 cm off: 2/2 lost); each must overlap it by ``PAIR_OVERLAP``.
+# them leaves the object and the thumb turns it into the gap between them; each must
+# overlap it by ``PAIR_OVERLAP``.
 PAIR_INNER = 0.015
 PAIR_OVERLAP = 0.005
 SPAN_MAX_HEIGHT = 0.05  # [m] objects at most this high may be spanned from the table up
