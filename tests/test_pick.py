@@ -121,6 +121,8 @@ def test_state_machine_toolkit():
     assert log == ["a", "b"]
     out = Fallback(step("p", False), step("q", True))()
     assert out.success and out.telemetry["chosen"] == "q"
+    out = Fallback(step("p", False), step("q", False))()
+    assert not out.success and out.failure is Failure.TIMED_OUT and out.reason == "p: timed_out: p; q: timed_out: q"
     seen, recovered = [], []
     out = Retry(lambda k: (seen.append(k), Outcome(k == 2, "" if k == 2 else f"slipped: {k}"))[1], 5, recovered.append)()
     assert out.success and seen == [0, 1, 2] and len(recovered) == 2 and out.telemetry["attempts"] == 3

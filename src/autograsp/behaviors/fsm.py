@@ -34,13 +34,17 @@ class Fallback:
         self.options = options
 
     def __call__(self) -> Outcome:
-        reasons = []
+        reasons, last = [], None
         for name, option in self.options:
             out = option()
             if out.success:
                 return Outcome(True, "", dict(out.telemetry, chosen=name))
             reasons.append(f"{name}: {out.reason}")
-        return Outcome(False, "; ".join(reasons) or "no options", {})
+            last = out.failure
+        if last is None:
+            raise ValueError("Fallback: no options to try")
+        # Every option failed: the last one's failure, every option's reason.
+        return Outcome(False, "; ".join(reasons), {}, failure=last)
 
 
 class Retry:

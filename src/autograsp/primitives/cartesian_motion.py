@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from autograsp.control.cartesian import CartesianGains
-from autograsp.outcome import Outcome
+from autograsp.outcome import Failure, Outcome
 from autograsp.spatial import Pose, rotation_error, slerp
 
 
@@ -115,7 +115,7 @@ def move_straight(robot, X_target: Pose, speed: float = 0.15, guard=None, step_m
     X0 = robot.ik.fk(q0)
     plan = cartesian_path(robot.ik, q0, X_target, step_m=step_m)
     if not plan.success:
-        return Outcome.fail(plan.reason, moved_m=0.0)
+        return Outcome.fail(Failure.NO_PATH, plan.reason, moved_m=0.0)  # no straight line in joint space
     traj = SplineTrajectory.fit(plan.path, 0.8 * PANDA_MAX_VEL, 0.8 * PANDA_MAX_ACC)
     T = max(traj.duration, duration_for(X0, X_target, speed))
     traj = SplineTrajectory(traj.times * (T / traj.duration), traj.waypoints)
