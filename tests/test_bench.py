@@ -72,7 +72,6 @@ def test_every_table_names_recorded_runs():
     assert len(files) == len(RECORD)
 
 
-@pytest.mark.skipif(not (ROOT / "benchmarks" / "results").is_dir(), reason="no benchmark record yet")
 def test_readme_figure_tables_match_the_recorded_results():
     text = (ROOT / "README.md").read_text()
     assert "<!-- figures: pick -->" in text
