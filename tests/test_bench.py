@@ -6,8 +6,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 from autograsp.bench.compare import compare_dirs, direction
 from autograsp.bench.record import RECORD, TABLES, load_results, render_readme
 
