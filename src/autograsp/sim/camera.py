@@ -15,7 +15,7 @@ import numpy as np
 from autograsp.errors import UnknownNameError
 from autograsp.spatial import Pose
 
-_MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
+MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,7 @@ class Camera:
     def X_WC(self) -> Pose:
         """Pose of the (OpenCV) camera frame in the world, at the current state."""
         d = self.sim.data
-        R = d.cam_xmat[self.cam_id].reshape(3, 3) @ _MJ_TO_CV
+        R = d.cam_xmat[self.cam_id].reshape(3, 3) @ MJ_TO_CV
         return Pose.from_pos_mat(d.cam_xpos[self.cam_id], R)
 
     def rgb(self) -> np.ndarray:

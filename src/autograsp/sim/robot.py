@@ -21,7 +21,7 @@ import numpy as np
 
 from autograsp.errors import CommandError, ConfigError, UnknownNameError
 from autograsp.robots.interface import ArmController, HandController, RobotInterface
-from autograsp.sim.camera import _MJ_TO_CV, Camera
+from autograsp.sim.camera import MJ_TO_CV, Camera
 from autograsp.sim.sensors import WrenchNoise, WrenchSensor, noisy_depth, wrench_noise
 from autograsp.sim.simulator import Simulator
 from autograsp.spatial import Pose
@@ -256,7 +256,7 @@ class SimRobot:
 
     def _camera_pose(self, cam_id: int) -> Pose:
         d = self._kinematics()
-        return Pose.from_pos_mat(d.cam_xpos[cam_id].copy(), d.cam_xmat[cam_id].reshape(3, 3) @ _MJ_TO_CV)
+        return Pose.from_pos_mat(d.cam_xpos[cam_id].copy(), d.cam_xmat[cam_id].reshape(3, 3) @ MJ_TO_CV)
 
     # --- the hand ----------------------------------------------------------------------
     def hand_q(self) -> np.ndarray:
