@@ -9,6 +9,7 @@ It holds a ``RobotInterface``: nothing here can read object state.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -49,6 +50,11 @@ class Perceiver:
             raise ConfigError(f"stride: got {stride}; expected an integer >= 1")
         self.stride = int(stride)
         self.refine_below = 400  # objects with fewer strided points are fitted on every pixel
+        # ``min_points`` counts pixels: on every ``stride``-th one a cluster has 1/stride^2
+        # of them (a 1 cm brick 1.2 m away, 18 strided points, was dropped as noise); the
+        # small ones found are fitted again on every pixel (``_refine``).
+        self._strided = replace(self.desc, min_points=max(4, -(-self.desc.min_points // self.stride**2)),
+                                noise_points=min(self.desc.noise_points, max(4, -(-self.desc.min_points // self.stride**2))))
         if frames < 1:
             from autograsp.errors import ConfigError
 
@@ -115,7 +121,7 @@ class Perceiver:
                                views=placed)
         keep = self._off_robot(pts)
         t_parse = time.perf_counter()
-        result = parse(pts[keep], pixels[keep], self.desc)
+        result = parse(pts[keep], pixels[keep], self._strided)
         result.views = placed
         if self.stride > 1 and result.plane is not None:
             self._refine(result, placed)
@@ -127,7 +133,7 @@ class Perceiver:
         """Small objects have few strided pixels: fit them again on every pixel of their
         image region, in every view that saw them."""
         for k, obj in enumerate(result.objects):
-            if obj.shape == "unknown" or len(obj.pixels) > self.refine_below:
+            if len(obj.pixels) > self.refine_below:
                 continue
             pts, pix = [], []
             for view in views:
@@ -145,6 +151,13 @@ class Perceiver:
                 plane = result.plane
                 assert plane is not None  # _refine runs on results with a plane
                 result.objects[k] = refit(obj, np.concatenate(pts), np.concatenate(pix), plane, self.desc)
+        # What is still smaller than ``min_points`` pixels is no object: an obstacle.
+        small = [o for o in result.objects if len(o.points) < self.desc.min_points]
+        if small:
+            result.objects = [o for o in result.objects if len(o.points) >= self.desc.min_points]
+            result.obstacles = np.concatenate([result.obstacles.reshape(-1, 3), *(o.points for o in small)])
+            result.rejected += [f"object of {len(o.points)} pixels at {np.round(o.pose.pos[:2], 3).tolist()}: "
+                                f"below min_points {self.desc.min_points} (kept as obstacle)" for o in small]
 
     def _off_robot(self, pts: np.ndarray) -> np.ndarray:
         """Points farther than the margin from every sphere of the robot (placed by the
