@@ -114,6 +114,7 @@ class SimRobot:
         m = sim.model
         self._d = sim.data
         cfg = world.robot
+        self._hand_dadr = m.jnt_dofadr[[m.joint(j).id for j in cfg.hand.joints]].astype(int)
         self._tendon = np.array([m.actuator_trnid[a, 0] for a in sim.hand_act]) if cfg.hand.driver == "tendon" \
             else None
         hj = [m.joint(j).id for j in cfg.head_joints]
@@ -272,13 +273,7 @@ class SimRobot:
     def hand_qd(self) -> np.ndarray:
         if self._tendon is not None:
             return self._d.ten_velocity[self._tendon].copy()
-        m = self._sim.model
-        return self._d.qvel[m.jnt_dofadr[[m.joint(j).id for j in self._cell.robot.hand.joints]]].copy()
-
-    def finger_joints(self) -> np.ndarray:
-        """The hand's finger joint encoders (``HandConfig.joints``) [rad or m]."""
-        q = self._d.qpos[self._sim.hand_qadr]
-        return np.round(q / self._enc) * self._enc if self._enc else q.copy()
+        return self._d.qvel[self._hand_dadr].copy()
 
     def hand_posture(self) -> np.ndarray:
         q = self._sim.hand_posture()
@@ -362,10 +357,6 @@ class SimRobot:
         ctrl = self.hand_ctrl()
         ctrl[index] = value
         self._sim.set_hand(ctrl)
-
-    def hand_ctrl_range(self) -> np.ndarray:
-        """(n, 2) range of the hand's actuator commands."""
-        return self._sim.model.actuator_ctrlrange[self._sim.hand_act].copy()
 
     def set_spread(self, spread: float) -> None:
         if self._sim.spread_act is None:
