@@ -277,3 +277,24 @@ def test_low_objects_wider_than_the_hand_are_spanned_from_the_table_up():
     long_box = _box_estimate((0.037, 0.118, 0.037), (0.5, 0.1, table + 0.0185), 0.0)
     g_long = candidates(tf, long_box, table)[0]
     assert g_long and not any(g.kind is GraspKind.SPAN for g in g_long)
+
+
+def test_the_palm_stays_above_a_part_the_estimate_leaves_out():
+    from autograsp.grasping.tabletop import candidates
+    from autograsp.robots.config import parallel_hand
+
+    # A bottle's body fitted as a 15 cm cylinder, its neck (up to 21 cm) unexplained: the
+    # gripper's palm, 3.8 cm behind its tcp, came down on the neck.
+    table = 0.75
+    body = _box_estimate((0.067, 0.067, 0.15), (0.4, 0.0, table + 0.075), 0.0)
+    spec = HandSpec.from_config(parallel_hand())
+    par = ParametricPlanner(spec, clearance=0.004)
+    plain = [g for g in candidates(par, body, table)[0] if g.approach[2] < -0.99]
+    necked = [g for g in candidates(par, body, table, crown=table + 0.21)[0] if g.approach[2] < -0.99]
+    assert plain and necked
+    assert all(abs(g.X_WG.pos[2] - (table + 0.15 - 0.02)) < 1e-6 for g in plain)  # pads 2 cm under the top
+    assert all(g.X_WG.pos[2] >= table + 0.21 - spec.palm_depth - 1e-9 for g in necked)
+    assert all(g.pregrasp_offset >= 0.05 + table + 0.21 - g.X_WG.pos[2] - 1e-9 for g in necked)
+    # A crown under the top changes nothing.
+    low = [g for g in candidates(par, body, table, crown=table + 0.1)[0] if g.approach[2] < -0.99]
+    assert [g.X_WG.pos[2] for g in low] == [g.X_WG.pos[2] for g in plain]

@@ -354,3 +354,30 @@ def test_the_gripper_judges_a_brick_too_light_to_weigh_by_its_finger_gap():
         force_grasp(pp.robot, 20.0)
         chk = object_in_hand(pp.robot, light=True)
         assert not chk.held and chk.reason.startswith("empty"), chk.reason
+
+
+def test_a_brick_whose_every_grasp_hits_the_bin_wall_is_slid_away_first():
+    # 6 cm from the bin's wall: the gripper's 20 cm palm lands on the wall's top in every
+    # grasp (across either side of the brick), so it is pressed onto the table and slid
+    # away (skills.slide_away), then picked from where the next look finds it.
+    from autograsp.behaviors.oracle_pick import object_in_bin
+    from autograsp.behaviors.pick_place import PickPlace
+    from autograsp.bench.pick import BENCH_BIN
+
+    brick = ObjectSpec("box", size=(0.028, 0.014, 0.0102), mass=0.016, name="brick",
+                       place=PlacementHint(x=0.40, y=-0.10, yaw=0.6))
+    sim = Simulator(build_world(SceneSpec(objects=[brick], bin=BENCH_BIN, robot=RobotSpec(hand="parallel"), seed=11)))
+    try:
+        pp = PickPlace(SimRobot(sim), rng=np.random.default_rng(0))
+        settle(sim, pp.robot.joint)
+        start = sim.object_pose("brick").pos.copy()
+        with no_ground_truth(sim):
+            attempts = pp.clear()
+        log = [a.to_json() for a in attempts]
+        assert attempts[0].grasp["recipe"] == "slide_away" and attempts[0].reason.startswith("blocked"), log
+        assert attempts[0].detector["slid_m"] > 0.03, log
+        assert object_in_bin(sim, "brick"), log
+        assert attempts[-1].success and attempts[-1].grasp["recipe"] == "flat", log
+        assert start[1] < -0.09  # it was placed where the test says
+    finally:
+        sim.close()

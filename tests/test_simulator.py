@@ -154,3 +154,22 @@ def test_release_opens_wider_than_open_and_spreads():
     assert np.all(sim.hand_q()[0::2] < q_open - 0.2)
     spread = sim.data.joint("hand/f1_spread").qpos[0]
     assert spread == pytest.approx(sim.world.robot.hand.release_spread, abs=0.05)
+
+
+def test_a_light_object_pressed_hard_sinks_no_deeper_than_a_heavy_one():
+    # MuJoCo's soft contact is stiff per unit of mass: with one time constant for every
+    # object, a 16 g brick pressed at 15 N sank 8 mm into the table.
+    import mujoco
+
+    bricks = [ObjectSpec(kind="box", size=(0.028, 0.014, 0.01), mass=m, name=f"b{i}",
+                         place=PlacementHint(x=0.4, y=-0.2 + 0.1 * i, yaw=0.0)) for i, m in enumerate((0.016, 0.5))]
+    sim, _ = settled(SceneSpec(objects=bricks, bin=None, robot=RobotSpec(hand="parallel", head=False), cameras=[]))
+    rest = {b.name: sim.object_pose(b.name).pos[2] for b in bricks}
+    for b in bricks:
+        bid = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, b.name)
+        sim.data.xfrc_applied[bid, 2] = -15.0
+    for _ in range(250):
+        sim.step()
+    sink = {b.name: rest[b.name] - sim.object_pose(b.name).pos[2] for b in bricks}
+    assert 0 < sink["b0"] < 0.0015 and 0 < sink["b1"] < 0.0015, sink
+    assert sink["b0"] < 2.5 * sink["b1"], sink

@@ -23,6 +23,7 @@ class Failure(StrEnum):
     NO_BIN = "no_bin"  # the scene has nowhere to place
     CONTACT = "contact"  # a guarded motion stopped on a touch
     COLLISION = "collision"  # an unexpected force during a free motion
+    BLOCKED = "blocked"  # every grasp collides with what is around the object
     NO_CONTACT = "no_contact"  # a guarded motion ran its distance without a touch
     TIMED_OUT = "timed_out"  # a closed loop did not finish in its time
     EMPTY = "empty"  # the fingers closed on nothing

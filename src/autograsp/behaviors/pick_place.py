@@ -40,6 +40,7 @@ from autograsp.outcome import Failure, Outcome
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate, ParseResult
 from autograsp.primitives import Robot, lift
+from autograsp.skills.slide_away import plan_slide, slide_away
 from autograsp.spatial import Pose
 
 __all__ = ["Attempt", "GraspPlan", "PickConfig", "PickPlace"]
@@ -144,11 +145,12 @@ class PickPlace:
         there is none, and the planning time [ms]."""
         t0 = time.perf_counter()
         c = self.cfg
-        grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height)
+        k = next(i for i, o in enumerate(view.objects) if o is obj)
+        grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
+                                  crown=view.crown(k))
         n_cand = len(grasps)
         if not grasps:
             return None, "no_grasp: the object is too big for the hand from above", 1000 * (time.perf_counter() - t0)
-        k = next(i for i, o in enumerate(view.objects) if o is obj)
         # Other objects as obstacles; the table is touched on purpose (force control). At
         # 1 cm round the target: at 2 cm a brick 3 cm from the bin's wall has no
         # collision-free grasp (every finger "in" the wall).
@@ -203,8 +205,10 @@ class PickPlace:
         peak = out.telemetry.get("peak_mass_kg", 0.0)
         verdict, why = chk.held, chk.reason
         # Pulled hard, then lost: too heavy to hold. (A light object lifted briskly also
-        # peaks at several times its weight, so a clear weight left in the hand is held.)
-        if peak > 0.2 and chk.mass_kg < min(0.3 * peak, THIN_MASS):
+        # peaks at several times its weight, so a clear weight left in the hand is held;
+        # one too light to weigh is judged by the hand, and a hand that holds it wins: a
+        # flat grasp's press on the table lets go with a jolt as the lift starts.)
+        if peak > 0.2 and chk.mass_kg < min(0.3 * peak, THIN_MASS) and not (light and chk.held):
             verdict = False
             grip = recipe_for(gp.grasp).force(self.robot, gp.grasp, self.cfg) * self.hand.thumb_ratio
             why = (f"too_heavy: the wrist carried up to {peak:.2f} kg while lifting, then the object slipped "
@@ -227,6 +231,8 @@ class PickPlace:
         if gp is None:
             rec.reason, rec.t_end = why, self.io.t
             self.report(rec)
+            return rec
+        if gp.collision_free == 0 and gp.flat and self._slide_first(rec, obj, view):
             return rec
         g = gp.grasp
         recipe = recipe_for(g)
@@ -259,6 +265,33 @@ class PickPlace:
         self.label = ""
         self.report(rec)
         return rec
+
+    def _slide_first(self, rec: Attempt, obj: ObjectEstimate, view: ParseResult) -> bool:
+        """Every grasp on a low object collides with what is around it: slide it away
+        from that first (``skills.slide_away``), and let the next look plan again. False if
+        there is nowhere to slide it to (the least-colliding grasp is tried instead)."""
+        k = next(i for i, o in enumerate(view.objects) if o is obj)
+        sdf = self.transfer.field(view, exclude=(k,), table=False, around=obj.pose.pos)
+        plan = plan_slide(obj, view, sdf)
+        if plan is None:
+            return False
+        rec.grasp = {"provenance": "skill/slide_away", "recipe": "slide_away",
+                     "direction": np.round(plan.direction, 3).tolist(), "distance": round(plan.distance, 3)}
+        self.label = f"attempt {rec.index + 1}: slide"
+        t_exec, wall = self.io.t, time.perf_counter()
+        out = slide_away(self, obj, view, plan)
+        rec.timings["execution_sim_s"] = self.io.t - t_exec
+        rec.timings["execution_wall_s"] = time.perf_counter() - wall
+        rec.detector = dict(out.telemetry)
+        if out.success:
+            rec.reason = (f"blocked: every grasp collides with what stands {100 * plan.clearance:.1f} cm from it; "
+                          f"slid it {100 * out.telemetry['slid_m']:.1f} cm away")
+        else:
+            rec.reason = out.reason
+        rec.t_end = self.io.t
+        self.label = ""
+        self.report(rec)
+        return True
 
     def report(self, rec: Attempt) -> None:
         if self.on_attempt is not None:

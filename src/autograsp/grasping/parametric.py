@@ -60,7 +60,11 @@ class HandSpec:
 
     @classmethod
     def for_world(cls, world) -> HandSpec:
-        h = world.robot.hand
+        return cls.from_config(world.robot.hand)
+
+    @classmethod
+    def from_config(cls, h) -> HandSpec:
+        """The spec of a ``robots.config.HandConfig``."""
         pinch = float(h.pinch_offset) if h.pinch_spread is not None else None
         span = float(h.span_opening) if h.span_ctrl is not None else None
         return cls(h.kind, float(h.max_opening), h.finger_depth, pinch_offset=pinch, span_opening=span,

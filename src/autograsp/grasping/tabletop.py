@@ -71,11 +71,14 @@ def pinch(g: Grasp, offset: float) -> Grasp:
 
 
 def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float = np.radians(35),
-               side_grasp_height: float = 0.12, flat_height: float = 0.03) -> tuple[list[Grasp], bool]:
+               side_grasp_height: float = 0.12, flat_height: float = 0.03,
+               crown: float | None = None) -> tuple[list[Grasp], bool]:
     """Candidates on the estimate ``obj`` (``perception.scene.ObjectEstimate``) and whether
     it is flat (lower than ``flat_height``: the flat-tool recipe). A hand with a pinch
     pinches flat objects (at most ``PINCH_MAX_NARROW`` across their narrow side), from
-    above, across that side."""
+    above, across that side. ``crown``: the height of the highest part of the object over
+    its footprint that the estimate leaves out (a bottle's neck; ``ParseResult.crown``),
+    which the palm and the pre-grasp stay above."""
     shape, params = obj.shape, obj.params
     if shape == "unknown":  # no primitive fits: grasp its bounding box
         shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
@@ -88,6 +91,7 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
         grasps = grasps + [p for g in grasps if g.approach[2] < -0.99 for a in PITCHES for p in (pitch(g, a), pitch(g, -a))]
     height = float(obj.pose.pos[2] + obj.extents[2] / 2 - table_z)
     top = obj.pose.pos[2] + obj.extents[2] / 2
+    crown = max(top, crown if crown is not None else top)
     out = []
     cos_max = np.cos(max_tilt)
     tall = height > side_grasp_height
@@ -116,9 +120,9 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
         # pads under the top, their ends clear of the table; a tendon hand's fingertip pads
         # at the object's middle, the finger ends clear while they sweep closed, the palm
         # above the top. Flat objects: the poke finds the table.
-        z = grasp_height(planner.hand, float(obj.pose.pos[2]), float(top), table_z)
+        z = grasp_height(planner.hand, float(obj.pose.pos[2]), float(top), table_z, float(crown))
         pos = g.X_WG.pos + g.approach * ((z - g.X_WG.pos[2]) / g.approach[2])
-        g = replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.05 + max(0.0, top - z))
+        g = replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.05 + max(0.0, crown - z))
         if pinching:
             # Across the object's narrow side; at its ends only as a fallback (pinched
             # there, a brick pivots up out of the fingertips more often), for a brick whose
@@ -139,13 +143,13 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     return out, flat
 
 
-def grasp_height(hand, middle: float, top: float, table_z: float) -> float:
+def grasp_height(hand, middle: float, top: float, table_z: float, crown: float | None = None) -> float:
     """The tcp's height in a grasp from above of an object with its middle and top at
     these heights [m] (``HandSpec`` or ``HandConfig``: ``depth_below_top``,
-    ``tip_clearance``, ``palm_depth``)."""
+    ``tip_clearance``, ``palm_depth``); the palm stays above ``crown`` (default: the top)."""
     z = top - hand.depth_below_top if hand.depth_below_top is not None else middle
     z = max(z, table_z + hand.tip_clearance)
-    return max(z, top - hand.palm_depth) if hand.palm_depth is not None else z
+    return max(z, max(top, crown or top) - hand.palm_depth) if hand.palm_depth is not None else z
 
 
 def _pair_on(g: Grasp, obj) -> bool:

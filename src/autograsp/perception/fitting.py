@@ -131,8 +131,10 @@ def fit_shapes(P: np.ndarray, desc: SceneDescription) -> list[tuple[str, float, 
         c, r = _sphere_on_plane(P)
         D = P - c
         rms = float(np.sqrt(np.mean((np.sqrt(np.einsum("ij,ij->i", D, D)) - r) ** 2)))
-        # Physically plausible: it rests on the plane (its bottom at height 0).
-        if s.min_extent <= 2 * r <= min(s.max_extent, s.max_diameter) and abs(c[2] - r) < 0.2 * r + 0.005:
+        # Physically plausible: it rests on the plane (its bottom at height 0) and its top
+        # is the points' (a flat top fits a wider, lower cap: a 1 cm brick as a 1.5 cm ball).
+        if s.min_extent <= 2 * r <= min(s.max_extent, s.max_diameter) and abs(c[2] - r) < 0.2 * r + 0.005 \
+                and abs(hmax - 2 * r) < 0.3 * r + 0.002:
             out.append(("sphere", rms, {"radius": r}, c, 0.0, np.full(3, 2 * r)))
     side = (h < hmax - 0.006) & (h > 0.2 * hmax)
     outline = _outline(P[:, :2])

@@ -25,21 +25,15 @@ def obstacle_field(result: ParseResult, exclude: tuple[int, ...] = (), resolutio
     occ = np.zeros(shape, dtype=bool)
     obstacles = result.obstacles
 
-    def inside(P, k):  # points within an excluded object's footprint (1.5 cm wider)
-        o = result.objects[k]
-        local = (np.atleast_2d(P) - o.pose.pos) @ o.pose.rotation
-        return np.all(np.abs(local[:, :2]) <= np.asarray(o.extents[:2]) / 2 + 0.015, axis=1)
-
     if exclude:
-        # What lies inside an excluded object's footprint is its own: unexplained points (a
+        # What lies over an excluded object's footprint is its own: unexplained points (a
         # bottle's neck, a handle, a rim) and estimates centred there (a second fit of it).
         if len(obstacles):
             keep = np.ones(len(obstacles), dtype=bool)
             for k in exclude:
-                keep &= ~inside(obstacles, k)
+                keep &= ~result.in_footprint(k, obstacles)
             obstacles = obstacles[keep]
-        exclude = tuple(exclude) + tuple(i for i, o in enumerate(result.objects) if i not in exclude
-                                         and any(inside(o.pose.pos, k)[0] for k in exclude))
+        exclude = tuple(exclude) + tuple(i for k in exclude for i in result.own_parts(k) if i not in exclude)
     clouds = [o.points for i, o in enumerate(result.objects) if i not in exclude] + [obstacles]
     pts = np.concatenate([c for c in clouds if len(c)]) if any(len(c) for c in clouds) else np.zeros((0, 3))
     if result.plane is not None:

@@ -68,7 +68,10 @@ class SceneDescription:
     min_top_cells: int = 4  # smallest top (in voxel cells) that seeds an object
     noise_points: int = 3  # clusters with fewer points are depth noise, dropped
     noise_height: float = 0.015  # and too-small clusters lower than this [m]
-    shapes: list[ShapeSpec] = field(default_factory=lambda: [ShapeSpec("sphere"), ShapeSpec("cylinder"), ShapeSpec("box")])
+    # A box or a cylinder is as thin as what stands above min_height (a 1 cm brick is
+    # seen by its top alone); a sphere that small is noise.
+    shapes: list[ShapeSpec] = field(default_factory=lambda: [ShapeSpec("sphere"), ShapeSpec("cylinder", min_extent=0.008),
+                                                             ShapeSpec("box", min_extent=0.008)])
 
     def __post_init__(self) -> None:
         if not (len(self.volume_lo) == len(self.volume_hi) == 3
@@ -150,6 +153,32 @@ class ParseResult:
         if self.plane is None:
             raise ConfigError(f"table_z: no table plane was found ({self.reason or 'no reason given'})")
         return -self.plane.offset / float(self.plane.normal[2])
+
+    def in_footprint(self, index: int, P: np.ndarray, margin: float = 0.015) -> np.ndarray:
+        """Which points ``P`` lie over object ``index``'s footprint (``margin`` wider)."""
+        o = self.objects[index]
+        local = (np.atleast_2d(P) - o.pose.pos) @ o.pose.rotation
+        return np.all(np.abs(local[:, :2]) <= np.asarray(o.extents[:2]) / 2 + margin, axis=1)
+
+    def own_parts(self, index: int) -> list[int]:
+        """The other estimates centred over object ``index``'s footprint: second fits of
+        parts of it (a bottle's neck over its body)."""
+        return [i for i, e in enumerate(self.objects) if i != index and self.in_footprint(index, e.pose.pos)[0]]
+
+    def crown(self, index: int) -> float:
+        """The height of the highest point that is object ``index``'s own [m]: its top, its
+        parts', and the unexplained points over its footprint (a neck, a handle, a rim
+        that no primitive explains). A hand from above keeps its palm over it."""
+        o = self.objects[index]
+        top = float(o.pose.pos[2] + o.extents[2] / 2)
+        for i in self.own_parts(index):
+            e = self.objects[i]
+            top = max(top, float(e.pose.pos[2] + e.extents[2] / 2))
+        if len(self.obstacles):
+            over = self.obstacles[self.in_footprint(index, self.obstacles)]
+            if len(over):
+                top = max(top, float(np.max(over[:, 2])))
+        return top
 
     def mask(self, index: int, shape: tuple[int, int] | None = None, view: int = 0) -> np.ndarray:
         """(H, W) mask of object ``index`` in the ``view``-th image (``shape`` is needed

@@ -148,6 +148,7 @@ def parallel_hand(prefix: str = "hand/") -> HandConfig:
         close_ctrl=(0.0,),
         max_opening=0.08,
         camera=f"{prefix}wrist",
+        palm_depth=0.036,  # the palm's face 3.8 cm behind the tcp in parallel_gripper.xml
     )
 
 

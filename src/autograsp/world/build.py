@@ -272,6 +272,22 @@ def _add_cameras(spec: mujoco.MjSpec, scene: SceneSpec, robot: RobotConfig) -> d
     return names
 
 
+# MuJoCo's soft contacts are stiff per unit of the body's mass (the force at a given
+# penetration grows with the effective mass): a 16 g brick squeezed at 20 N sank 8 mm
+# into the table and the pads sank into it until they met over it. Lighter objects get
+# a shorter time constant (the force ~ m / timeconst^2), so that a given force presses
+# every object about as deep as a 250 g one at MuJoCo's default 0.02 s; and their solref
+# dominates the mix with the pads' and the table's.
+CONTACT_MASS = 0.25  # [kg]
+OBJECT_SOLMIX = 10.0
+
+
+def contact_timeconst(mass: float, timestep: float) -> float:
+    """The contact time constant [s] of an object of ``mass`` [kg]: 0.02 s from
+    ``CONTACT_MASS`` up, shorter below (never under two physics steps, MuJoCo's floor)."""
+    return float(max(2 * timestep, 0.02 * min(1.0, np.sqrt(mass / CONTACT_MASS))))
+
+
 def _add_object(spec: mujoco.MjSpec, model: ObjectModel, place: Placement, table_z: float) -> None:
     s = model.spec
     z = table_z + model.rest_half_height + 0.001
@@ -281,10 +297,12 @@ def _add_object(spec: mujoco.MjSpec, model: ObjectModel, place: Placement, table
              "cylinder": G.mjGEOM_CYLINDER, "mesh": G.mjGEOM_MESH}
     density = model.mass / model.collision_volume  # uniform: the compiled mass is the spec's
     rgba = list(s.rgba) if s.rgba else [0.6, 0.6, 0.6, 1]
+    solref = [contact_timeconst(model.mass, spec.option.timestep), 1.0]
     for i, p in enumerate(model.parts):
         kw = dict(name=f"{model.name}/g{i}", type=types[p.type], pos=list(p.pos), quat=list(p.quat),
                   friction=[s.friction, 0.005, 0.0001], density=density, rgba=rgba,
-                  contype=CONTYPE_OBJECT, conaffinity=CONAFFINITY_OBJECT, condim=4)
+                  contype=CONTYPE_OBJECT, conaffinity=CONAFFINITY_OBJECT, condim=4,
+                  solref=solref, solmix=OBJECT_SOLMIX)
         if p.type == "mesh":
             mesh_name = f"{model.name}/m{i}"
             assert p.vertices is not None  # a mesh part carries its vertices

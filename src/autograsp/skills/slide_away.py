@@ -1,0 +1,148 @@
+"""Slide away: press a low object onto the table through the closed hand and slide it away
+from what blocks every grasp on it (a brick beside the bin's wall, where the gripper's
+20 cm palm lands on the wall's top), so that the next look finds a grasp (seed 004 §7's
+slide, pressing through a finger pad, to free space instead of an edge).
+
+The steps: close the hand; transfer to above the object's top, the hand turned so that
+it is narrow towards the obstacle; poke down onto the top; slide with a downward force servoed
+through the wrist and the other directions held in position; lift off; open. Fails
+``no_path`` (nowhere to slide to, or no way there), ``no_contact`` (nothing under the
+hand) or ``blocked`` (the hand did not move along). The caller looks again: only
+the camera tells whether the object followed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from autograsp.outcome import Failure, Outcome
+from autograsp.primitives import poke, retreat
+from autograsp.primitives.cartesian_force import force_gains
+from autograsp.primitives.cartesian_motion import min_jerk
+from autograsp.spatial import Pose
+
+if TYPE_CHECKING:
+    from autograsp.behaviors.pick_place import PickPlace
+    from autograsp.perception.scene import ObjectEstimate, ParseResult
+    from autograsp.planning.sdf import SignedDistanceField
+
+
+@dataclass(frozen=True)
+class SlidePlan:
+    direction: np.ndarray  # unit, horizontal (world)
+    distance: float  # [m]
+    away: np.ndarray  # unit, horizontal: straight away from the nearest obstacle
+    clearance: float  # the obstacles' distance from the object's centre before [m]
+
+
+def plan_slide(obj: ObjectEstimate, view: ParseResult, sdf: SignedDistanceField, want: float = 0.14,
+               table_margin: float = 0.03) -> SlidePlan | None:
+    """Where to slide ``obj``: away from what is nearest (the obstacle field's slope over
+    the heights a hand reaches down to, or up to 60 degrees off it), until it is ``want``
+    [m] clear (at least 3 cm, at most 10 cm), ending ``table_margin`` inside the contour
+    of the table seen; the direction that leaves it clearest. None if nothing is near or
+    there is no room."""
+    c = np.asarray(obj.pose.pos, dtype=float)
+    probes = np.array([[c[0], c[1], view.table_z + h] for h in (0.02, 0.04, 0.06, 0.08)])
+    dist, grad = sdf.query(probes)
+    assert grad is not None
+    d = float(np.min(dist))
+    g = grad.sum(0)[:2]
+    if d >= want or np.linalg.norm(g) < 1e-6 or view.plane is None:
+        return None
+    s = float(np.clip(want - d, 0.03, 0.10))
+    a0 = float(np.arctan2(g[1], g[0]))
+    best: tuple[float, float, np.ndarray] | None = None
+    for off in np.radians([0.0, 30.0, -30.0, 60.0, -60.0]):
+        u = np.array([np.cos(a0 + off), np.sin(a0 + off), 0.0])
+        if not _on_table(view, c + s * u, table_margin):
+            continue
+        after = float(np.min(sdf.query(probes + s * u, gradient=False)[0]))
+        if after > d + 0.02 and (best is None or after > best[0] + 0.01):
+            best = (after, off, u)
+    if best is None:
+        return None
+    return SlidePlan(direction=best[2], distance=s, away=np.array([np.cos(a0), np.sin(a0), 0.0]), clearance=d)
+
+
+def _on_table(view: ParseResult, p: np.ndarray, margin: float) -> bool:
+    from scipy.spatial import ConvexHull
+
+    from autograsp.perception.plane import plane_frame
+
+    assert view.plane is not None
+    hull = ConvexHull(view.plane.hull)
+    uv = p @ plane_frame(view.plane.normal)[:, :2]
+    return bool(np.all(hull.equations[:, :2] @ uv + hull.equations[:, 2] <= -margin))
+
+
+def slide_away(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: SlidePlan,
+               press: float = 6.0, speed: float = 0.05) -> Outcome:
+    """Execute ``plan`` on ``obj`` (module docstring); telemetry ``slid_m`` (how far the
+    hand went along) and ``drag_n`` (the mean horizontal force it felt doing so)."""
+    r = pp.robot
+    top = float(obj.pose.pos[2] + obj.extents[2] / 2)
+    x = plan.direction
+    # The hand narrow towards the obstacle: its long side (the gripper's palm, 20 cm along
+    # the closing direction y) along the obstacle's face.
+    a = plan.away
+    R = np.column_stack([a, np.cross([0.0, 0.0, -1.0], a), [0.0, 0.0, -1.0]])
+    r.hand.close_with_force(r.hand.config.grip_force)
+    r.run(0.4)
+    # Above the top by the closed fingers' reach below the tcp and 4 cm.
+    reach = float(pp.hand.finger_depth + (pp.hand.depth_below_top or 0.0))
+    q = None
+    for yaw in (0.0, np.pi):  # the hand is symmetric about its approach
+        Rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+        X = Pose.from_pos_mat(np.array([obj.pose.pos[0], obj.pose.pos[1], top + reach + 0.04]), R @ Rz)
+        res = r.ik.solve(X, r.q(), pp.rng, restarts=6)
+        if res.success and not pp.transfer.furniture.in_collision(res.q):
+            q = res.q
+            break
+    if q is None:
+        return Outcome.fail(Failure.UNREACHABLE, "no arm configuration above the object to slide it")
+    pp.transfer.around(pp.transfer.field(view))
+    out = pp.transfer.goto(q)
+    if not out.success:
+        return out
+    out = poke(r, np.array([0.0, 0.0, -1.0]), 0.08, speed=pp.cfg.poke_speed, threshold=pp.cfg.contact_threshold)
+    if not out.success:
+        return out
+    X0, drag = _press_and_slide(r, x, plan.distance, press, speed)
+    moved = float((r.tcp().pos - X0.pos)[:2] @ x[:2])
+    r.hold()
+    retreat(r, 0.05, direction=np.array([0.0, 0.0, 1.0]))
+    r.hand.open()
+    tel: dict[str, Any] = dict(slid_m=moved, drag_n=float(np.mean(drag)) if drag else 0.0, planned_m=plan.distance)
+    if moved < 0.5 * plan.distance:
+        return Outcome.fail(Failure.BLOCKED, f"the hand slid {moved * 100:.1f} of {plan.distance * 100:.1f} cm", **tel)
+    return Outcome.ok(**tel)
+
+
+def _press_and_slide(robot, direction: np.ndarray, distance: float, press: float, speed: float):
+    """Servo ``press`` [N] down the task frame's z while the target slides ``distance``
+    [m] along ``direction`` (world) on a minimum-jerk profile; the start pose and the
+    horizontal force felt at each step."""
+    cc = robot.cartesian(force_gains("z"))
+    X0 = cc.pose()
+    T = distance / speed
+    t0 = robot.t
+    drag: list[float] = []
+
+    class _Slide:
+        def __call__(self, sim):
+            s, _ = min_jerk(min(1.0, (sim.t - t0) / T))
+            cc.set_target(Pose(X0.pos + s * distance * direction, X0.quat), force=np.array([0, 0, press, 0, 0, 0.0]))
+            tau = cc(sim)
+            drag.append(float(np.linalg.norm(cc.measured_force(X0)[:2])))
+            return tau
+
+        def status(self):
+            return cc.status()
+
+    robot.arm = _Slide()
+    robot.run(T + 0.2)
+    return X0, drag
