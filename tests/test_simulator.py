@@ -140,7 +140,7 @@ def test_external_arm_from_mjcf(tmp_path, request):
     with pytest.raises(UnknownNameError, match="no joint named 'elbow'"):
         build_world(SceneSpec(robot=RobotSpec(external_arm=bad, head=False), cameras=[], base_dir=str(tmp_path)))
     with pytest.raises(ConfigError, match="no such file"):
-        build_world(SceneSpec(robot=RobotSpec(external_arm=ExternalArm(mjcf="nope.xml", joints=(), actuators=(),
+        build_world(SceneSpec(robot=RobotSpec(external_arm=ExternalArm(mjcf="nope.xml", joints=("a",), actuators=("a",),
                                                                           mount_site="x"), head=False)))
 
 

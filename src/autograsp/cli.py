@@ -138,7 +138,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     extra = {}
     params = inspect.signature(bench.run).parameters
-    for opt in ("hand", "objects", "sensors", "config"):
+    for opt in ("hand", "objects", "sensors", "config", "robot"):
         value = getattr(args, opt)
         if value is not None:
             if opt not in params:
@@ -223,6 +223,12 @@ def _cmd_scene_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_robot_check(args: argparse.Namespace) -> int:
+    from autograsp.bench.robot_check import main as check
+
+    return check(args.file)
+
+
 def _cmd_reach_build(args: argparse.Namespace) -> int:
     from autograsp.kinematics.chain import Chain
     from autograsp.reach.maps import build, cache_path
@@ -273,7 +279,10 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     b.add_argument("--out", default="runs/bench", help="output folder (default runs/bench)")
     b.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
-    b.add_argument("--hand", default=None, help="pick, clear: parallel | three_finger (default three_finger)")
+    b.add_argument("--hand", default=None, help="pick, clear: parallel | three_finger (default three_finger, or the "
+                   "robot file's)")
+    b.add_argument("--robot", default=None, help="pick, clear: robot YAML (a scene's robot: block, e.g. your own "
+                   "MJCF arm as external_arm; default the built-in Panda)")
     b.add_argument("--objects", default=None, help="pick, clear: YAML list of object specs to use instead of the library")
     b.add_argument("--sensors", default=None, help="realistic (noisy, the default) | exact: the robot's sensors "
                    "(pick, clear, perception, grasps)")
@@ -297,6 +306,13 @@ def build_parser() -> argparse.ArgumentParser:
     mb.add_argument("--hand", default="parallel", help="parallel | three_finger: the tool the map is of (default parallel)")
     mb.add_argument("--out", default=None, help="map file (default: the cache, where planners look)")
     mb.set_defaults(func=_cmd_reach_build)
+
+    rb = sub.add_parser("robot", help="robot files")
+    rsub = rb.add_subparsers(dest="robot_command", required=True)
+    rc = rsub.add_parser("check", help="load a robot YAML (a scene's robot: block); report its joints, limits, "
+                         "wrist sensor, reach over the table and the bin, and what to change")
+    rc.add_argument("file", help="robot YAML")
+    rc.set_defaults(func=_cmd_robot_check)
 
     s = sub.add_parser("scene", help="scene files")
     ssub = s.add_subparsers(dest="scene_command", required=True)

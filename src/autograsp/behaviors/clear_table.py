@@ -72,8 +72,15 @@ def clear(pp: PickPlace, max_objects: int | None = None) -> list[Attempt]:
             pp.report(rec)
             break
         objs = [o for o in objs if not near(o, given_up)]
-        if not objs or (max_objects is not None and picked >= max_objects):
+        if max_objects is not None and picked >= max_objects:
             break
+        if not objs:
+            # Before calling it clear, look again with the head turned either way: the
+            # arm at home or a taller object may hide what is left from one view.
+            objs, view, ms = pp.perceive(scan=True)
+            objs = [o for o in objs if not near(o, given_up)]
+            if not objs or view.plane is None:
+                break
         fresh = [o for o in objs if not near(o, deferred)]
         if not fresh:  # every object left defeated the planner in this same scene
             break

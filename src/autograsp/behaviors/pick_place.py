@@ -52,6 +52,9 @@ def _describe(obj: ObjectEstimate) -> dict:
             "params": {k: np.round(np.asarray(v, dtype=float), 4).tolist() for k, v in obj.params.items()}}
 
 
+SCAN_PAN = 0.3  # [rad] the head turns to either side to look again before the table is called clear
+
+
 class PickPlace:
     """The autonomous pick-and-place behaviour of one robot.
 
@@ -104,14 +107,20 @@ class PickPlace:
         P = np.asarray(obj.points, dtype=float)
         return bool(len(P) and np.mean(np.all(np.abs(P[:, :2] - c) < half + 0.025, axis=1)) > 0.5)
 
-    def perceive(self) -> tuple[list[ObjectEstimate], ParseResult, float]:
+    def perceive(self, scan: bool = False) -> tuple[list[ObjectEstimate], ParseResult, float]:
         """Objects on the table (the bin's contents and unexplained fragments left out),
         the nearest cluster of touching parts first, and in a cluster the part with the
         largest footprint (a hammer seen as head and handle: the handle, across the
         hammer's middle; the head alone is held 15 cm off its centre of mass and turns
-        out of the grip)."""
+        out of the grip). ``scan``: the head turned to either side too, the views fused
+        (what the arm or another object hides from one view)."""
         t0 = time.perf_counter()
-        result, _ = self.perceiver.look()
+        if scan and self.io.cell.robot.head_joints:
+            pan, tilt = self.io.head_command()
+            aims = [(pan, tilt), (pan + SCAN_PAN, tilt), (pan - SCAN_PAN, tilt)]
+            result = self.perceiver.look_views(self.perceiver.scan(aims, self.robot.joint), _t0=t0)
+        else:
+            result, _ = self.perceiver.look()
         ms = 1000 * (time.perf_counter() - t0)
         self.last_view = result
         base = self.planner.chain.base_p

@@ -19,22 +19,22 @@ import numpy as np
 
 from autograsp.behaviors.oracle_pick import object_in_bin
 from autograsp.behaviors.pick_place import PickConfig, PickPlace
-from autograsp.bench.pick import BENCH_BIN, BENCH_KINDS
-from autograsp.errors import AutograspError, ConfigError
+from autograsp.bench.pick import BENCH_BIN, BENCH_KINDS, bench_robot, robot_settings
+from autograsp.errors import AutograspError
 from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
-from autograsp.world.scene import HAND_KINDS, RandomObjects, RobotSpec, SceneSpec, SensorSpec
+from autograsp.world.scene import RandomObjects, SceneSpec, SensorSpec
 
 DEFAULT_N = 50
 GOALS: dict[str, str] = {}
 
 
-def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_finger",
+def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = None,
         progress: bool = True, sensors: str = "realistic",
-        config: PickConfig | None = None) -> tuple[dict, dict, list[dict]]:
-    if hand not in HAND_KINDS:
-        raise ConfigError(f"--hand: unknown hand {hand!r}; known hands are {', '.join(HAND_KINDS)}")
+        config: PickConfig | None = None, robot: str | None = None) -> tuple[dict, dict, list[dict]]:
+    rspec = bench_robot(hand, robot)
+    hand = rspec.hand
     sens = SensorSpec.named(sensors)
     cfg = config or PickConfig()
     from tqdm import tqdm
@@ -43,7 +43,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_
     for i in tqdm(range(n), desc=f"clear ({hand})", disable=not progress):
         s = seed * 100_003 + i
         scene = SceneSpec(random_objects=RandomObjects(count=(2, 7), clutter=0.3, kinds=BENCH_KINDS), bin=BENCH_BIN,
-                          robot=RobotSpec(hand=hand), seed=s, sensors=sens)
+                          robot=rspec, seed=s, sensors=sens)
         try:
             world = build_world(scene)
         except AutograspError as err:
@@ -92,6 +92,6 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_
         "per_kind_cleared": {k: c / p for k, (p, c) in sorted(per_kind.items())},
         "failure_reasons": dict(Counter(x.split(":")[0] for r in rows for x in r["reasons"]).most_common()),
     }
-    return metrics, {"hand": hand, "objects_per_scene": [2, 7], "clutter": 0.3, "kinds": list(BENCH_KINDS),
+    return metrics, {**robot_settings(rspec, robot), "objects_per_scene": [2, 7], "clutter": 0.3, "kinds": list(BENCH_KINDS),
                      "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)}, "sensors": sensors,
                      "pick": cfg.to_dict()}, rows

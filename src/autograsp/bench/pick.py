@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +38,7 @@ from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
 from autograsp.world.objects import PRESETS, ObjectSpec
-from autograsp.world.scene import HAND_KINDS, BinSpec, RandomObjects, RobotSpec, SceneSpec, SensorSpec
+from autograsp.world.scene import HAND_KINDS, BinSpec, RandomObjects, RobotSpec, SceneSpec, SensorSpec, load_robot
 
 DEFAULT_N = 100
 GOALS = {"success_rate": ">= 0.99", "mean_cycle_s": "<= 6", "wall_s_per_trial": "<= 2",
@@ -65,24 +66,45 @@ def load_objects(path: str | Path) -> list[ObjectSpec]:
         except ConfigError as err:
             raise type(err)(f"{p}: object {i}: {err}") from None
         if spec.mesh_file and not Path(spec.mesh_file).is_absolute():
-            from dataclasses import replace
-
             spec = replace(spec, mesh_file=str(p.resolve().parent / spec.mesh_file))
         specs.append(spec)
     return specs
 
 
-def _scene(i: int, seed: int, hand: str, objects: list[ObjectSpec] | None,
+def bench_robot(hand: str | None, robot: str | None) -> RobotSpec:
+    """The benchmark's robot: the built-in arm with ``hand``, or a robot file (``--robot``;
+    ``hand`` replaces its hand when given)."""
+    if hand is not None and hand not in HAND_KINDS:
+        raise ConfigError(f"--hand: unknown hand {hand!r}; known hands are {', '.join(HAND_KINDS)}")
+    spec = load_robot(robot) if robot else RobotSpec(hand=hand or "three_finger")
+    spec = replace(spec, hand=hand) if hand else spec
+    if robot:  # a bad arm file is the user's error, not a setup failure of every trial
+        try:
+            build_world(SceneSpec(objects=[], robot=spec))
+        except ConfigError as err:
+            raise type(err)(f"--robot {robot}: {err}") from None
+    return spec
+
+
+def robot_settings(spec: RobotSpec, robot: str | None) -> dict:
+    ext = spec.external_arm
+    return {"hand": spec.hand, "robot": robot or "panda",
+            "arm": Path(ext.mjcf).name if ext else spec.arm, "arm_joints": len(ext.joints) if ext else 7}
+
+
+def _scene(i: int, seed: int, robot: RobotSpec | str, objects: list[ObjectSpec] | None,
            sensors: str = "realistic") -> tuple[SceneSpec, str]:
     s = seed * 100_003 + i
     sens = SensorSpec.named(sensors)
+    if isinstance(robot, str):  # a hand's name
+        robot = RobotSpec(hand=robot)
     if objects is None:
         kind = BENCH_KINDS[i % len(BENCH_KINDS)]
         return SceneSpec(random_objects=RandomObjects(count=(1, 1), kinds=(kind,)), bin=BENCH_BIN,
-                         robot=RobotSpec(hand=hand), seed=s, sensors=sens), kind
+                         robot=robot, seed=s, sensors=sens), kind
     spec = objects[i % len(objects)]
     label = spec.name or (Path(spec.mesh_file).stem if spec.mesh_file else spec.kind)
-    return SceneSpec(objects=[spec], bin=BENCH_BIN, robot=RobotSpec(hand=hand), seed=s, sensors=sens), label
+    return SceneSpec(objects=[spec], bin=BENCH_BIN, robot=robot, seed=s, sensors=sens), label
 
 
 def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
@@ -144,11 +166,11 @@ def in_stroke(world) -> bool:
     return bool(2 * float(np.min(o.half_extents[:2])) <= world.robot.hand.max_opening - 0.008)
 
 
-def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_finger",
+def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = None,
         objects: str | None = None, progress: bool = True, sensors: str = "realistic",
-        config: PickConfig | None = None) -> tuple[dict, dict, list[dict]]:
-    if hand not in HAND_KINDS:
-        raise ConfigError(f"--hand: unknown hand {hand!r}; known hands are {', '.join(HAND_KINDS)}")
+        config: PickConfig | None = None, robot: str | None = None) -> tuple[dict, dict, list[dict]]:
+    rspec = bench_robot(hand, robot)
+    hand = rspec.hand
     SensorSpec.named(sensors)
     cfg = config or PickConfig()
     specs = load_objects(objects) if objects else None
@@ -156,7 +178,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_
 
     rows = []
     for i in tqdm(range(n), desc=f"pick ({hand})", disable=not progress):
-        scene, label = _scene(i, seed, hand, specs, sensors)
+        scene, label = _scene(i, seed, rspec, specs, sensors)
         try:
             row = trial(scene, cfg)
         except AutograspError as err:  # a scene that cannot be built or settled is a setup failure
@@ -164,7 +186,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str = "three_
                    "reasons": [f"setup: {err}"], "detector": [], "mass_kg": None, "setup_failed": True}
         rows.append(dict(row, case=i, object=label, scene_seed=scene.seed))
     metrics = summarise(rows, hand)
-    settings = {"hand": hand, "objects": objects or "library", "kinds": list(BENCH_KINDS) if specs is None else None,
+    settings = {**robot_settings(rspec, robot), "objects": objects or "library", "kinds": list(BENCH_KINDS) if specs is None else None,
                 "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)}, "sensors": sensors,
                 "pick": cfg.to_dict()}
     return metrics, settings, rows

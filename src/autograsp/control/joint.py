@@ -17,7 +17,7 @@ from autograsp.control.model import GRAVITY, RobotModel
 from autograsp.control.trajectory import JointTrajectory
 from autograsp.errors import ConfigError
 
-# Stiff gains for the built-in 7-DOF arm [N m/rad, N m s/rad], used by the oracle demo.
+# Stiff gains for the built-in 7-DOF arm [N m/rad, N m s/rad].
 DEFAULT_KP = np.array([400.0, 400.0, 400.0, 400.0, 120.0, 120.0, 60.0])
 DEFAULT_KD = np.array([40.0, 40.0, 40.0, 40.0, 8.0, 8.0, 4.0])
 
@@ -38,6 +38,33 @@ def low_gains(model: RobotModel, q: np.ndarray, rise_time: float = 0.25, zeta: f
     return inertia * wn**2, 2 * zeta * inertia * wn
 
 
+# Another arm's default gains, per joint, on the inertia it moves when the others are free
+# (m_i = 1 / (M^-1)_ii at home; on their own inertias the iiwa's nearly coaxial joints 1
+# and 3 rang against each other at 400 N m): at least ARM_WN, stiffened towards
+# ARM_STIFFNESS times the joint's torque limit per radian (the Panda's 5-10; a light wrist
+# at ARM_WN alone held a 0.7 kg book 0.02 rad off its path), never beyond ARM_WN_MAX
+# (stable at a 2 ms step); critically damped.
+ARM_WN, ARM_WN_MAX = 40.0, 120.0  # [rad/s]
+ARM_STIFFNESS = 5.0  # [N m/rad per N m of torque limit]
+
+
+def _builtin(robot) -> bool:
+    world = getattr(robot, "cell", None) or robot.world
+    return bool(world.robot.builtin_arm)
+
+
+def arm_gains(robot) -> tuple[np.ndarray, np.ndarray]:
+    """Default PD gains of a user's arm (``ARM_WN`` and the notes above it)."""
+    world = getattr(robot, "cell", None) or robot.world
+    model = RobotModel(world)
+    model.set_arm(np.array(world.robot.home))
+    model.kinematics()
+    m = 1.0 / np.diag(np.linalg.inv(model.mass_matrix()))
+    limit = np.abs(np.asarray(robot.torque_limits, dtype=float)).reshape(len(m), -1).max(axis=1)
+    kp = np.clip(ARM_STIFFNESS * limit, m * ARM_WN**2, m * ARM_WN_MAX**2)
+    return kp, 2.0 * np.sqrt(kp * m)
+
+
 class JointPD:
     """Tracks a ``JointTrajectory`` (or holds a configuration) with feedforward + PD.
 
@@ -53,8 +80,10 @@ class JointPD:
                  payload: Payload | None = None) -> None:
         n = len(robot.arm_limits)
         self.n = n
-        self.kp = gains("kp", kp, n, DEFAULT_KP[:n] if n <= 7 else None)
-        self.kd = gains("kd", kd, n, DEFAULT_KD[:n] if n <= 7 else None)
+        if kp is None and kd is None and not _builtin(robot):
+            kp, kd = arm_gains(robot)
+        self.kp = gains("kp", kp, n, DEFAULT_KP if n == len(DEFAULT_KP) else None)
+        self.kd = gains("kd", kd, n, DEFAULT_KD if n == len(DEFAULT_KD) else None)
         self.feedforward = feedforward
         self.model = model
         if payload is not None and model is None:

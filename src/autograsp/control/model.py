@@ -66,7 +66,7 @@ class RobotModel:
         self.arm_dof = m.jnt_dofadr[jid].copy()
         self.arm_qadr = m.jnt_qposadr[jid].copy()
         self.tcp = m.site(self.config.tcp_site).id
-        self.ft_site = m.site("arm/ft_site").id if self.config.ft_force else -1
+        self.ft_site = m.site(self.config.ft_site).id if self.config.ft_force and self.config.ft_site else -1
         self.ft_body = m.site_bodyid[self.ft_site] if self.ft_site >= 0 else -1
         self._jp = np.zeros((3, m.nv))
         self._jr = np.zeros((3, m.nv))

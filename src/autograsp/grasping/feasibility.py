@@ -14,7 +14,6 @@ from autograsp.grasping.parametric import Grasp
 from autograsp.planning.cartesian import cartesian_path
 from autograsp.spatial import Pose
 
-READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])  # IK seed: the arm over the table
 CHECKS = ("no IK solution for the pre-grasp", "the arm in the furniture at the pre-grasp",
           "no straight approach in joint space", "no straight lift")
 
@@ -41,8 +40,8 @@ def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Gras
         X_pre = g.pregrasp()
         # (Seed 001's optimal IK here, best manipulability and clearance, put the arm in
         # poses that rang longer after the transfer and light bricks fell below the
-        # wrist's resolution: the first solution from a fixed seed.)
-        r_pre = ik.solve(X_pre, READY_Q, rng, restarts=6)
+        # wrist's resolution: the first solution from a fixed seed, the arm over the table.)
+        r_pre = ik.solve(X_pre, ik.ready_q(), rng, restarts=6)
         if not r_pre.success:
             lost[CHECKS[0]] += 1
             continue

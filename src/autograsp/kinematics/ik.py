@@ -147,8 +147,30 @@ class IKSolver:
         self._jp = np.zeros((3, self.model.nv))
         self._jr = np.zeros((3, self.model.nv))
         self.table_z = world.scene.table.top_z
+        self.world = world
+        self._ready: np.ndarray | None = None
         self.lm_damping = 0.03  # Levenberg-Marquardt damping per squared error
         self.max_step = 2.5  # largest joint change per iteration [rad]
+
+    def ready_q(self, rng: np.random.Generator | None = None) -> np.ndarray:
+        """The IK seed for grasps: the robot's ``ready`` configuration, or one found by IK
+        from home with the tool pointing down 25 cm over the table, 45 cm from the arm's
+        base towards the table's middle (cached)."""
+        if self._ready is None:
+            cfg = self.world.robot
+            if cfg.ready is not None:
+                self._ready = np.array(cfg.ready, dtype=float)
+            else:
+                base = self.chain.base_p
+                to = np.array([*self.world.scene.table.center, 0.0]) - np.array([base[0], base[1], 0.0])
+                to = to / max(float(np.linalg.norm(to)), 1e-9)
+                p = np.array([base[0], base[1], self.table_z + 0.25]) + 0.45 * to
+                down = np.array([0.0, 0.0, -1.0])
+                R = np.column_stack([to, np.cross(down, to), down])
+                home = np.array(cfg.home, dtype=float)
+                r = self.solve(Pose.from_pos_mat(p, R), home, rng or np.random.default_rng(0), restarts=20)
+                self._ready = r.q.copy() if r.success else home
+        return self._ready.copy()
 
     @classmethod
     def for_robot(cls, robot) -> IKSolver:

@@ -43,6 +43,7 @@ class Perceiver:
         self.chain = Chain(m, cfg.arm_joints, cfg.tcp_site)
         robot = {b for b in range(m.nbody) if m.body(b).name.startswith(("arm/", "hand/"))}
         self.spheres = ArmSpheres.from_model(m, self.chain, robot, min_radius=0.0)
+        self._base_local, self._base_radius = ArmSpheres.base_from_model(m, self.chain, robot, min_radius=0.0)
         self.robot_margin = robot_margin
         if stride < 1:
             from autograsp.errors import ConfigError
@@ -161,12 +162,12 @@ class Perceiver:
 
     def _off_robot(self, pts: np.ndarray) -> np.ndarray:
         """Points farther than the margin from every sphere of the robot (placed by the
-        measured joint angles)."""
+        measured joint angles; its base link where the base is)."""
         # The base where odometry has it (a mobile base moves).
         self.chain.set_base_from(self.robot.cell.model, self.robot.sensed_qpos(), self._kin)
         f = self.chain.fk(self.robot.arm_q(), frames=True)
-        centres = self.spheres.centres(f)[0]
-        radius = self.spheres.radius + self.robot_margin
+        centres = np.concatenate([self.spheres.centres(f)[0], self._base_local @ self.chain.base_R.T + self.chain.base_p])
+        radius = np.concatenate([self.spheres.radius, self._base_radius]) + self.robot_margin
         keep = np.ones(len(pts), dtype=bool)
         lo, hi = centres.min(0) - radius.max(), centres.max(0) + radius.max()
         near = np.flatnonzero(np.all((pts > lo) & (pts < hi), 1))

@@ -22,10 +22,9 @@ from autograsp.planning.collision import CollisionChecker, FieldChecker
 from autograsp.planning.rrt import RRTConnect
 from autograsp.planning.sdf import ArmSpheres, SignedDistanceField, occupancy_from_world
 from autograsp.planning.stomp import PlanResult, Stomp, StompConfig
+from autograsp.robots.config import joint_limits
 
 # Panda joint speed limits [rad/s] (datasheet) and a conservative acceleration limit.
-PANDA_MAX_VEL = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
-PANDA_MAX_ACC = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
 METHODS = ("stomp", "rrt", "auto")
 
 
@@ -60,7 +59,7 @@ class MotionPlanner:
         self.sdf = sdf
         self.stomp = Stomp(self.chain, self.spheres, sdf, self.checker, stomp)
         self._rrt: RRTConnect | None = None
-        self.max_vel, self.max_acc = PANDA_MAX_VEL, PANDA_MAX_ACC
+        self.max_vel, self.max_acc = joint_limits(world.robot)
 
     def with_obstacles(self, sdf: SignedDistanceField, checker: CollisionChecker | FieldChecker | None = None) -> None:
         """Plan from now on around ``sdf`` (what the camera saw), with ``checker`` for the

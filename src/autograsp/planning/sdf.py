@@ -120,6 +120,30 @@ def occupancy_from_world(model: mujoco.MjModel, data: mujoco.MjData, lo, hi, res
     return occ.reshape(shape), lo + 0.5 * resolution
 
 
+def _geom_spheres(model: mujoco.MjModel, g: int, R_b: np.ndarray, p_b: np.ndarray, min_radius: float,
+                  spacing: float) -> list[tuple[np.ndarray, float]]:
+    """Geom ``g`` as spheres (centre in its body's parent frame ``R_b, p_b``, radius)."""
+    R_g = R_b @ quat_mat(model.geom_quat[g])
+    p_g = p_b + R_b @ model.geom_pos[g]
+    t, size = int(model.geom_type[g]), model.geom_size[g]
+    if model.geom_rbound[g] < min_radius:  # small parts (finger pads): one bounding sphere
+        return [(p_g, float(model.geom_rbound[g]))]
+    if t == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        r, half, axis = size[0], size[1], R_g[:, 2]
+    elif t == mujoco.mjtGeom.mjGEOM_SPHERE:
+        r, half, axis = size[0], 0.0, R_g[:, 2]
+    else:  # boxes, cylinders, meshes: spheres along the longest extent
+        if t == mujoco.mjtGeom.mjGEOM_MESH:
+            p_g = p_g + R_g @ model.geom_aabb[g, :3]
+        ext = model.geom_aabb[g, 3:] if t == mujoco.mjtGeom.mjGEOM_MESH else (
+            size if t == mujoco.mjtGeom.mjGEOM_BOX else np.array([size[0], size[0], size[1]]))
+        j = int(np.argmax(ext))
+        others = np.delete(ext, j)
+        r, half, axis = float(np.linalg.norm(others)), max(0.0, ext[j] - float(np.linalg.norm(others))), R_g[:, j]
+    n = max(1, int(np.ceil(2 * half / max(spacing * r, 1e-3))) + 1)
+    return [(p_g + s * axis, float(r)) for s in np.linspace(-half, half, n)]
+
+
 @dataclass(frozen=True)
 class ArmSpheres:
     """The arm and hand as spheres fixed to the chain's links, from their collision geoms
@@ -151,30 +175,33 @@ class ArmSpheres:
                     continue  # the base, below the first joint
                 k = chain.bodies.index(c)
                 R_b, p_b = body_chain(model, b, c, joints_at_zero=True) if c == last else (np.eye(3), np.zeros(3))
-            R_g = R_b @ quat_mat(model.geom_quat[g])
-            p_g = p_b + R_b @ model.geom_pos[g]
-            t, size = int(model.geom_type[g]), model.geom_size[g]
-            if model.geom_rbound[g] < min_radius:  # small parts (finger pads): one bounding sphere
+            for centre, r in _geom_spheres(model, g, R_b, p_b, min_radius, spacing):
                 links.append(k)
-                local.append(p_g)
-                radius.append(float(model.geom_rbound[g]))
-                continue
-            if t == mujoco.mjtGeom.mjGEOM_CAPSULE:
-                r, half, axis = size[0], size[1], R_g[:, 2]
-            elif t == mujoco.mjtGeom.mjGEOM_SPHERE:
-                r, half, axis = size[0], 0.0, R_g[:, 2]
-            else:  # boxes, cylinders, meshes: spheres along the longest extent
-                ext = model.geom_aabb[g, 3:] if t == mujoco.mjtGeom.mjGEOM_MESH else (
-                    size if t == mujoco.mjtGeom.mjGEOM_BOX else np.array([size[0], size[0], size[1]]))
-                j = int(np.argmax(ext))
-                others = np.delete(ext, j)
-                r, half, axis = float(np.linalg.norm(others)), max(0.0, ext[j] - float(np.linalg.norm(others))), R_g[:, j]
-            n = max(1, int(np.ceil(2 * half / max(spacing * r, 1e-3))) + 1)
-            for s in np.linspace(-half, half, n):
-                links.append(k)
-                local.append(p_g + s * axis)
+                local.append(centre)
                 radius.append(r)
         return cls(np.array(links), np.array(local), np.array(radius))
+
+    @staticmethod
+    def base_from_model(model: mujoco.MjModel, chain: Chain, robot_bodies: set[int], min_radius: float = 0.03,
+                        spacing: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
+        """The robot's fixed parts below the first joint (an arm's base link) as spheres in
+        the chain's base frame: (S, 3) centres and (S,) radii."""
+        base = chain.base_body
+        local, radius = [], []
+        for g in range(model.ngeom):
+            b = int(model.geom_bodyid[g])
+            if b not in robot_bodies or not model.geom_contype[g] or b in chain.bodies:
+                continue
+            c = b
+            while c not in chain.bodies and c != base and c > 0:
+                c = int(model.body_parentid[c])
+            if c != base:
+                continue  # on a link (placed by ``from_model``), or not under the base
+            R_b, p_b = body_chain(model, b, base, joints_at_zero=True) if b != base else (np.eye(3), np.zeros(3))
+            for p, r in _geom_spheres(model, g, R_b, p_b, min_radius, spacing):
+                local.append(p)
+                radius.append(r)
+        return np.array(local).reshape(-1, 3), np.array(radius)
 
     def centres(self, fk) -> np.ndarray:
         """(B, S, 3) sphere centres for an ``FK`` computed with ``frames=True``."""

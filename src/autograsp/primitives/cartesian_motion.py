@@ -108,15 +108,16 @@ def move_straight(robot, X_target: Pose, speed: float = 0.15, guard=None, step_m
     ``guard(sim) -> str`` stops it as in ``move_linear``."""
     from autograsp.control.trajectory import SplineTrajectory
     from autograsp.planning.cartesian import cartesian_path
-    from autograsp.planning.planner import PANDA_MAX_ACC, PANDA_MAX_VEL
     from autograsp.primitives.joint_motion import follow
+    from autograsp.robots.config import joint_limits
 
     q0 = robot.q()
     X0 = robot.ik.fk(q0)
     plan = cartesian_path(robot.ik, q0, X_target, step_m=step_m)
     if not plan.success:
         return Outcome.fail(Failure.NO_PATH, plan.reason, moved_m=0.0)  # no straight line in joint space
-    traj = SplineTrajectory.fit(plan.path, 0.8 * PANDA_MAX_VEL, 0.8 * PANDA_MAX_ACC)
+    max_vel, max_acc = joint_limits(robot.io.cell.robot)
+    traj = SplineTrajectory.fit(plan.path, 0.8 * max_vel, 0.8 * max_acc)
     T = max(traj.duration, duration_for(X0, X_target, speed))
     traj = SplineTrajectory(traj.times * (T / traj.duration), traj.waypoints)
     out = follow(robot, traj, collision_force=collision_force, guard=guard)

@@ -127,6 +127,11 @@ class RobotConfig:
     head_joints: tuple[str, ...] = ()
     head_actuators: tuple[str, ...] = ()
     head_camera: str | None = None
+    ft_site: str | None = None  # the site of the wrist force/torque sensor
+    max_vel: tuple[float, ...] = ()  # joint speed limits the planners time to [rad/s]
+    max_acc: tuple[float, ...] = ()  # and acceleration limits [rad/s^2]
+    ready: tuple[float, ...] | None = None  # the IK seed over the table; None: found by IK
+    builtin_arm: bool = False  # the Panda (its tuned joint gains apply)
 
     @property
     def tcp_site(self) -> str:
@@ -136,6 +141,18 @@ class RobotConfig:
 # Home: arm tucked to the +y side so that the head camera sees the whole table.
 PANDA_HOME = (1.75, -0.5, 0.0, -2.6, 0.0, 2.0, 0.785398)
 PANDA_JOINTS = tuple(f"arm/joint{i}" for i in range(1, 8))
+PANDA_MAX_VEL = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)  # [rad/s], Franka's datasheet
+PANDA_MAX_ACC = (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)  # [rad/s^2]
+PANDA_READY = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785)  # the hand over the table: the IK seed
+
+
+def joint_limits(robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The arm's joint speed and acceleration limits [rad/s, rad/s^2], one per joint."""
+    n = len(robot.arm_joints)
+    if len(robot.max_vel) != n or len(robot.max_acc) != n:
+        raise ValueError(f"RobotConfig: {len(robot.max_vel)} speed and {len(robot.max_acc)} acceleration limits "
+                         f"for {n} joints")
+    return np.array(robot.max_vel, dtype=float), np.array(robot.max_acc, dtype=float)
 
 
 def parallel_hand(prefix: str = "hand/") -> HandConfig:

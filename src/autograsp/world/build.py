@@ -13,7 +13,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from autograsp.errors import ConfigError, UnknownNameError
+from autograsp.errors import ConfigError
 from autograsp.robots.config import (
     ASSETS,
     CONAFFINITY_OBJECT,
@@ -22,11 +22,10 @@ from autograsp.robots.config import (
     CONTYPE_STATIC,
     HAND_CONFIGS,
     HAND_FILES,
-    PANDA_HOME,
-    PANDA_JOINTS,
     RobotConfig,
 )
 from autograsp.spatial import quat_from_yaw
+from autograsp.world import arms
 from autograsp.world.objects import PRESETS, ObjectModel, ObjectSpec, build_object
 from autograsp.world.placement import Placement, place_objects
 from autograsp.world.scene import SceneSpec
@@ -153,18 +152,6 @@ def _resolve_path(scene: SceneSpec, path: str) -> Path:
     return p
 
 
-def _check_names(spec: mujoco.MjSpec, kind: str, names: tuple[str, ...], where: str) -> None:
-    have = {
-        "joint": [j.name for j in spec.joints],
-        "actuator": [a.name for a in spec.actuators],
-        "site": [s.name for s in spec.sites],
-        "sensor": [s.name for s in spec.sensors],
-    }[kind]
-    for n in names:
-        if n not in have:
-            raise UnknownNameError(f"{where}: no {kind} named {n!r} in the MJCF; it has {', '.join(have) or 'none'}")
-
-
 def add_robot(spec: mujoco.MjSpec, scene: SceneSpec) -> RobotConfig:
     """Add the scene's robot (base, arm, hand, optional head) to ``spec``; returns its names."""
     r = scene.robot
@@ -187,30 +174,8 @@ def add_robot(spec: mujoco.MjSpec, scene: SceneSpec) -> RobotConfig:
                   rgba=[0.25, 0.25, 0.3, 1], contype=0, conaffinity=0)
     mount = base.add_site(name="arm_mount", pos=[0, 0, mount_z])
 
-    if r.external_arm is not None:
-        ext = r.external_arm
-        path = _resolve_path(scene, ext.mjcf)
-        if not path.is_file():
-            raise ConfigError(f"robot.external_arm.mjcf: {path}: no such file")
-        try:
-            arm = mujoco.MjSpec.from_file(str(path))
-        except Exception as err:
-            raise ConfigError(f"robot.external_arm.mjcf: {path}: not loadable MJCF ({err})") from err
-        _check_names(arm, "joint", ext.joints, "robot.external_arm.joints")
-        _check_names(arm, "actuator", ext.actuators, "robot.external_arm.actuators")
-        _check_names(arm, "site", (ext.mount_site,), "robot.external_arm.mount_site")
-        sensors = tuple(s for s in (ext.ft_force, ext.ft_torque) if s)
-        _check_names(arm, "sensor", sensors, "robot.external_arm.ft_force/ft_torque")
-        joints = tuple(f"arm/{j}" for j in ext.joints)
-        actuators = tuple(f"arm/{a}" for a in ext.actuators)
-        home = ext.home or (0.0,) * len(joints)
-        flange = f"arm/{ext.mount_site}"
-        ft_force = f"arm/{ext.ft_force}" if ext.ft_force else None
-        ft_torque = f"arm/{ext.ft_torque}" if ext.ft_torque else None
-    else:
-        arm = mujoco.MjSpec.from_file(str(ASSETS / "panda.xml"))
-        joints, actuators, home = PANDA_JOINTS, PANDA_JOINTS, PANDA_HOME
-        flange, ft_force, ft_torque = "arm/flange", "arm/ft_force", "arm/ft_torque"
+    a = arms.external(r.external_arm, _resolve_path(scene, r.external_arm.mjcf)) if r.external_arm else arms.panda()
+    arm = a.spec
     spec.attach(arm, prefix="arm/", site=mount)
 
     hand_spec = mujoco.MjSpec.from_file(str(HAND_FILES[r.hand]))
@@ -218,7 +183,7 @@ def add_robot(spec: mujoco.MjSpec, scene: SceneSpec) -> RobotConfig:
         for a in hand_spec.actuators:
             if a.name != "spread":
                 a.forcerange = [-r.grip_force, r.grip_force]
-    spec.attach(hand_spec, prefix="hand/", site=spec.site(flange))
+    spec.attach(hand_spec, prefix="hand/", site=spec.site(f"arm/{a.flange}"))
     hand = HAND_CONFIGS[r.hand]("hand/")
 
     head_joints: tuple[str, ...] = ()
@@ -230,10 +195,15 @@ def add_robot(spec: mujoco.MjSpec, scene: SceneSpec) -> RobotConfig:
         spec.attach(head, prefix="head/", site=head_site)
         head_joints = head_acts = ("head/head_pan", "head/head_tilt")
         head_cam = "head/head"
+    def arm_name(n: str | None) -> str | None:
+        return f"arm/{n}" if n else None
+
     return RobotConfig(
-        arm_joints=joints, arm_actuators=actuators, home=tuple(home), hand=hand,
-        ft_force=ft_force, ft_torque=ft_torque, base_joints=base_joints, base_actuators=base_acts,
-        head_joints=head_joints, head_actuators=head_acts, head_camera=head_cam,
+        arm_joints=tuple(f"arm/{j}" for j in a.joints), arm_actuators=tuple(f"arm/{x}" for x in a.actuators),
+        home=a.home, hand=hand, ft_force=arm_name(a.ft_force), ft_torque=arm_name(a.ft_torque),
+        base_joints=base_joints, base_actuators=base_acts, head_joints=head_joints, head_actuators=head_acts,
+        head_camera=head_cam, ft_site=arm_name(a.ft_site), max_vel=a.max_vel, max_acc=a.max_acc, ready=a.ready,
+        builtin_arm=a.builtin,
     )
 
 

@@ -177,21 +177,38 @@ class ExternalArm:
         mjcf: path to the MJCF file (relative to the scene file).
         joints: the arm's joint names, base to tip.
         actuators: torque actuators of those joints, same order.
-        mount_site: site at the flange where the hand is attached.
+        mount_site: site at the flange where the hand is attached, its z pointing out of
+            the flange; or
+        mount_body: a body whose frame is that (a site is added there).
         home: joint configuration the arm starts in [rad]; default all zeros.
-        ft_force: force sensor at the wrist (optional).
-        ft_torque: torque sensor at the wrist (optional).
+        ft_force, ft_torque: the arm's own wrist force and torque sensors, at one site;
+            without them autograsp mounts a 6-axis sensor between the flange and the hand.
+        max_velocity, max_acceleration: joint speed [rad/s] and acceleration [rad/s^2]
+            limits the planners time trajectories to: one value or one per joint (MJCF
+            has no field for them; default 2 rad/s and 8 rad/s^2).
+        ready: a configuration with the hand over the table, the IK seed for grasps [rad];
+            default: found by IK from ``home`` (``IKSolver.ready_q``).
     """
 
     mjcf: str
     joints: tuple[str, ...]
     actuators: tuple[str, ...]
-    mount_site: str
+    mount_site: str | None = None
+    mount_body: str | None = None
     home: tuple[float, ...] | None = None
     ft_force: str | None = None
     ft_torque: str | None = None
+    max_velocity: float | tuple[float, ...] = 2.0
+    max_acceleration: float | tuple[float, ...] = 8.0
+    ready: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
+        if (self.mount_site is None) == (self.mount_body is None):
+            raise ConfigError("robot.external_arm: give mount_site (a site at the flange) or mount_body, one of them")
+        if not self.joints:
+            raise ConfigError("robot.external_arm.joints: empty; name the arm's joints, base to tip")
+        if self.ready is not None and len(self.ready) != len(self.joints):
+            raise ConfigError(f"robot.external_arm.ready: got {len(self.ready)} values; expected {len(self.joints)}")
         if len(self.joints) != len(self.actuators):
             raise ConfigError(
                 f"robot.external_arm: {len(self.joints)} joints but {len(self.actuators)} actuators; "
@@ -373,6 +390,27 @@ def load_scene(path: str | Path) -> SceneSpec:
         return scene_from_dict(load_yaml(p), base_dir=p.resolve().parent)
     except ConfigError as err:
         raise type(err)(f"{p}: {err}") from None
+
+
+def load_robot(path: str | Path) -> RobotSpec:
+    """A robot YAML file: the ``robot:`` block of a scene (with or without that key); an
+    external arm's MJCF path is taken relative to the file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"--robot: {p}: no such file")
+    data = load_yaml(p)
+    if isinstance(data, dict) and set(data) == {"robot"}:
+        data = data["robot"]
+    if not isinstance(data, dict):
+        raise ConfigError(f"{p}: expected a mapping (a scene's robot: block: arm, hand, external_arm, ...)")
+    try:
+        spec = from_dict(RobotSpec, data)
+    except ConfigError as err:
+        raise type(err)(f"{p}: {err}") from None
+    ext = spec.external_arm
+    if ext is not None and not Path(ext.mjcf).is_absolute():
+        spec = replace(spec, external_arm=replace(ext, mjcf=str(p.resolve().parent / ext.mjcf)))
+    return spec
 
 
 def default_scene(seed: int = 0, hand: str = "three_finger", n_objects: int = 3) -> SceneSpec:
