@@ -20,9 +20,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
-# Every recorded benchmark at the README's size into benchmarks/results/ (about 45 min
-# on 2 cores), then the README's figure tables rendered from them.
+# Every recorded benchmark at the README's size into benchmarks/results/ (about an hour
+# on 2 cores; the public arms fetched from PyPI first), then the README's figure tables.
 bench: $(STAMP)
+	PY=$(BIN)/python benchmarks/arms/get_robosuite_arms.sh
 	$(BIN)/autograsp bench record --results benchmarks/results
 	$(BIN)/autograsp bench readme --results benchmarks/results
 

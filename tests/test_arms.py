@@ -117,6 +117,20 @@ def test_a_bad_arm_file_is_one_line_naming_the_problem(tmp_path):
         ExternalArm(mjcf="a.xml", joints=("a",), actuators=("a",))
 
 
+def test_ranges_in_the_robot_file_bound_joints_the_model_leaves_unlimited(tmp_path):
+    ext = scene_arm(tmp_path, "arm6")
+    (tmp_path / ext.mjcf).write_text(ARM6.replace('<joint name="wrist_3" axis="0 1 0" range="-3.14 3.14"/>',
+                                                  '<joint name="wrist_3" axis="0 1 0" limited="false"/>'))
+    ranges = ((-3.14, 3.14),) * 5 + ((-6.28, 6.28),)
+    world = build_world(SceneSpec(robot=RobotSpec(external_arm=dataclasses.replace(ext, ranges=ranges), head=False),
+                                  cameras=[], base_dir=str(tmp_path)))
+    m = world.model
+    np.testing.assert_allclose(m.jnt_range[m.joint("arm/wrist_3").id], (-6.28, 6.28))
+    assert m.jnt_limited[m.joint("arm/wrist_3").id]
+    with pytest.raises(ConfigError, match="ranges"):
+        dataclasses.replace(ext, ranges=((1.0, -1.0),) * 6)
+
+
 def test_an_arm_mounted_by_a_body_frame(tmp_path):
     ext = scene_arm(tmp_path, "arm6")
     xml = ARM6.replace('<site name="tool0" pos="0 0.1 0" quat="0.7071068 -0.7071068 0 0"/>',
@@ -190,3 +204,16 @@ def test_bench_takes_a_robot_file_and_bad_ones_are_one_line(tmp_path):
         assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
         assert len(p.stderr.strip().splitlines()) == 1, p.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_optimal_ik_on_a_six_joint_arm_has_no_null_space_to_spend(tmp_path):
+    from autograsp.kinematics.ik import IKCosts, IKSolver
+    from autograsp.spatial import Pose
+
+    world = build_world(_scene(tmp_path, "arm6", hand="parallel", bare=True))
+    ik = IKSolver(world)
+    target = Pose.from_pos_mat(np.array([0.5, 0.1, 0.95]), np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]]))
+    r = ik.solve_optimal(target, np.random.default_rng(0), n=20, costs=IKCosts(manipulability=1.0, joint_limits=1.0))
+    assert r.success, r
+    X = ik.fk(r.q)
+    assert np.linalg.norm(X.pos - target.pos) < 1e-3 and np.abs(X.rotation - target.rotation).max() < 1e-2

@@ -88,3 +88,16 @@ def test_unknown_camera_lists_known(sim):
 
     with pytest.raises(UnknownNameError, match="it has top, head, noisy"):
         sim.camera("side")
+
+
+def test_a_video_that_caught_no_frame_writes_nothing_and_says_nothing(sim, tmp_path, capfd):
+    from autograsp.sim.video import VideoRecorder
+
+    rec = VideoRecorder(sim, tmp_path / "v.mp4", camera="top", fps=20, width=64, height=48)
+    rec.close(keep=True)  # a run that failed before its first frame
+    assert not list(tmp_path.iterdir())
+    assert "No frames" not in capfd.readouterr().out
+    rec = VideoRecorder(sim, tmp_path / "v.mp4", camera="top", fps=20, width=64, height=48)
+    rec.capture()
+    rec.close(keep=True)
+    assert [p.name for p in tmp_path.iterdir()] == ["v.mp4"]

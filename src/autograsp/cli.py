@@ -235,12 +235,20 @@ def _cmd_reach_build(args: argparse.Namespace) -> int:
     from autograsp.world.build import build_world
     from autograsp.world.scene import RobotSpec, SceneSpec
 
-    world = build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(hand=args.hand, head=False), cameras=[]))
+    from dataclasses import replace
+
+    from autograsp.world.scene import load_robot
+
+    robot = load_robot(args.robot) if args.robot else RobotSpec(hand=args.hand or "parallel")
+    robot = replace(robot, hand=args.hand or robot.hand, head=False)
+    world = build_world(SceneSpec(objects=[], bin=None, robot=robot, cameras=[]))
     chain = Chain(world.model, world.robot.arm_joints, world.robot.tcp_site)
+    t0 = time.perf_counter()
     m = build(chain, args.voxel, args.dirs, args.samples, progress=True)
     path = m.save(args.out or cache_path(chain, args.voxel, args.dirs, args.samples))
-    print(f"reach map ({args.hand} hand): {m.hits.shape[:3]} voxels of {args.voxel} m x {args.dirs} directions, "
-          f"{100 * m.hits.any(axis=3).mean():.1f} % of wrist voxels hit, arm {m.arm}; wrote {path}")
+    print(f"reach map ({args.robot or 'panda'}, {robot.hand} hand): {m.hits.shape[:3]} voxels of {args.voxel} m x "
+          f"{args.dirs} directions, {100 * m.hits.any(axis=3).mean():.1f} % of wrist voxels hit, arm {m.arm}; "
+          f"built in {time.perf_counter() - t0:.0f} s; wrote {path}")
     return 0
 
 
@@ -303,7 +311,9 @@ def build_parser() -> argparse.ArgumentParser:
     mb.add_argument("--voxel", type=float, default=0.05, help="voxel edge [m] (default 0.05)")
     mb.add_argument("--dirs", type=int, default=64, help="approach-direction bins (default 64)")
     mb.add_argument("--samples", type=int, default=64_000_000, help="random configurations (default 64,000,000)")
-    mb.add_argument("--hand", default="parallel", help="parallel | three_finger: the tool the map is of (default parallel)")
+    mb.add_argument("--hand", default=None, help="parallel | three_finger: the tool the map is of (default parallel, "
+                    "or the robot file's)")
+    mb.add_argument("--robot", default=None, help="robot YAML (a scene's robot: block; default the built-in Panda)")
     mb.add_argument("--out", default=None, help="map file (default: the cache, where planners look)")
     mb.set_defaults(func=_cmd_reach_build)
 

@@ -50,6 +50,10 @@ RECORD = (
     Run("pick-exact", "pick", 100, ("--sensors", "exact")),
     Run("pick-parallel", "pick", 100, ("--hand", "parallel")),
     Run("clear", "clear", 50),
+    # Public arms of other makers (benchmarks/arms/get_robosuite_arms.sh fetches them).
+    Run("pick-ur5e", "pick", 100, ("--robot", "benchmarks/arms/ur5e.yaml")),
+    Run("pick-iiwa", "pick", 100, ("--robot", "benchmarks/arms/iiwa.yaml")),
+    Run("clear-ur5e", "clear", 50, ("--robot", "benchmarks/arms/ur5e.yaml")),
 )
 
 
@@ -78,7 +82,10 @@ TABLES = {
         "setup_failure_rate")),
     "pick_objects": Table((("three-finger", "pick"), ("parallel", "pick-parallel"), ("three-finger, exact sensors", "pick-exact")),
                           ("per_object_success",)),
-    "clear": Table((("three-finger", "clear"),)),
+    "clear": Table((("Panda, three-finger", "clear"), ("UR5e, three-finger", "clear-ur5e"))),
+    "arms": Table((("Panda (built in)", "pick"), ("UR5e", "pick-ur5e"), ("iiwa 14", "pick-iiwa")), (
+        "success_rate", "first_attempt_success_rate", "mean_cycle_s", "wall_s_per_trial", "false_success_rate",
+        "false_failure_rate", "failure_reasons")),
 }
 
 

@@ -37,12 +37,19 @@ class VideoRecorder:
         self.next_t = sim.t
         self.overlay = overlay
         self.frames = 0
+        self.fps = fps
         self._tmp = self.path.with_name(f".{self.path.name}.part.mp4")
-        self._writer = imageio_ffmpeg.write_frames(
-            str(self._tmp), (width, height), fps=fps, codec="libx264", quality=6,
+        self._writer = None  # opened with the first frame: a run that ends before one writes nothing
+        self._closed = False
+        self._ffmpeg = imageio_ffmpeg
+
+    def _open(self):
+        w = self._ffmpeg.write_frames(
+            str(self._tmp), (self.width, self.height), fps=self.fps, codec="libx264", quality=6,
             macro_block_size=8, pix_fmt_out="yuv420p", ffmpeg_log_level="error",
         )
-        self._writer.send(None)
+        w.send(None)
+        return w
 
     def capture(self) -> None:
         r = self.sim.renderer(self.width, self.height)
@@ -51,6 +58,10 @@ class VideoRecorder:
         frame = r.render()
         if self.overlay is not None:
             frame = self.overlay(frame, self.sim)
+        if self._closed:
+            return
+        if self._writer is None:
+            self._writer = self._open()
         self._writer.send(np.ascontiguousarray(frame))
         self.frames += 1
 
@@ -60,7 +71,11 @@ class VideoRecorder:
             self.next_t += self.period
 
     def close(self, keep: bool = True) -> None:
-        """Finish the file; ``keep=False`` discards it."""
+        """Finish the file; ``keep=False`` discards it (a recorder that caught no frame
+        writes nothing)."""
+        if self._closed:
+            return
+        self._closed = True
         if self._writer is None:
             return
         self._writer.close()

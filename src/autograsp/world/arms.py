@@ -73,6 +73,12 @@ def external(ext: ExternalArm, path: Path) -> ArmNames:
         raise ConfigError(f"robot.external_arm.mjcf: {path}: no such file")
     try:
         spec = mujoco.MjSpec.from_file(str(path))
+        if ext.ranges is not None:
+            have = {j.name: j for j in spec.joints}
+            for name, (lo, hi) in zip(ext.joints, ext.ranges):
+                if name in have:
+                    have[name].range = [lo, hi]
+                    have[name].limited = mujoco.mjtLimited.mjLIMITED_TRUE
         model = spec.compile()
     except Exception as err:
         first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
@@ -93,7 +99,7 @@ def external(ext: ExternalArm, path: Path) -> ArmNames:
             raise ConfigError(f"robot.external_arm.joints: {jn!r} is not a hinge or slide joint")
         if not model.jnt_limited[j.id]:
             raise ConfigError(f"robot.external_arm.joints: joint {jn!r} has no limits; give it a range in the MJCF "
-                              "(the planners and IK keep to them)")
+                              "or in robot.external_arm.ranges (the planners and IK keep to them)")
         if int(model.actuator_trntype[a.id]) != mujoco.mjtTrn.mjTRN_JOINT or int(model.actuator_trnid[a.id, 0]) != j.id:
             target = model.joint(int(model.actuator_trnid[a.id, 0])).name \
                 if int(model.actuator_trntype[a.id]) == mujoco.mjtTrn.mjTRN_JOINT else "no joint"

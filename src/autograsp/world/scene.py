@@ -188,6 +188,8 @@ class ExternalArm:
             has no field for them; default 2 rad/s and 8 rad/s^2).
         ready: a configuration with the hand over the table, the IK seed for grasps [rad];
             default: found by IK from ``home`` (``IKSolver.ready_q``).
+        ranges: one [low, high] per joint [rad or m] replacing the model's ranges (for a
+            model whose continuous joints have none); default the model's.
     """
 
     mjcf: str
@@ -201,8 +203,13 @@ class ExternalArm:
     max_velocity: float | tuple[float, ...] = 2.0
     max_acceleration: float | tuple[float, ...] = 8.0
     ready: tuple[float, ...] | None = None
+    ranges: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
+        if self.ranges is not None and (len(self.ranges) != len(self.joints)
+                                        or any(not lo < hi for lo, hi in self.ranges)):
+            raise ConfigError(f"robot.external_arm.ranges: got {self.ranges!r}; expected one [low, high] with low < "
+                              f"high per joint ({len(self.joints)})")
         if (self.mount_site is None) == (self.mount_body is None):
             raise ConfigError("robot.external_arm: give mount_site (a site at the flange) or mount_body, one of them")
         if not self.joints:
