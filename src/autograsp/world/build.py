@@ -247,7 +247,8 @@ def _add_cameras(spec: mujoco.MjSpec, scene: SceneSpec, robot: RobotConfig) -> d
 # into the table and the pads sank into it until they met over it. Lighter objects get
 # a shorter time constant (the force ~ m / timeconst^2), so that a given force presses
 # every object about as deep as a 250 g one at MuJoCo's default 0.02 s; and their solref
-# dominates the mix with the pads' and the table's.
+# dominates the mix with the pads' and the table's. Heavier objects keep MuJoCo's defaults
+# (dominating the mix, a 0.5 kg box held by the pads drifted 0.55 mm instead of 0.22).
 CONTACT_MASS = 0.25  # [kg]
 OBJECT_SOLMIX = 10.0
 
@@ -267,12 +268,12 @@ def _add_object(spec: mujoco.MjSpec, model: ObjectModel, place: Placement, table
              "cylinder": G.mjGEOM_CYLINDER, "mesh": G.mjGEOM_MESH}
     density = model.mass / model.collision_volume  # uniform: the compiled mass is the spec's
     rgba = list(s.rgba) if s.rgba else [0.6, 0.6, 0.6, 1]
-    solref = [contact_timeconst(model.mass, spec.option.timestep), 1.0]
+    light = model.mass < CONTACT_MASS
+    contact = dict(solref=[contact_timeconst(model.mass, spec.option.timestep), 1.0], solmix=OBJECT_SOLMIX) if light else {}
     for i, p in enumerate(model.parts):
         kw = dict(name=f"{model.name}/g{i}", type=types[p.type], pos=list(p.pos), quat=list(p.quat),
                   friction=[s.friction, 0.005, 0.0001], density=density, rgba=rgba,
-                  contype=CONTYPE_OBJECT, conaffinity=CONAFFINITY_OBJECT, condim=4,
-                  solref=solref, solmix=OBJECT_SOLMIX)
+                  contype=CONTYPE_OBJECT, conaffinity=CONAFFINITY_OBJECT, condim=4, **contact)
         if p.type == "mesh":
             mesh_name = f"{model.name}/m{i}"
             assert p.vertices is not None  # a mesh part carries its vertices
