@@ -7,9 +7,10 @@
 #   autograsp bench pick --robot benchmarks/arms/ur5e.yaml
 #   autograsp bench pick --robot benchmarks/arms/iiwa.yaml
 set -euo pipefail
+PY=${PY:-python3}
+case $PY in */*) PY="$(cd "$(dirname "$PY")" && pwd)/$(basename "$PY")" ;; esac  # before the cd below
 cd "$(dirname "$0")"
 VERSION=1.5.2
-PY=${PY:-python3}
 if [ ! -f robosuite/ur5e/robot.xml ] || [ ! -f robosuite/iiwa/robot.xml ]; then
   tmp=$(mktemp -d)
   trap 'rm -rf "$tmp"' EXIT
