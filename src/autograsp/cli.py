@@ -230,14 +230,12 @@ def _cmd_robot_check(args: argparse.Namespace) -> int:
 
 
 def _cmd_reach_build(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     from autograsp.kinematics.chain import Chain
     from autograsp.reach.maps import build, cache_path
     from autograsp.world.build import build_world
-    from autograsp.world.scene import RobotSpec, SceneSpec
-
-    from dataclasses import replace
-
-    from autograsp.world.scene import load_robot
+    from autograsp.world.scene import RobotSpec, SceneSpec, load_robot
 
     robot = load_robot(args.robot) if args.robot else RobotSpec(hand=args.hand or "parallel")
     robot = replace(robot, hand=args.hand or robot.hand, head=False)

@@ -159,3 +159,9 @@ def from_dict(cls: type[T], data: Any, where: str = "") -> T:
         if where and not str(err).startswith(where):
             raise type(err)(f"{where}.{err}") from None
         raise
+
+
+def positive(where: str, value: float, unit: str) -> None:
+    """A value that must be > 0: one line naming ``where`` and what was given otherwise."""
+    if not value > 0:
+        raise ConfigError(f"{where}: got {value!r}; expected a value > 0 {unit}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -39,7 +40,7 @@ class VideoRecorder:
         self.frames = 0
         self.fps = fps
         self._tmp = self.path.with_name(f".{self.path.name}.part.mp4")
-        self._writer = None  # opened with the first frame: a run that ends before one writes nothing
+        self._writer: Any = None  # opened with the first frame: a run that ends before one writes nothing
         self._closed = False
         self._ffmpeg = imageio_ffmpeg
 
