@@ -136,13 +136,17 @@ class _PadLevers:
 
     def __call__(self, posture: np.ndarray, pads: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
         out = np.empty(len(self._fingers))
+        axg = np.empty(3)
         for k, (ax, prox, dist, tip, a) in enumerate(self._fingers):
             th = float(posture[self._dist_index[k]])
             force, centre = pads if pads is not None else (np.zeros((k + 1, 2)), np.zeros((k + 1, 2, 3)))
             p_prox = prox + centre[k, 0]
             g = tip + centre[k, 1]
-            # Rodrigues: the point on the tip pad turned about the distal axis.
-            p_tip = dist + g * np.cos(th) + np.cross(a, g) * np.sin(th) + a * (a @ g) * (1 - np.cos(th))
+            # Rodrigues: the point on the tip pad turned about the distal axis (mju_cross:
+            # np.cross on two 3-vectors, every control step, was a tenth of a clearing run).
+            mujoco.mju_cross(axg, a, g)
+            c, sn = np.cos(th), np.sin(th)
+            p_tip = dist + g * c + axg * sn + a * (a @ g) * (1 - c)
             lp, lt = (float(np.linalg.norm(p - ax * (ax @ p))) for p in (p_prox, p_tip))
             total = float(force[k].sum())
             out[k] = (force[k, 0] * lp + force[k, 1] * lt) / total if total > 0.1 else lt

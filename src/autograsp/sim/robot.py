@@ -306,21 +306,23 @@ class SimRobot:
         if not pads:
             return force, centre
         m, d = self._sim.model, self._d
+        if d.ncon == 0:
+            return force, centre
+        # The contacts on a pad, found over the contact arrays at once (a Python loop over
+        # every contact, each step the fingers are force-controlled, cost a quarter of a
+        # clearing run); in the margin, not in the solver, a contact has no force.
+        geoms = d.contact.geom
+        on_pad = self._is_pad[geoms] & (d.contact.efc_address >= 0)[:, None]
         f6 = np.zeros(6)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if c.efc_address < 0:  # in the margin, not in the solver: no force
+        for i, side in zip(*np.nonzero(on_pad)):
+            g = int(geoms[i, side])
+            mujoco.mj_contactForce(m, d, int(i), f6)
+            if not np.isfinite(f6[0]):  # the solver left this contact without a force
                 continue
-            for g in (c.geom1, c.geom2):
-                fp = pads.get(int(g))
-                if fp is None:
-                    continue
-                mujoco.mj_contactForce(m, d, i, f6)
-                if not np.isfinite(f6[0]):  # the solver left this contact without a force
-                    continue
-                R = d.geom_xmat[g].reshape(3, 3)
-                force[fp] += f6[0]
-                centre[fp] += f6[0] * (R.T @ (c.pos - d.geom_xpos[g]))
+            fp = pads[g]
+            R = d.geom_xmat[g].reshape(3, 3)
+            force[fp] += f6[0]
+            centre[fp] += f6[0] * (R.T @ (d.contact.pos[i] - d.geom_xpos[g]))
         touched = force > 1e-9
         centre[touched] /= force[touched][:, None]
         if self._touch_std:
@@ -341,6 +343,8 @@ class SimRobot:
                     for g in pads:
                         self._pad_geoms[int(g)] = (k, j)
             self._pad_shape = (len(hand.touch_sensors), max((len(t) for t in hand.touch_sensors), default=0))
+            self._is_pad = np.zeros(m.ngeom, dtype=bool)
+            self._is_pad[list(self._pad_geoms)] = True
         return self._pad_geoms
 
     def finger_touch(self) -> np.ndarray:
