@@ -138,7 +138,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     extra = {}
     params = inspect.signature(bench.run).parameters
-    for opt in ("hand", "objects", "sensors", "config", "robot"):
+    for opt in ("hand", "objects", "series", "sensors", "config", "robot"):
         value = getattr(args, opt)
         if value is not None:
             if opt not in params:
@@ -223,6 +223,23 @@ def _cmd_scene_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_objects_generate(args: argparse.Namespace) -> int:
+    from autograsp.world.generate import generate, write_series
+
+    objs = generate(args.series, args.n, args.seed)
+    path = write_series(objs, args.out)
+    cats = {c: sum(g.category == c for g in objs) for c in sorted({g.category for g in objs})}
+    print(f"wrote {len(objs)} objects of series {args.series!r} (seed {args.seed}; "
+          f"{', '.join(f'{k} {v}' for k, v in cats.items())}) and {path}")
+    return 0
+
+
+def _cmd_objects_check(args: argparse.Namespace) -> int:
+    from autograsp.bench.objects_check import main as check
+
+    return check(args.file, args.trials)
+
+
 def _cmd_robot_check(args: argparse.Namespace) -> int:
     from autograsp.bench.robot_check import main as check
 
@@ -290,6 +307,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--robot", default=None, help="pick, clear: robot YAML (a scene's robot: block, e.g. your own "
                    "MJCF arm as external_arm; default the built-in Panda)")
     b.add_argument("--objects", default=None, help="pick, clear: YAML list of object specs to use instead of the library")
+    b.add_argument("--series", default=None, help="pick: a generated series instead of the library: known | unknown | "
+                   "misc (made with the bench's seed)")
     b.add_argument("--sensors", default=None, help="realistic (noisy, the default) | exact: the robot's sensors "
                    "(pick, clear, perception, grasps)")
     b.add_argument("--config", default=None, help="pick, clear: YAML file of PickConfig settings")
@@ -321,6 +340,20 @@ def build_parser() -> argparse.ArgumentParser:
                          "wrist sensor, reach over the table and the bin, and what to change")
     rc.add_argument("file", help="robot YAML")
     rc.set_defaults(func=_cmd_robot_check)
+
+    ob = sub.add_parser("objects", help="object sets: generate a series, check a YAML list of objects")
+    osub = ob.add_subparsers(dest="objects_command", required=True)
+    og = osub.add_parser("generate", help="write a seeded series of generated meshes and its objects.yaml")
+    og.add_argument("--series", required=True, help="known (15 objects) | unknown (45) | misc (40)")
+    og.add_argument("--n", type=int, default=None, help="number of objects (default: the series' size)")
+    og.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    og.add_argument("--out", required=True, help="folder to write the OBJ files and objects.yaml into")
+    og.set_defaults(func=_cmd_objects_generate)
+    oc = osub.add_parser("check", help="import every object of a YAML list: repairs, decomposition quality, "
+                         "stable poses, and whether each settles on the table")
+    oc.add_argument("file", help="YAML list of object specs (e.g. a generated objects.yaml)")
+    oc.add_argument("--trials", type=int, default=1, help="resting poses settled per object (default 1)")
+    oc.set_defaults(func=_cmd_objects_check)
 
     s = sub.add_parser("scene", help="scene files")
     ssub = s.add_subparsers(dest="scene_command", required=True)

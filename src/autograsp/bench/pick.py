@@ -71,6 +71,16 @@ def load_objects(path: str | Path) -> list[ObjectSpec]:
     return specs
 
 
+def series_objects(series: str, seed: int) -> tuple[list[ObjectSpec], Path]:
+    """The generated ``series`` for ``seed``, written (again: generation is deterministic,
+    so the decomposition cache, keyed by the files' bytes, still holds) under the cache."""
+    from autograsp.world.generate import generate, write_series
+    from autograsp.world.mesh import cache_dir
+
+    path = write_series(generate(series, seed=seed), cache_dir().parent / "series" / f"{series}-seed{seed}")
+    return load_objects(path), path
+
+
 def bench_robot(hand: str | None, robot: str | None) -> RobotSpec:
     """The benchmark's robot: the built-in arm with ``hand``, or a robot file (``--robot``;
     ``hand`` replaces its hand when given)."""
@@ -152,6 +162,9 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
             "detector": [(e["held"], e["truly_held"]) for e in events if e["event"] == "lifted"],
             "mass_kg": world.objects[0].mass,
             "in_stroke": in_stroke(world),
+            "category": world.objects[0].spec.category,
+            "import_s": round(world.objects[0].import_s, 3),
+            "notes": list(world.objects[0].notes),
         }
     finally:
         sim.close()
@@ -168,12 +181,17 @@ def in_stroke(world) -> bool:
 
 def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = None,
         objects: str | None = None, progress: bool = True, sensors: str = "realistic",
-        config: PickConfig | None = None, robot: str | None = None) -> tuple[dict, dict, list[dict]]:
+        config: PickConfig | None = None, robot: str | None = None,
+        series: str | None = None) -> tuple[dict, dict, list[dict]]:
+    if objects and series:
+        raise ConfigError("--objects and --series: give one of them (a YAML list, or a generated series)")
     rspec = bench_robot(hand, robot)
     hand = rspec.hand
     SensorSpec.named(sensors)
     cfg = config or PickConfig()
     specs = load_objects(objects) if objects else None
+    if series:
+        specs, _ = series_objects(series, seed)
     from tqdm import tqdm
 
     rows = []
@@ -183,10 +201,11 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
             row = trial(scene, cfg)
         except AutograspError as err:  # a scene that cannot be built or settled is a setup failure
             row = {"success": False, "attempts": 0, "first_attempt": False, "cycle_s": None, "wall_s": None,
-                   "reasons": [f"setup: {err}"], "detector": [], "mass_kg": None, "setup_failed": True}
+                   "reasons": [f"setup: {err}"], "detector": [], "mass_kg": None, "setup_failed": True,
+                   "category": specs[i % len(specs)].category if specs else None}
         rows.append(dict(row, case=i, object=label, scene_seed=scene.seed))
     metrics = summarise(rows, hand)
-    settings = {**robot_settings(rspec, robot), "objects": objects or "library", "kinds": list(BENCH_KINDS) if specs is None else None,
+    settings = {**robot_settings(rspec, robot), "objects": objects or (f"series {series}" if series else "library"), "kinds": list(BENCH_KINDS) if specs is None else None,
                 "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)}, "sensors": sensors,
                 "pick": cfg.to_dict()}
     return metrics, settings, rows
@@ -205,8 +224,11 @@ def summarise(rows: list[dict], hand: str = "three_finger") -> dict:
     inside = [r for r in rows if r.get("in_stroke", True) and not r.get("setup_failed")]
     outside = [r for r in rows if not r.get("in_stroke", True) and not r.get("setup_failed")]
     per: dict[str, list[bool]] = {}
+    cats: dict[str, list[bool]] = {}
     for r in rows:
         per.setdefault(r["object"], []).append(r["success"])
+        if r.get("category"):
+            cats.setdefault(r["category"], []).append(r["success"])
     return {
         "success_rate": len(ok) / n,
         "first_attempt_success_rate": sum(r["first_attempt"] for r in rows) / n,
@@ -224,4 +246,7 @@ def summarise(rows: list[dict], hand: str = "three_finger") -> dict:
         "mean_attempts": float(np.mean([r["attempts"] for r in rows])),
         "failure_reasons": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
         "per_object_success": {k: sum(v) / len(v) for k, v in sorted(per.items())},
+        "per_category_success": {k: sum(v) / len(v) for k, v in sorted(cats.items())} or None,
+        # Decompositions and stable poses made now (not cached), apart from the trials' wall time.
+        "import_s_total": round(sum(r.get("import_s") or 0.0 for r in rows), 2),
     }

@@ -302,7 +302,7 @@ def build_world(scene: SceneSpec) -> World:
     rng = np.random.default_rng(scene.seed)
     specs = expand_objects(scene, rng)
     base_dir = Path(scene.base_dir) if scene.base_dir else None
-    models = [build_object(s, s.name, base_dir) for s in specs]  # type: ignore[arg-type]
+    models = [build_object(s, s.name, base_dir, rng) for s in specs]  # type: ignore[arg-type]
     placements = place_objects(scene, models, rng)
     return _compile(scene, models, placements)
 

@@ -107,6 +107,9 @@ class PlacementHint:
             raise ConfigError(f"near: got {self.near!r}; expected one of 'none', 'wall', 'edge'")
 
 
+REST_MODES = ("file", "stable")
+
+
 @dataclass(frozen=True)
 class ObjectSpec:
     """A graspable object.
@@ -119,9 +122,13 @@ class ObjectSpec:
         rgba: colour; unset means the preset's.
         name: body name in the scene; unset means ``kind`` with an index.
         mesh_file: for kind ``mesh``: an OBJ or STL file.
-        scale: uniform scale applied to a mesh [-].
+        scale: uniform scale applied to a mesh [-]; unset means metres, unless the
+            mesh's size says millimetres or centimetres (a note says so).
         lying: rest a cylinder, bottle or capsule on its side.
         place: placement hint (fixed x, y, yaw [m, rad], or near a wall or an edge).
+        category: a label for benchmarks (household, tools, components, ...).
+        rest: a mesh's resting pose: ``file`` (as the file has it, z up) or ``stable``
+            (one of its stable poses on a plane, drawn with the scene's seed).
     """
 
     kind: str
@@ -132,9 +139,11 @@ class ObjectSpec:
     rgba: tuple[float, float, float, float] | None = None
     name: str | None = None
     mesh_file: str | None = None
-    scale: float = 1.0
+    scale: float | None = None
     lying: bool | None = None
     place: PlacementHint = field(default_factory=PlacementHint)
+    category: str | None = None
+    rest: str = "file"
 
     def __post_init__(self) -> None:
         kinds = sorted(PRESETS) + ["mesh"]
@@ -161,8 +170,12 @@ class ObjectSpec:
             raise ConfigError(f"density: got {self.density!r}; expected a density > 0 kg/m^3")
         if not self.friction > 0:
             raise ConfigError(f"friction: got {self.friction!r}; expected a coefficient > 0")
-        if not self.scale > 0:
+        if self.scale is not None and not self.scale > 0:
             raise ConfigError(f"scale: got {self.scale!r}; expected a scale > 0")
+        if self.rest not in REST_MODES:
+            raise ConfigError(f"rest: got {self.rest!r}; expected one of {', '.join(REST_MODES)}")
+        if self.rest == "stable" and base is not ObjectKind.MESH:
+            raise ConfigError("rest: 'stable' is for kind 'mesh' (library objects rest as their kind says)")
         if base is ObjectKind.MESH and not self.mesh_file:
             raise ConfigError("mesh_file: kind 'mesh' needs mesh_file (an OBJ or STL file)")
         if self.rgba is not None and any(not 0 <= c <= 1 for c in self.rgba):
@@ -338,6 +351,8 @@ class ObjectModel:
     collision_volume: float  # summed volume of the collision parts [m^3]; sets their density
     half_extents: np.ndarray  # bounding-box half extents in the resting pose [m]
     visual_mesh: tuple[np.ndarray, np.ndarray] | None = None  # (V, F) for meshes
+    notes: tuple[str, ...] = ()  # what a mesh's import repaired or assumed
+    import_s: float = 0.0  # seconds a mesh's decomposition took now (0 when cached)
 
     @property
     def rest_half_height(self) -> float:
@@ -349,20 +364,25 @@ class ObjectModel:
         return float(np.hypot(self.half_extents[0], self.half_extents[1]))
 
 
-def build_object(spec: ObjectSpec, name: str, base_dir: Path | None = None) -> ObjectModel:
+def build_object(spec: ObjectSpec, name: str, base_dir: Path | None = None,
+                 rng: np.random.Generator | None = None) -> ObjectModel:
     """Resolve a spec into collision parts and a mass.
 
     Args:
         spec: the object's description.
         name: its unique body name in the scene.
         base_dir: folder that relative ``mesh_file`` paths are resolved against.
+        rng: draws a mesh's stable resting pose (``rest: stable``).
     """
     spec = spec.resolved()
     visual = None
+    notes: tuple[str, ...] = ()
+    seconds = 0.0
     if spec.base_kind is ObjectKind.MESH:
         from autograsp.world.mesh import load_mesh_object
 
-        mesh = load_mesh_object(spec, base_dir)
+        mesh = load_mesh_object(spec, base_dir, rng)
+        notes, seconds = mesh.notes, mesh.import_s
         parts = list(mesh.parts)
         volume = mesh.volume  # of the closed mesh, not of its (overlapping) convex parts
         collision_volume = float(sum(_hull_volume(p.vertices) for p in parts if p.vertices is not None))
@@ -374,7 +394,8 @@ def build_object(spec: ObjectSpec, name: str, base_dir: Path | None = None) -> O
         density = spec.density if spec.density is not None else 500.0  # (resolved specs carry the preset's)
     mass = spec.mass if spec.mass is not None else density * volume
     lo, hi = bounds(parts)
-    return ObjectModel(spec, name, tuple(parts), float(mass), float(collision_volume), (hi - lo) / 2, visual)
+    return ObjectModel(spec, name, tuple(parts), float(mass), float(collision_volume), (hi - lo) / 2, visual,
+                       notes, seconds)
 
 
 def _hull_volume(vertices: np.ndarray) -> float:
