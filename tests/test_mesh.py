@@ -34,12 +34,12 @@ def test_concave_obj_is_decomposed_cached_and_settles(tmp_path):
     p = tmp_path / "ell.obj"
     write_l_shape(p)
     spec = ObjectSpec(kind="mesh", mesh_file=str(p), density=800.0, place=PlacementHint(x=0.45, y=0.0, yaw=0.0))
+    before = set(cache_dir().glob("*.npz"))
     obj = load_mesh_object(spec)
     assert len(obj.parts) >= 2  # concave: more than one convex part
-    cached = list(cache_dir().glob("*.npz"))
-    assert len(cached) == 1
+    assert len(set(cache_dir().glob("*.npz")) - before) == 1 and obj.import_s > 0
     again = load_mesh_object(spec)  # from the cache
-    assert len(again.parts) == len(obj.parts)
+    assert len(again.parts) == len(obj.parts) and again.import_s == 0
     assert all(np.array_equal(a.vertices, b.vertices) for a, b in zip(obj.parts, again.parts))
     sim, _ = settled(SceneSpec(objects=[spec], robot=RobotSpec(head=False), cameras=[]))
     name = sim.object_names[0]
@@ -78,10 +78,15 @@ def test_wrong_suffix(tmp_path):
         load_mesh_object(ObjectSpec(kind="mesh", mesh_file=str(p)))
 
 
-def test_mesh_in_millimetres_needs_scale(tmp_path):
+def test_mesh_in_millimetres_is_scaled_with_a_note(tmp_path):
     p = tmp_path / "big.stl"
     trimesh.creation.box((40.0, 40.0, 40.0)).export(p)
-    with pytest.raises(MeshImportError, match="set 'scale'"):
-        load_mesh_object(ObjectSpec(kind="mesh", mesh_file=str(p)))
-    obj = load_mesh_object(ObjectSpec(kind="mesh", mesh_file=str(p), scale=0.001))
+    obj = load_mesh_object(ObjectSpec(kind="mesh", mesh_file=str(p)))
     assert obj.volume == pytest.approx(0.04**3, rel=1e-6)
+    assert any("taken as millimetres" in n for n in obj.notes)
+    obj = load_mesh_object(ObjectSpec(kind="mesh", mesh_file=str(p), scale=0.001))  # said: no guess, no note
+    assert obj.volume == pytest.approx(0.04**3, rel=1e-6) and not obj.notes
+    with pytest.raises(MeshImportError, match="set 'scale'"):  # a scale given is taken as given
+        load_mesh_object(ObjectSpec(kind="mesh", mesh_file=str(p), scale=1.0))
+
+

@@ -31,6 +31,7 @@ from autograsp.behaviors.recipes import preshape, recipe_for
 from autograsp.behaviors.recovery import go_home
 from autograsp.behaviors.transfer import Transfer
 from autograsp.errors import ConfigError
+from autograsp.grasping.cloud import cloud_grasps, needs_cloud
 from autograsp.grasping.collision import HandSpheres, collision_free
 from autograsp.grasping.feasibility import first_executable
 from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
@@ -125,7 +126,7 @@ class PickPlace:
         self.last_view = result
         base = self.planner.chain.base_p
         objs = [o for o in result.objects if not self._in_bin(o)
-                and (o.shape != "unknown" or float(np.max(o.extents)) > 0.02)]
+                and (o.shape != "unknown" or o.source == "low" or float(np.max(o.extents)) > 0.02)]
         dist: dict[int, float] = {}
         for o in objs:
             d = float(np.linalg.norm(o.pose.pos[:2] - base[:2]))
@@ -155,8 +156,10 @@ class PickPlace:
         t0 = time.perf_counter()
         c = self.cfg
         k = next(i for i, o in enumerate(view.objects) if o is obj)
+        extra = cloud_grasps(self.hand_spec, obj, self.perceiver.camera.X_WC().pos, seed=len(self.attempts)) \
+            if needs_cloud(obj) else []
         grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
-                                  crown=view.crown(k))
+                                  crown=view.crown(k), extra=extra)
         n_cand = len(grasps)
         if not grasps:
             return None, "no_grasp: the object is too big for the hand from above", 1000 * (time.perf_counter() - t0)

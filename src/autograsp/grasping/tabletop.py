@@ -33,6 +33,10 @@ def flip(g: Grasp) -> Grasp:
 
 
 PINCH_MAX_NARROW = 0.045  # [m] flat objects at most this wide on their narrow side are pinched
+# Thinner than ``THIN_HEIGHT``, up to ``PINCH_MAX_NARROW_THIN``: a 4 mm plate or ring 5-6 cm
+# across, taken with the regular flat grasp, has the curling fingertips pass over its edge.
+THIN_HEIGHT = 0.012  # [m]
+PINCH_MAX_NARROW_THIN = 0.062  # [m]
 PINCH_MAX_WIDTH = 0.06  # [m] the pinching fingertips open about 8 cm apart
 PINCH_ENDS_MAX_WIDTH = 0.04  # [m] end to end: bricks only
 # The three-finger hand's two side fingers: their inner edges 1.5 cm either side of the
@@ -72,18 +76,20 @@ def pinch(g: Grasp, offset: float) -> Grasp:
 
 def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float = np.radians(35),
                side_grasp_height: float = 0.12, flat_height: float = 0.03,
-               crown: float | None = None) -> tuple[list[Grasp], bool]:
+               crown: float | None = None, extra: list[Grasp] | None = None) -> tuple[list[Grasp], bool]:
     """Candidates on the estimate ``obj`` (``perception.scene.ObjectEstimate``) and whether
     it is flat (lower than ``flat_height``: the flat-tool recipe). A hand with a pinch
     pinches flat objects (at most ``PINCH_MAX_NARROW`` across their narrow side), from
     above, across that side. ``crown``: the height of the highest part of the object over
     its footprint that the estimate leaves out (a bottle's neck; ``ParseResult.crown``),
-    which the palm and the pre-grasp stay above."""
+    which the palm and the pre-grasp stay above. ``extra``: more raw grasps (tcp where the
+    fingers meet, as the parametric planner gives them: antipodal ones on the cloud,
+    ``grasping.cloud``), placed by the same rules."""
     shape, params = obj.shape, obj.params
     if shape == "unknown":  # no primitive fits: grasp its bounding box
         shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
     grasps = planner.plan(shape, params, obj.pose)
-    grasps = grasps + [flip(g) for g in grasps]
+    grasps = grasps + [flip(g) for g in grasps] + list(extra or [])
     if shape == "box" and float(obj.extents[2]) >= flat_height:
         # A box's top is grasped from straight above only; tilted about the closing axis
         # too, the fingers stay on the same faces and a box near the robot's base, where
@@ -96,8 +102,9 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     cos_max = np.cos(max_tilt)
     tall = height > side_grasp_height
     flat = height < flat_height
+    narrow_max = PINCH_MAX_NARROW_THIN if height < THIN_HEIGHT else PINCH_MAX_NARROW
     pinching = (planner.hand.pinch_offset is not None and flat
-                and float(np.min(obj.extents[:2])) <= PINCH_MAX_NARROW)
+                and float(np.min(obj.extents[:2])) <= narrow_max)
     # Spanned only when the regular opening takes neither side: a part of a long object
     # (a hammer seen as its 12 cm head) spanned end to end swings out of the span.
     too_wide = float(np.min(obj.extents[:2])) + planner.clearance > planner.hand.max_opening

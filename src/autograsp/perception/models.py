@@ -60,10 +60,11 @@ class ObjectCloud:
     def from_model(cls, model: ObjectModel, n: int = 1500, seed: int = 0, min_probability: float = 0.05) -> ObjectCloud:
         mesh = trimesh.util.concatenate([part_mesh(p) for p in model.parts])
         pts, _ = trimesh.sample.sample_surface(mesh, n, seed=seed)
-        try:
+        # A library object rests as its kind says (a mug upright); a mesh in any of its
+        # stable poses (trimesh's, from the hull).
+        T, prob = [np.eye(4)], [1.0]
+        if model.spec.kind == "mesh":
             T, prob = trimesh.poses.compute_stable_poses(mesh.convex_hull, seed=seed)  # type: ignore[attr-defined]
-        except Exception:  # degenerate hulls: fall back to the library's resting pose
-            T, prob = [np.eye(4)], [1.0]
         rests: list = []
         probs: list = []
         for t, pr in zip(T, prob):

@@ -16,6 +16,7 @@ import numpy as np
 
 from autograsp.kinematics.chain import Chain
 from autograsp.perception.clouds import View, depth_to_world, fuse
+from autograsp.perception.low import find_low
 from autograsp.perception.scene import ParseResult, SceneDescription, parse, refit
 from autograsp.planning.sdf import ArmSpheres
 
@@ -126,6 +127,8 @@ class Perceiver:
         result.views = placed
         if self.stride > 1 and result.plane is not None:
             self._refine(result, placed)
+        if result.plane is not None:  # what is too low for the segmentation's min_height
+            result.objects += find_low(result, placed, self.desc, keep=self._off_robot)
         result.timings_ms["parse_and_fit"] = 1000 * (time.perf_counter() - t_parse)
         result.timings_ms["total_with_render"] = 1000 * (time.perf_counter() - t0)
         return result

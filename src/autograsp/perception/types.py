@@ -123,6 +123,8 @@ class ObjectEstimate:
         group: the connected cluster the estimate was cut from (parts of one cluster touch:
             two objects side by side, or one object seen as parts, a hammer's head and
             handle); -1 when unknown.
+        source: what found it: the segmentation, or the low-object pass (``perception.low``:
+            objects thinner than ``min_height``, found on the averaged height map).
     """
 
     shape: str
@@ -134,6 +136,7 @@ class ObjectEstimate:
     fit_rms: float
     fits: dict = field(default_factory=dict)  # every tried shape's RMS
     group: int = -1
+    source: str = "segment"  # "segment" (above min_height), "low" or "merged" (``perception.low``)
 
 
 @dataclass

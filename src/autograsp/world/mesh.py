@@ -79,15 +79,14 @@ def _resolve(spec: ObjectSpec, base_dir: Path | None) -> Path:
 
 
 def _units(extent: float, scale: float | None, path: Path) -> tuple[float, str | None]:
-    """The scale to apply and a note when it was guessed from the size."""
+    """The scale to apply, and a note when it was guessed from the size: a mesh that sets no
+    scale and spans 10-1000 units, no object in metres, is taken as in millimetres (CAD's
+    and many scanners' unit)."""
     if scale is not None:
         return scale, None
-    if extent <= MAX_EXTENT:
-        return 1.0, None
-    for unit, s in (("millimetres", 0.001), ("centimetres", 0.01)):
-        if 0.01 <= extent * s <= MAX_EXTENT:
-            return s, (f"{path.name}: largest extent {extent:.4g} is no object in metres; taken as {unit} "
-                       f"(scale {s}; set 'scale' to override)")
+    if extent > MAX_EXTENT and 0.01 <= extent * 0.001 <= MAX_EXTENT:
+        return 0.001, (f"{path.name}: largest extent {extent:.4g} is no object in metres; taken as millimetres "
+                       "(scale 0.001; set 'scale' to override)")
     return 1.0, None
 
 

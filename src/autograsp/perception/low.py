@@ -1,0 +1,139 @@
+"""Objects lower than the segmentation's ``min_height``: plates, wrenches, rings, nuts a few
+millimetres thick, which per-pixel depth noise hides (the head camera's 1.5 mm after frame
+averaging leaves a 4 mm plate under 3 sigma off the table).
+
+Averaged over a small image window the noise falls with the window's side, while a flat
+object's height does not: the height above the table plane of every pixel of a view,
+box-filtered, is compared with a threshold set from the table's own measured noise (the
+spread of the plane's inliers, divided by the window's side, times ``SIGMAS``). Connected
+image regions above it, away from what the segmentation already found (whose edges blur
+into the window) and from the robot, are new clusters unless they touch what was found
+(an L's flat leg beside its upright one) or lie over it (a bowl's floor); their points are fitted as any
+other cluster (``fitting.refit``) and kept as "unknown" boxes where no shape fits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from autograsp.perception.clouds import View, depth_to_world
+from autograsp.perception.fitting import refit
+from autograsp.perception.types import ObjectEstimate, ParseResult, SceneDescription
+
+WINDOW = 5  # [px] side of the averaging window
+SIGMAS = 6.0  # the threshold, in standard deviations of the averaged table height
+MIN_LOW = 0.002  # [m] never lower than this (the table's own unevenness under calibration error)
+KEEP_OUT = 4  # [px] around pixels already explained (an object's blurred edge)
+MIN_PIXELS = 30  # [px] the smallest region taken for an object
+TOUCH = 0.02  # [m] a low region this close to an object found already is a part of it (KEEP_OUT px and a few mm)
+
+
+def find_low(result: ParseResult, views: list[View], desc: SceneDescription, keep=None) -> list[ObjectEstimate]:
+    """Low objects in ``views`` that ``result`` has not found; ``keep(points)`` says which
+    points are off the robot."""
+    plane = result.plane
+    if plane is None:
+        return []
+    explained = np.concatenate([o.pixels for o in result.objects]) if result.objects else np.zeros(0, np.int64)
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(np.concatenate([o.points[:, :2] for o in result.objects])) if result.objects else None
+    owner = np.concatenate([np.full(len(o.points), k) for k, o in enumerate(result.objects)]) if result.objects else None
+    out: list[ObjectEstimate] = []
+    for view in views:
+        H, W = view.shape
+        pts, pix = depth_to_world(view)
+        if len(pts) < 100:
+            continue
+        h = pts @ plane.normal + plane.offset
+        local = pix - view.offset
+        img = np.full(H * W, np.nan)
+        img[local] = h
+        if keep is not None:
+            img[local[~keep(pts)]] = np.nan
+        table = np.abs(h) < desc.plane_distance
+        if table.sum() < 100:
+            continue
+        # The table's noise, robustly: the inliers' median absolute deviation.
+        sigma = 1.4826 * float(np.median(np.abs(h[table] - np.median(h[table]))))
+        threshold = max(MIN_LOW, SIGMAS * sigma / WINDOW)
+        img = img.reshape(H, W)
+        valid = np.isfinite(img)
+        filled = np.where(valid, img, 0.0)
+        cnt = ndimage.uniform_filter(valid.astype(float), WINDOW, mode="constant")
+        mean = ndimage.uniform_filter(filled, WINDOW, mode="constant") / np.maximum(cnt, 1e-9)
+        low = valid & (cnt > 0.6) & (mean > threshold) & (img < desc.min_height + 0.01)
+        own = explained[view.owns(explained)] - view.offset
+        if len(own):
+            done = np.zeros(H * W, dtype=bool)
+            done[own] = True
+            low &= ~ndimage.binary_dilation(done.reshape(H, W), iterations=KEEP_OUT)
+        # Tall points (an object's, the bin's, a wall's) and their blurred rims are no low object.
+        tall = valid & (img >= desc.min_height)
+        low &= ~ndimage.binary_dilation(tall, iterations=KEEP_OUT)
+        labels, count = ndimage.label(low)
+        if count == 0:
+            continue
+        sizes = np.bincount(labels.ravel(), minlength=count + 1)
+        for k in np.flatnonzero(sizes >= MIN_PIXELS):
+            if k == 0:
+                continue
+            region = np.flatnonzero(labels.ravel() == k)
+            sel = np.isin(local, region)
+            P, px = pts[sel], pix[sel]
+            c = P.mean(0)
+            seed = ObjectEstimate("unknown", {}, _pose_at(c), np.full(3, 0.1), P, px, float("nan"))
+            est = refit(seed, P, px, plane, _low_desc(desc, threshold))
+            if est.shape == "unknown":  # its top is the points' highest: noise, on a low object
+                top = float(np.percentile(P @ plane.normal + plane.offset, 90))
+                est.extents = np.array([est.extents[0], est.extents[1], top])
+                est.pose = type(est.pose)(est.pose.pos - plane.normal * (est.pose.pos @ plane.normal + plane.offset
+                                                                           - top / 2), est.pose.quat)
+            est.source = "low"
+            if any(_over(o, est) for o in result.objects):
+                continue  # the floor of something found already (a bowl's, a channel's)
+            if tree is not None:
+                d, j = tree.query(P[:, :2], distance_upper_bound=TOUCH)
+                if np.any(d < TOUCH):  # a low part of something found already: an L's flat leg
+                    k = int(owner[j[np.argmin(d)]])
+                    result.objects[k] = _merged(result.objects[k], P, px, plane)
+                    continue
+            out.append(est)
+    return out
+
+
+def _over(o: ObjectEstimate, low: ObjectEstimate, margin: float = 0.01) -> bool:
+    """Whether the low region's centre lies over object ``o``'s footprint (``margin`` wider)."""
+    local = (low.pose.pos - o.pose.pos) @ o.pose.rotation
+    return bool(np.all(np.abs(local[:2]) <= np.asarray(o.extents[:2]) / 2 + margin))
+
+
+def _merged(o: ObjectEstimate, P: np.ndarray, px: np.ndarray, plane) -> ObjectEstimate:
+    """Object ``o`` with a low region's points added: the bounding box of both, as no
+    single primitive explains them."""
+    from dataclasses import replace
+
+    from autograsp.perception.fitting import unknown_estimate
+    from autograsp.perception.plane import plane_frame
+
+    world = np.concatenate([o.points, P])
+    pixels = np.concatenate([o.pixels, px])
+    R = plane_frame(plane.normal)
+    h = world @ plane.normal + plane.offset
+    return replace(unknown_estimate(np.column_stack([world @ R[:, :2], h]), R, plane.normal, plane.offset, world,
+                                    pixels), group=o.group, source="merged")
+
+
+def _pose_at(c: np.ndarray):
+    from autograsp.spatial import Pose
+
+    return Pose.from_pos_mat(c, np.eye(3))
+
+
+def _low_desc(desc: SceneDescription, threshold: float) -> SceneDescription:
+    """The description a low region is fitted with: points above half the threshold (the
+    region's own, without the table round it)."""
+    from dataclasses import replace
+
+    return replace(desc, min_height=0.5 * threshold)
