@@ -31,7 +31,7 @@ from autograsp.behaviors.recipes import preshape, recipe_for
 from autograsp.behaviors.recovery import go_home
 from autograsp.behaviors.transfer import Transfer
 from autograsp.errors import ConfigError
-from autograsp.grasping.cloud import cloud_grasps, needs_cloud
+from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps
 from autograsp.grasping.collision import HandSpheres, collision_free
 from autograsp.grasping.feasibility import first_executable
 from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
@@ -156,8 +156,10 @@ class PickPlace:
         t0 = time.perf_counter()
         c = self.cfg
         k = next(i for i, o in enumerate(view.objects) if o is obj)
-        extra = cloud_grasps(self.hand_spec, obj, self.perceiver.camera.X_WC().pos, seed=len(self.attempts)) \
-            if needs_cloud(obj) else []
+        extra = []
+        if needs_cloud(obj, self.hand_spec.max_opening - self.grasp_planner.clearance):
+            extra = section_grasps(self.grasp_planner, obj) + cloud_grasps(
+                self.hand_spec, obj, self.perceiver.camera.X_WC().pos, seed=len(self.attempts))
         grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
                                   crown=view.crown(k), extra=extra)
         n_cand = len(grasps)

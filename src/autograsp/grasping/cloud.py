@@ -1,6 +1,13 @@
 """Grasps on an object's segmented points, for shapes no primitive explains (issue 16's
-"grasps for any shape"): antipodal contact pairs (``grasping.antipodal``) on the seen
-cloud, as candidates beside the parametric ones on its bounding box. They go through the
+"grasps for any shape"), as candidates beside the parametric ones on its bounding box:
+
+- cross sections (``section_grasps``): the footprint cut into slabs across each axis of
+  its bounding box, each slab's own width, centre and height measured from the points in
+  it, and the box grasps across that slab alone. A hammer lying on the table, whose box
+  is its 13 cm head, gets grasps on its 3 cm handle, where the ranking's centring on the
+  seen mass centre prefers them; a drill on its side, on its body and its grip.
+- antipodal contact pairs (``grasping.antipodal``) on the seen cloud: where the view
+  shows two opposing faces (from one camera, seldom: normals face the camera). They go through the
 same placement (the hand's grasp depth, the pinch of flat objects), collision check,
 ranking (verticality, centring on the seen mass centre, width, wrist comfort) and
 executability check as every other grasp.
@@ -17,19 +24,79 @@ from dataclasses import replace
 import numpy as np
 
 from autograsp.grasping.antipodal import AntipodalSampler
-from autograsp.grasping.parametric import Grasp, HandSpec
+from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
 from autograsp.perception.clouds import estimate_normals, voxel_downsample
 from autograsp.perception.scene import ObjectEstimate
+from autograsp.spatial import Pose
 
 POOR_FIT = 0.004  # [m] RMS of a primitive's fit above which the cloud's grasps join its own
 VOXEL = 0.003  # [m] the cloud is thinned to one point per voxel
 FRICTION = 0.4  # the cone the pairs must lie in (narrower than the pads' 0.8: seen normals are noisy)
 
 
-def needs_cloud(obj: ObjectEstimate) -> bool:
-    """Whether the estimate's own grasps should be joined by the cloud's."""
+def needs_cloud(obj: ObjectEstimate, max_opening: float | None = None) -> bool:
+    """Whether the estimate's own grasps should be joined by the cloud's: no primitive
+    fits it, or poorly, or (given the hand's ``max_opening``) it is wider than the hand
+    opens on its narrow side."""
+    if max_opening is not None and float(np.min(obj.extents[:2])) >= max_opening:
+        return True
     return obj.shape == "unknown" or obj.source != "segment" or not np.isfinite(obj.fit_rms) \
         or obj.fit_rms > POOR_FIT
+
+
+SLAB = 0.02  # [m] thickness of a cross section
+SLAB_STEP = 0.012  # [m] between section centres
+MIN_SLAB_POINTS = 12
+
+
+def section_grasps(planner: ParametricPlanner, obj: ObjectEstimate) -> list[Grasp]:
+    """Box grasps on the object's cross sections (see the module's text), from above,
+    closing across the section; relative to the estimate's pose."""
+    P = np.asarray(obj.points, dtype=float)
+    if len(P) < 2 * MIN_SLAB_POINTS:
+        return []
+    R, c0 = obj.pose.rotation, obj.pose.pos
+    local = (P - c0) @ R  # the estimate's frame: x, y along the box's sides, z up
+    base = -float(obj.extents[2]) / 2
+    out = _sections(planner, obj, local, base, "")
+    # And on the upper part alone: an L-profile's upright leg, above its flat one.
+    upper = local[local[:, 2] > base + UPPER * float(obj.extents[2])]
+    if MIN_SLAB_POINTS <= len(upper) < 0.8 * len(local):
+        out += _sections(planner, obj, upper, base, "upper/")
+    return out
+
+
+UPPER = 0.6  # the upper part: above this share of the object's height
+
+
+def _sections(planner: ParametricPlanner, obj: ObjectEstimate, local: np.ndarray, base: float, tag: str) -> list[Grasp]:
+    R, c0 = obj.pose.rotation, obj.pose.pos
+    out: list[Grasp] = []
+    for along in (0, 1):
+        across = 1 - along
+        lo, hi = float(local[:, along].min()), float(local[:, along].max())
+        if hi - lo < 2 * SLAB:  # short this way: the box's own grasps cover it
+            continue
+        for s in np.arange(lo + SLAB / 2, hi - SLAB / 2 + 1e-9, SLAB_STEP):
+            slab = local[np.abs(local[:, along] - s) <= SLAB / 2]
+            if len(slab) < MIN_SLAB_POINTS:
+                continue
+            a0, a1 = np.percentile(slab[:, across], (2, 98))
+            top = float(np.percentile(slab[:, 2], 95))
+            width, height = float(a1 - a0), top - base
+            if width + planner.clearance > planner.hand.max_opening or height < 0.003:
+                continue
+            centre = np.zeros(3)
+            centre[along], centre[across], centre[2] = s, 0.5 * (a0 + a1), base + height / 2
+            size = [0.0, 0.0, height]
+            size[along], size[across] = SLAB, width
+            X_WS = Pose.from_pos_mat(c0 + R @ centre, R)
+            for g in planner.plan("box", {"size": tuple(size)}, X_WS):
+                if abs(g.X_WG.rotation[:, 1] @ R[:, across]) > 0.9 and g.approach[2] < -0.8:
+                    out.append(replace(g, X_OG=obj.pose.inverse() @ g.X_WG,
+                                       provenance=g.provenance.replace("parametric/box",
+                                                                       f"section/{tag}{'xy'[along]}{s:+.3f}")))
+    return out
 
 
 def cloud_grasps(hand: HandSpec, obj: ObjectEstimate, viewpoint: np.ndarray, count: int = 80,

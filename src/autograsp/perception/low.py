@@ -26,6 +26,7 @@ SIGMAS = 6.0  # the threshold, in standard deviations of the averaged table heig
 MIN_LOW = 0.002  # [m] never lower than this (the table's own unevenness under calibration error)
 KEEP_OUT = 4  # [px] around pixels already explained (an object's blurred edge)
 MIN_PIXELS = 30  # [px] the smallest region taken for an object
+JOIN_HEIGHT = 0.03  # [m] low parts up to this high that one low region touches are joined
 TOUCH = 0.02  # [m] a low region this close to an object found already is a part of it (KEEP_OUT px and a few mm)
 
 
@@ -39,7 +40,10 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
     from scipy.spatial import cKDTree
 
     tree = cKDTree(np.concatenate([o.points[:, :2] for o in result.objects])) if result.objects else None
-    owner = np.concatenate([np.full(len(o.points), k) for k, o in enumerate(result.objects)]) if result.objects else None
+    alias: dict[int, int] = {}  # objects merged into another: where they went
+    gone: set[int] = set()
+    owner = np.concatenate([np.full(len(o.points), k) for k, o in enumerate(result.objects)]) if result.objects \
+        else np.zeros(0, np.int64)
     out: list[ObjectEstimate] = []
     for view in views:
         H, W = view.shape
@@ -48,29 +52,29 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
             continue
         h = pts @ plane.normal + plane.offset
         local = pix - view.offset
-        img = np.full(H * W, np.nan)
+        img = np.full(H * W, np.nan)  # heights above the plane, NaN where unseen
         img[local] = h
         if keep is not None:
             img[local[~keep(pts)]] = np.nan
+        height_map = img.reshape(H, W)
         table = np.abs(h) < desc.plane_distance
         if table.sum() < 100:
             continue
         # The table's noise, robustly: the inliers' median absolute deviation.
         sigma = 1.4826 * float(np.median(np.abs(h[table] - np.median(h[table]))))
         threshold = max(MIN_LOW, SIGMAS * sigma / WINDOW)
-        img = img.reshape(H, W)
-        valid = np.isfinite(img)
-        filled = np.where(valid, img, 0.0)
+        valid = np.isfinite(height_map)
+        filled = np.where(valid, height_map, 0.0)
         cnt = ndimage.uniform_filter(valid.astype(float), WINDOW, mode="constant")
         mean = ndimage.uniform_filter(filled, WINDOW, mode="constant") / np.maximum(cnt, 1e-9)
-        low = valid & (cnt > 0.6) & (mean > threshold) & (img < desc.min_height + 0.01)
+        low = valid & (cnt > 0.6) & (mean > threshold) & (height_map < desc.min_height + 0.01)
         own = explained[view.owns(explained)] - view.offset
         if len(own):
             done = np.zeros(H * W, dtype=bool)
             done[own] = True
             low &= ~ndimage.binary_dilation(done.reshape(H, W), iterations=KEEP_OUT)
         # Tall points (an object's, the bin's, a wall's) and their blurred rims are no low object.
-        tall = valid & (img >= desc.min_height)
+        tall = valid & (height_map >= desc.min_height)
         low &= ~ndimage.binary_dilation(tall, iterations=KEEP_OUT)
         labels, count = ndimage.label(low)
         if count == 0:
@@ -95,11 +99,13 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
                 continue  # the floor of something found already (a bowl's, a channel's)
             if tree is not None:
                 d, j = tree.query(P[:, :2], distance_upper_bound=TOUCH)
-                if np.any(d < TOUCH):  # a low part of something found already: an L's flat leg
-                    k = int(owner[j[np.argmin(d)]])
-                    result.objects[k] = _merged(result.objects[k], P, px, plane)
+                near = [int(owner[jj]) for jj in j[d < TOUCH]]
+                if near:  # a low part of something found already: an L's flat leg
+                    _absorb(result, near[int(np.argmin(d[d < TOUCH]))], near, P, px, plane, alias, gone)
                     continue
             out.append(est)
+    if gone:
+        result.objects = [o for i, o in enumerate(result.objects) if i not in gone]
     return out
 
 
@@ -107,6 +113,25 @@ def _over(o: ObjectEstimate, low: ObjectEstimate, margin: float = 0.01) -> bool:
     """Whether the low region's centre lies over object ``o``'s footprint (``margin`` wider)."""
     local = (low.pose.pos - o.pose.pos) @ o.pose.rotation
     return bool(np.all(np.abs(local[:2]) <= np.asarray(o.extents[:2]) / 2 + margin))
+
+
+def _absorb(result: ParseResult, nearest: int, near: list[int], P: np.ndarray, px: np.ndarray, plane,
+            alias: dict[int, int], gone: set[int]) -> None:
+    """Merge a low region into the object it is nearest to; other low parts it touches
+    are the same object (a U-channel's two walls, joined by its base) and are merged too;
+    tall neighbours stay apart."""
+    k = alias.get(nearest, nearest)
+    merged = _merged(result.objects[k], P, px, plane)
+    for m in sorted({alias.get(i, i) for i in near} - {k}):
+        o = result.objects[m]
+        if float(o.extents[2]) <= JOIN_HEIGHT and float(result.objects[k].extents[2]) <= JOIN_HEIGHT:
+            merged = _merged(merged, o.points, o.pixels, plane)
+            gone.add(m)
+            for a, b in list(alias.items()):
+                if b == m:
+                    alias[a] = k
+            alias[m] = k
+    result.objects[k] = merged
 
 
 def _merged(o: ObjectEstimate, P: np.ndarray, px: np.ndarray, plane) -> ObjectEstimate:

@@ -128,7 +128,8 @@ class Perceiver:
         if self.stride > 1 and result.plane is not None:
             self._refine(result, placed)
         if result.plane is not None:  # what is too low for the segmentation's min_height
-            result.objects += find_low(result, placed, self.desc, keep=self._off_robot)
+            low = find_low(result, placed, self.desc, keep=self._off_robot)  # (may merge result's objects)
+            result.objects = result.objects + low
         result.timings_ms["parse_and_fit"] = 1000 * (time.perf_counter() - t_parse)
         result.timings_ms["total_with_render"] = 1000 * (time.perf_counter() - t0)
         return result

@@ -293,7 +293,7 @@ def ring(rng: np.random.Generator, k: float = 1.0):
 def composite(rng: np.random.Generator, k: float = 1.0):
     """Two to four random primitives stuck together: objects of no kind."""
     parts = []
-    for i in range(int(rng.integers(2, 5))):
+    for _ in range(int(rng.integers(2, 5))):
         pos = rng.uniform(-0.025, 0.025, size=3) * k
         pos[2] = abs(pos[2])
         e = rng.uniform(0.015, 0.05, size=3) * k

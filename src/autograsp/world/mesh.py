@@ -196,8 +196,8 @@ def _cached(mesh, key: str, closed: bool) -> tuple[list[np.ndarray], dict | None
         with np.load(cache, allow_pickle=False) as data:
             hulls = [data[k] for k in sorted((k for k in data.files if k.startswith("part")), key=lambda s: int(s[4:]))]
             quality = {"volume_held": float(data["q"][0]), "surface_p95": float(data["q"][1])} if "q" in data.files else None
-            notes = [str(s) for s in data["notes"]] if "notes" in data.files else []
-            return hulls, quality, data["R"], data["prob"], 0.0, notes
+            said = [str(s) for s in data["notes"]] if "notes" in data.files else []
+            return hulls, quality, data["R"], data["prob"], 0.0, said
     t0 = time.perf_counter()
     notes: list[str] = []
     quality = None

@@ -1,0 +1,109 @@
+"""Objects the primitives do not explain: low objects found under min_height, grasps on
+cross sections of a cloud, antipodal pairs where two faces are seen."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from autograsp.behaviors.pick_place import PickPlace
+from autograsp.grasping.antipodal import AntipodalSampler
+from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps
+from autograsp.grasping.parametric import HandSpec, ParametricPlanner
+from autograsp.perception.scene import ObjectEstimate
+from autograsp.sim.robot import SimRobot
+from autograsp.spatial import Pose
+from autograsp.world.objects import ObjectSpec, PlacementHint
+from autograsp.world.scene import RobotSpec, SceneSpec
+from conftest import settled
+
+
+def _pick(objects, hand="three_finger", seed=0):
+    sim, _ = settled(SceneSpec(objects=objects, robot=RobotSpec(hand=hand), seed=seed))
+    return sim, PickPlace(SimRobot(sim), rng=np.random.default_rng(0))
+
+
+def test_a_plate_four_millimetres_thin_is_found_and_an_empty_table_has_none():
+    plate = ObjectSpec(kind="box", size=(0.06, 0.04, 0.004), mass=0.03, name="plate",
+                       place=PlacementHint(x=0.5, y=0.15, yaw=0.4))
+    sim, pp = _pick([plate])
+    objs, view, _ = pp.perceive()
+    low = [o for o in objs if o.source == "low"]
+    assert len(low) == 1, [(o.shape, o.source, o.pose.pos) for o in objs]
+    truth = sim.object_pose("plate").pos
+    assert np.linalg.norm(low[0].pose.pos[:2] - truth[:2]) < 0.008
+    assert 0.002 <= low[0].extents[2] <= 0.008 and 0.05 <= max(low[0].extents[:2]) <= 0.075
+    sim.close()
+    for seed in (0, 1):  # realistic noise on an empty table: no low object anywhere
+        sim, pp = _pick([], seed=seed)
+        objs, view, _ = pp.perceive()
+        assert not [o for o in objs if o.source == "low"], [(o.pose.pos, o.extents) for o in objs]
+        sim.close()
+
+
+def _hammer(path):
+    """A hammer 25 cm long whose head is 13 cm across: wider than any hand opens."""
+    handle = trimesh.creation.box((0.22, 0.026, 0.026))
+    head = trimesh.creation.box((0.03, 0.13, 0.03))
+    head.apply_translation((0.11, 0.0, 0.0))
+    trimesh.boolean.union([handle, head], engine="manifold").export(path)
+
+
+def test_a_tool_lying_on_its_side_gets_a_grasp_on_its_handle(tmp_path):
+    _hammer(tmp_path / "hammer.obj")
+    spec = ObjectSpec(kind="mesh", mesh_file=str(tmp_path / "hammer.obj"), mass=0.4, name="hammer",
+                      place=PlacementHint(x=0.5, y=0.05, yaw=0.5))
+    sim, pp = _pick([spec])
+    objs, view, _ = pp.perceive()
+    obj = min(objs, key=lambda o: np.linalg.norm(o.pose.pos[:2] - sim.object_pose("hammer").pos[:2]))
+    assert needs_cloud(obj) or min(obj.extents[:2]) > 0.12
+    sections = section_grasps(pp.grasp_planner, obj)
+    assert sections and all(g.width < 0.045 for g in sections)  # the handle's width, not the head's 13 cm
+    plan, why, _ = pp.plan_grasp(obj, view, [])
+    assert plan is not None, why
+    X = sim.object_pose("hammer")
+    at = X.inverse().rotation @ (plan.grasp.closes_at - X.pos)  # in the hammer's frame: x along it
+    assert at[0] < 0.08 and plan.grasp.width < 0.045, (at, plan.grasp.provenance)
+    sim.close()
+
+
+def test_an_object_no_primitive_fits_gets_antipodal_grasps_where_both_faces_are_seen():
+    # The cloud of an irregular blob seen all round (two views fused): normals outwards.
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(3000, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    P = d * np.array([0.035, 0.02, 0.025]) * (1 + 0.15 * np.sin(5 * d[:, :1]))
+    P += [0.5, 0.0, 0.8]
+    obj = ObjectEstimate("unknown", {}, Pose.from_pos_mat(np.array([0.5, 0.0, 0.8]), np.eye(3)),
+                         np.array([0.07, 0.04, 0.05]), P, np.arange(len(P)), float("nan"))
+    assert needs_cloud(obj)
+    hand = HandSpec(kind="parallel", max_opening=0.08)
+    # Normals oriented towards a viewpoint inside the blob come out inwards: flip them by
+    # orienting towards the centre and negating, through the sampler directly.
+    from autograsp.perception.clouds import estimate_normals
+
+    N = -estimate_normals(P, viewpoint=np.array([0.5, 0.0, 0.8]))
+    grasps = AntipodalSampler(hand, friction=0.4, seed=0).plan(P, N, count=20)
+    assert grasps
+    for g in grasps:
+        c = g.info["contacts"]
+        assert np.linalg.norm(c[1] - c[0]) <= 0.08 and g.approach[2] < 0.2
+    # Through the pick path's entry: a single view (normals towards the camera) of the far
+    # side of nothing gives few or none, and never a pair wider than the hand.
+    one_view = cloud_grasps(hand, obj, viewpoint=np.array([0.0, 0.0, 1.6]))
+    assert all(g.width <= 0.08 for g in one_view)
+
+
+def test_sections_follow_the_local_width():
+    # An L-shaped footprint: 10 cm x 2 cm bar and a 6 cm wide foot at one end.
+    xs, ys = np.meshgrid(np.arange(-0.05, 0.05, 0.002), np.arange(-0.01, 0.01, 0.002))
+    bar = np.column_stack([xs.ravel(), ys.ravel(), np.full(xs.size, 0.02)])
+    fx, fy = np.meshgrid(np.arange(0.03, 0.05, 0.002), np.arange(0.01, 0.05, 0.002))
+    foot = np.column_stack([fx.ravel(), fy.ravel(), np.full(fx.size, 0.02)])
+    P = np.concatenate([bar, foot]) + [0.5, 0.0, 0.75]
+    obj = ObjectEstimate("unknown", {}, Pose.from_pos_mat(np.array([0.5, 0.02, 0.76]), np.eye(3)),
+                         np.array([0.1, 0.06, 0.02]), P, np.arange(len(P)), float("nan"))
+    planner = ParametricPlanner(HandSpec(kind="parallel", max_opening=0.08))
+    gs = section_grasps(planner, obj)
+    on_bar = [g for g in gs if g.closes_at[0] < 0.5 + 0.02 and abs(g.X_WG.rotation[:, 1][1]) > 0.9]
+    assert on_bar and all(g.width == pytest.approx(0.02, abs=0.004) for g in on_bar)
+    assert all(abs(g.closes_at[1]) < 0.005 for g in on_bar)  # at the bar's own centre, not the box's
