@@ -136,3 +136,14 @@ def test_objects_generate_cli_and_unknown_series(tmp_path, capsys):
     assert "unknown series 'novel'" in err and "known, unknown, misc" in err and not (tmp_path / "n").exists()
     with pytest.raises(UnknownNameError):
         generate("novel")
+
+
+def test_settle_names_an_object_still_moving():
+    from autograsp.errors import PlacementError
+    from autograsp.world.scene import PhysicsSpec
+
+    spec = ObjectSpec(kind="box", size=(0.04, 0.04, 0.04), name="cube", place=PlacementHint(x=0.45, y=0.0, yaw=0.0))
+    scene = SceneSpec(objects=[spec], robot=RobotSpec(head=False), cameras=[], bin=None,
+                      physics=PhysicsSpec(settle_time=0.004))
+    with pytest.raises(PlacementError, match=r"'cube' (rocks|slides): still moving after 0.004 s .*at rest is under"):
+        settled(scene)

@@ -156,7 +156,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     file = f"{args.name}-{args.tag}" if args.tag else args.name
     path = write_result(args.out, file, seed=args.seed, n=n, wall_s=time.perf_counter() - t,
                         config=config, metrics=metrics, rows=rows, benchmark=args.name)
-    print_table(args.name, metrics, bench.GOALS)
+    goals = bench.goals_for(**extra) if hasattr(bench, "goals_for") else bench.GOALS
+    print_table(args.name, metrics, goals)
     failed = [r for r in rows if r.get("case") == "placement" and not r["ok"]]
     for r in failed[:5]:
         print(f"  placement seed {r['seed']}: {r['reason']}")

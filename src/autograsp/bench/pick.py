@@ -43,12 +43,24 @@ from autograsp.world.scene import HAND_KINDS, BinSpec, RandomObjects, RobotSpec,
 DEFAULT_N = 100
 GOALS = {"success_rate": ">= 0.99", "mean_cycle_s": "<= 6", "wall_s_per_trial": "<= 2",
          "flat_object_success_rate": ">= 0.95", "false_success_rate": "<= 0.01", "false_failure_rate": "<= 0.02"}
+# The goals over a generated series (issue 16); ``goals_for`` picks them.
+SERIES_GOALS = {"success_rate": ">= 0.97", "first_attempt_success_rate": ">= 0.93", "false_success_rate": "<= 0.01",
+                "setup_failure_rate": "<= 0.01", "wall_s_per_trial": "<= 2"}
+MISC_GOALS = {**SERIES_GOALS, "success_rate": ">= 0.95"}
 FLAT_KINDS = ("screwdriver", "hammer", "book")
 # Library objects a hand of this size can take from above; the plate (22 cm) and the coin
 # (2 mm thick) need the dexterous skills of seed 004 and are left to that issue.
 BENCH_KINDS = tuple(k for k in sorted(PRESETS) if k not in ("plate", "coin"))
 # A bin that the library's longest object (a hammer, 30 cm +-15 %) fits in diagonally.
 BENCH_BIN = BinSpec(center=(0.43, -0.3), size=(0.34, 0.28, 0.08))
+
+
+def goals_for(series: str | None = None, **_) -> dict[str, str]:
+    """The goals a run is held to: the library's, or a generated series' (every category
+    of ``unknown`` at >= 0.95 too, which the table of categories shows)."""
+    if series is None:
+        return GOALS
+    return MISC_GOALS if series == "misc" else SERIES_GOALS
 
 
 def load_objects(path: str | Path) -> list[ObjectSpec]:

@@ -54,6 +54,11 @@ RECORD = (
     Run("pick-ur5e", "pick", 100, ("--robot", "benchmarks/arms/ur5e.yaml")),
     Run("pick-iiwa", "pick", 100, ("--robot", "benchmarks/arms/iiwa.yaml")),
     Run("clear-ur5e", "clear", 50, ("--robot", "benchmarks/arms/ur5e.yaml")),
+    # Generated objects never seen by any part of autograsp (issue 16): 5 trials per object.
+    Run("pick-unknown", "pick", 225, ("--series", "unknown")),
+    Run("pick-misc", "pick", 200, ("--series", "misc")),
+    Run("pick-unknown_parallel", "pick", 225, ("--series", "unknown", "--hand", "parallel")),
+    Run("pick-misc_parallel", "pick", 200, ("--series", "misc", "--hand", "parallel")),
 )
 
 
@@ -64,6 +69,7 @@ class Table:
 
     columns: tuple[tuple[str, str], ...]  # (heading, file)
     metrics: tuple[str, ...] | None = None
+    goals: dict[str, str] | None = None  # instead of the first file's benchmark's GOALS
 
 
 TABLES = {
@@ -86,6 +92,15 @@ TABLES = {
     "arms": Table((("Panda (built in)", "pick"), ("UR5e", "pick-ur5e"), ("iiwa 14", "pick-iiwa")), (
         "success_rate", "first_attempt_success_rate", "mean_cycle_s", "wall_s_per_trial", "false_success_rate",
         "false_failure_rate", "failure_reasons")),
+    "series": Table((("three-finger, unknown", "pick-unknown"), ("three-finger, misc", "pick-misc"),
+                     ("parallel, unknown", "pick-unknown_parallel"), ("parallel, misc", "pick-misc_parallel")), (
+        "success_rate", "first_attempt_success_rate", "per_category_success", "false_success_rate",
+        "false_failure_rate", "setup_failure_rate", "mean_cycle_s", "wall_s_per_trial", "mean_attempts",
+        "failure_reasons", "import_s_total"),
+        {"success_rate": ">= 0.97 (misc >= 0.95)", "first_attempt_success_rate": ">= 0.93",
+         "per_category_success.components": ">= 0.95", "per_category_success.household": ">= 0.95",
+         "per_category_success.tools": ">= 0.95", "false_success_rate": "<= 0.01", "setup_failure_rate": "<= 0.01",
+         "wall_s_per_trial": "<= 2"}),
 }
 
 
@@ -124,7 +139,7 @@ def render_table(key: str, docs: dict[str, dict]) -> str:
         raise ConfigError(f"figures {key!r}: no result {', '.join(m + '.json' for m in missing)} (run `make bench`)")
     cols = [(h, docs[f]) for h, f in table.columns]
     first = cols[0][1]
-    goals = _goals(first["benchmark"])
+    goals = table.goals if table.goals is not None else _goals(first["benchmark"])
     names = table.metrics or tuple(k for k, v in first["metrics"].items() if isinstance(v, int | float))
     rows: list[tuple[str, list]] = []
     for m in names:

@@ -407,6 +407,9 @@ def settle(sim: Simulator, controller: ArmController | None, speed_tol: float = 
             raise PlacementError(f"object {n!r} slid or rolled {disp[n]:.3f} m from its spot while settling "
                                  f"(allowed {displacement_tol} m); it is not stable where it was placed")
         if v > speed_tol or w > ang_tol:
-            raise PlacementError(f"object {n!r} is still moving after {scene.physics.settle_time} s "
-                                 f"({v:.3f} m/s, {w:.2f} rad/s)")
+            # Turning more than its centre moves: it rocks (or rolls) on its base; else it slides.
+            how = "rocks" if w * max(float(np.max(sim.world.objects[sim.object_names.index(n)].half_extents)), 1e-3) > v \
+                else "slides"
+            raise PlacementError(f"object {n!r} {how}: still moving after {scene.physics.settle_time} s "
+                                 f"({v:.3f} m/s, {w:.2f} rad/s; at rest is under {speed_tol} m/s and {ang_tol} rad/s)")
     return SettleReport(True, sim.t, speeds[0], disp)
