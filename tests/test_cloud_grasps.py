@@ -107,3 +107,17 @@ def test_sections_follow_the_local_width():
     on_bar = [g for g in gs if g.closes_at[0] < 0.5 + 0.02 and abs(g.X_WG.rotation[:, 1][1]) > 0.9]
     assert on_bar and all(g.width == pytest.approx(0.02, abs=0.004) for g in on_bar)
     assert all(abs(g.closes_at[1]) < 0.005 for g in on_bar)  # at the bar's own centre, not the box's
+
+
+def test_a_light_profile_left_on_the_table_is_not_taken_for_held(tmp_path):
+    # unknown series, case 26: a 32 g T-profile pinched by its stem, which stays on the
+    # table while the wrist's drift reads 10 g; the pads feel nothing, so the detector says so.
+    from autograsp.bench.pick import _scene, load_objects, trial
+    from autograsp.world.generate import generate, write_series
+
+    specs = load_objects(write_series(generate("unknown", n=27)[26:], tmp_path / "t"))
+    scene, label = _scene(26, 0, RobotSpec(hand="three_finger"), specs)
+    assert label.endswith("T_profile")
+    row = trial(scene)
+    assert row["detector"] and not any(said and not truth for said, truth in row["detector"]), row["detector"]
+    assert row["success"], row["reasons"]

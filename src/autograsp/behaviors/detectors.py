@@ -116,6 +116,12 @@ def object_in_hand(robot, min_mass: float = MIN_MASS, empty_closure: float = EMP
         if _hand_holds(robot):
             return HeldCheck(True, "", c, m)
         return HeldCheck(False, f"no_weight: the wrist senses {1000 * m:.0f} g (fingers at closure {c:.2f})", c, m)
+    if m < THIN_MASS and robot.hand.fingers is not None and robot.hand.fingers.has_touch \
+            and not robot.hand.touching(LIGHT_TOUCH):
+        # A weight the wrist's drift can make, and pads that feel nothing: not held (a
+        # 3 cm profile left on the table read 10 g).
+        return HeldCheck(False, f"no_touch: the finger pads sense {_touch_text(robot)} N, the wrist "
+                         f"{1000 * m:.0f} g (fingers at closure {c:.2f})", c, m)
     return HeldCheck(True, "", c, m)
 
 

@@ -1,8 +1,10 @@
 """``autograsp bench pick``: the autonomous pick-and-place protocol (seed 001 §4.1-4.2).
 
 Each trial is a fresh scene with one object drawn in turn from the object set (library
-presets at a random pose and size, seeded per trial; or a user's ``--objects`` YAML list
-placed at random), the robot at home, a bin of 34 x 28 cm (``BENCH_BIN``, which the
+presets at a random pose and size, seeded per trial; a user's ``--objects`` YAML list, or a
+generated series (``--series``, ``world.generate``), placed at random, meshes in one of
+their stable resting poses drawn per trial unless the list says ``rest: file``), the
+robot at home, a bin of 34 x 28 cm (``BENCH_BIN``, which the
 longest library object fits). ``PickPlace`` runs from the first image
 until the table is clear or it gives up. Ground truth grades it, and only here: whether
 the object ended in the bin, and whether the held-object detector told the truth after
@@ -18,7 +20,9 @@ truth: the object up off the table, touching the hand and nothing else; goals <=
 0.02), ``success_rate_in_stroke`` (over the objects the hand's opening takes across their
 narrowest side from above; the others counted apart), ``setup_failure_rate`` (scenes
 that could not be placed or settled: no trial, no wall time), ``failure_reasons``
-(counts by reason, every failed attempt) and ``per_object_success``. Sensors are
+(counts by reason, every failed attempt), ``per_object_success``, ``per_category_success``
+(objects that carry a category) and ``import_s_total`` (mesh decompositions and stable
+poses made in this run rather than read from the cache, apart from the trials). Sensors are
 realistic unless ``sensors="exact"``.
 """
 
@@ -126,6 +130,8 @@ def _scene(i: int, seed: int, robot: RobotSpec | str, objects: list[ObjectSpec] 
                          robot=robot, seed=s, sensors=sens), kind
     spec = objects[i % len(objects)]
     label = spec.name or (Path(spec.mesh_file).stem if spec.mesh_file else spec.kind)
+    if spec.kind == "mesh" and spec.rest is None:  # a mesh of the user's: a stable pose per trial
+        spec = replace(spec, rest="stable")
     return SceneSpec(objects=[spec], bin=BENCH_BIN, robot=robot, seed=s, sensors=sens), label
 
 
@@ -165,6 +171,8 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
         except AutograspError as err:  # a command the behaviour should not have sent
             attempts, crashed = pp.attempts, [f"error: {err}"]
         ok = object_in_bin(sim, name)
+        if not ok and not attempts and not crashed:  # the table looked clear from the start
+            crashed = ["perception: the object was never found (the table looked clear)"]
         row = {
             "success": bool(ok), "attempts": len(attempts),
             "first_attempt": bool(ok and attempts and attempts[0].success),

@@ -52,15 +52,23 @@ def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Gras
         # configuration is where that line ends (solved on its own from the pre-grasp,
         # IK near a folded arm's limits lands on another branch, a false "no").
         line = cartesian_path(ik, r_pre.q, g.X_WG, step_m=0.01)
-        if not line.success:
-            lost[CHECKS[2]] += 1
-            continue
-        q_g = line.path[-1]
+        q_pre = r_pre.q
+        if line.success:
+            q_g = line.path[-1]
+        else:
+            # The pre-grasp's solution may be on a branch the line cannot leave (near the
+            # base, a folded arm): solve the grasp itself and draw the line back up from it.
+            r_g = ik.solve(g.X_WG, ik.ready_q(), rng, restarts=6)
+            back = cartesian_path(ik, r_g.q, X_pre, step_m=0.01) if r_g.success else None
+            if back is None or not back.success or furniture.in_collision(back.path[-1]):
+                lost[CHECKS[2]] += 1
+                continue
+            q_pre, q_g = back.path[-1], r_g.q
         # The lift is a straight line too (from a folded arm near the robot, one yaw's
         # jumps branches 4 cm up and another's does not).
         up = cartesian_path(ik, q_g, Pose(g.X_WG.pos + [0, 0, lift_height], g.X_WG.quat), step_m=0.01)
         if not up.success:
             lost[CHECKS[3]] += 1
             continue
-        return Executable(g, r_pre.q, q_g, X_pre, checked), lost
+        return Executable(g, q_pre, q_g, X_pre, checked), lost
     return None, lost

@@ -128,7 +128,8 @@ class ObjectSpec:
         place: placement hint (fixed x, y, yaw [m, rad], or near a wall or an edge).
         category: a label for benchmarks (household, tools, components, ...).
         rest: a mesh's resting pose: ``file`` (as the file has it, z up) or ``stable``
-            (one of its stable poses on a plane, drawn with the scene's seed).
+            (one of its stable poses on a plane, drawn with the scene's seed); unset
+            means ``file`` in a scene, ``stable`` in ``bench pick``'s trials.
     """
 
     kind: str
@@ -143,7 +144,7 @@ class ObjectSpec:
     lying: bool | None = None
     place: PlacementHint = field(default_factory=PlacementHint)
     category: str | None = None
-    rest: str = "file"
+    rest: str | None = None
 
     def __post_init__(self) -> None:
         kinds = sorted(PRESETS) + ["mesh"]
@@ -172,7 +173,7 @@ class ObjectSpec:
             raise ConfigError(f"friction: got {self.friction!r}; expected a coefficient > 0")
         if self.scale is not None and not self.scale > 0:
             raise ConfigError(f"scale: got {self.scale!r}; expected a scale > 0")
-        if self.rest not in REST_MODES:
+        if self.rest is not None and self.rest not in REST_MODES:
             raise ConfigError(f"rest: got {self.rest!r}; expected one of {', '.join(REST_MODES)}")
         if self.rest == "stable" and base is not ObjectKind.MESH:
             raise ConfigError("rest: 'stable' is for kind 'mesh' (library objects rest as their kind says)")
