@@ -147,3 +147,20 @@ def test_settle_names_an_object_still_moving():
                       physics=PhysicsSpec(settle_time=0.004))
     with pytest.raises(PlacementError, match=r"'cube' (rocks|slides): still moving after 0.004 s .*at rest is under"):
         settled(scene)
+
+
+def test_bench_pick_over_a_series_reports_categories_and_rejects_two_object_sets(tmp_path, capsys):
+    import json
+
+    assert main(["bench", "pick", "--series", "known", "--n", "2", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "pick.json").read_text())
+    m = doc["metrics"]
+    assert doc["config"]["objects"] == "series known"
+    assert set(m["per_category_success"]) <= set(CATEGORIES) and len(m["per_category_success"]) == 2
+    assert set(m["per_object_success"]) == {g.name for g in generate("known", n=2)}
+    assert m["setup_failure_rate"] == 0 and isinstance(m["import_s_total"], float)
+    capsys.readouterr()
+    assert main(["bench", "pick", "--series", "known", "--objects", "x.yaml", "--n", "1", "--out", str(tmp_path / "b")]) == 2
+    assert "give one of them" in capsys.readouterr().err and not (tmp_path / "b").exists()
+    assert main(["bench", "pick", "--series", "novel", "--n", "1", "--out", str(tmp_path / "c")]) == 2
+    assert "known series are known, unknown, misc" in capsys.readouterr().err

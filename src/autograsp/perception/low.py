@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from autograsp.perception.clouds import View, depth_to_world
+from autograsp.perception.clouds import View
 from autograsp.perception.fitting import refit
 from autograsp.perception.types import ObjectEstimate, ParseResult, SceneDescription
 
@@ -26,6 +26,7 @@ SIGMAS = 6.0  # the threshold, in standard deviations of the averaged table heig
 MIN_LOW = 0.002  # [m] never lower than this (the table's own unevenness under calibration error)
 KEEP_OUT = 4  # [px] around pixels already explained (an object's blurred edge)
 MIN_PIXELS = 30  # [px] the smallest region taken for an object
+DUPLICATE = 0.015  # [m] a low region centred this close to one found in another view is that one
 JOIN_HEIGHT = 0.03  # [m] low parts up to this high that one low region touches are joined
 TOUCH = 0.02  # [m] a low region this close to an object found already is a part of it (KEEP_OUT px and a few mm)
 
@@ -47,35 +48,32 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
     out: list[ObjectEstimate] = []
     for view in views:
         H, W = view.shape
-        pts, pix = depth_to_world(view)
-        if len(pts) < 100:
+        height_map = _heights(view, plane)
+        valid = np.isfinite(height_map)
+        if valid.sum() < 100:
             continue
-        h = pts @ plane.normal + plane.offset
-        local = pix - view.offset
-        img = np.full(H * W, np.nan)  # heights above the plane, NaN where unseen
-        img[local] = h
-        if keep is not None:
-            img[local[~keep(pts)]] = np.nan
-        height_map = img.reshape(H, W)
-        table = np.abs(h) < desc.plane_distance
+        table = valid & (np.abs(np.where(valid, height_map, 1.0)) < desc.plane_distance)
         if table.sum() < 100:
             continue
         # The table's noise, robustly: the inliers' median absolute deviation.
-        sigma = 1.4826 * float(np.median(np.abs(h[table] - np.median(h[table]))))
+        h_table = height_map[table]
+        sigma = 1.4826 * float(np.median(np.abs(h_table - np.median(h_table))))
         threshold = max(MIN_LOW, SIGMAS * sigma / WINDOW)
-        valid = np.isfinite(height_map)
         filled = np.where(valid, height_map, 0.0)
         cnt = ndimage.uniform_filter(valid.astype(float), WINDOW, mode="constant")
         mean = ndimage.uniform_filter(filled, WINDOW, mode="constant") / np.maximum(cnt, 1e-9)
         low = valid & (cnt > 0.6) & (mean > threshold) & (height_map < desc.min_height + 0.01)
+        # Pixels already explained, and tall ones (an object's, the bin's, a wall's, the
+        # robot's), with the rims their heights blur into: no low object.
+        block = valid & (height_map >= desc.min_height)
         own = explained[view.owns(explained)] - view.offset
         if len(own):
-            done = np.zeros(H * W, dtype=bool)
-            done[own] = True
-            low &= ~ndimage.binary_dilation(done.reshape(H, W), iterations=KEEP_OUT)
-        # Tall points (an object's, the bin's, a wall's) and their blurred rims are no low object.
-        tall = valid & (height_map >= desc.min_height)
-        low &= ~ndimage.binary_dilation(tall, iterations=KEEP_OUT)
+            block.ravel()[own] = True
+        low &= ~ndimage.maximum_filter(block, size=2 * KEEP_OUT + 1)
+        if keep is not None and low.any():  # and the robot's own low parts (a fingertip)
+            idx = np.flatnonzero(low)
+            P_low, _ = _back_project(view, idx)
+            low.ravel()[idx[~keep(P_low)]] = False
         labels, count = ndimage.label(low)
         if count == 0:
             continue
@@ -84,8 +82,7 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
             if k == 0:
                 continue
             region = np.flatnonzero(labels.ravel() == k)
-            sel = np.isin(local, region)
-            P, px = pts[sel], pix[sel]
+            P, px = _back_project(view, region)
             c = P.mean(0)
             seed = ObjectEstimate("unknown", {}, _pose_at(c), np.full(3, 0.1), P, px, float("nan"))
             est = refit(seed, P, px, plane, _low_desc(desc, threshold))
@@ -95,6 +92,8 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
                 est.pose = type(est.pose)(est.pose.pos - plane.normal * (est.pose.pos @ plane.normal + plane.offset
                                                                            - top / 2), est.pose.quat)
             est.source = "low"
+            if any(np.linalg.norm(e.pose.pos[:2] - est.pose.pos[:2]) < DUPLICATE for e in out):
+                continue  # seen in an earlier view already
             if any(_over(o, est) for o in result.objects):
                 continue  # the floor of something found already (a bowl's, a channel's)
             if tree is not None:
@@ -107,6 +106,31 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
     if gone:
         result.objects = [o for i, o in enumerate(result.objects) if i not in gone]
     return out
+
+
+def _heights(view: View, plane) -> np.ndarray:
+    """(H, W) height of every pixel's point above the plane [m], NaN where the depth is
+    invalid: n . (C + R z ray) + d, one multiply-add per pixel."""
+    d = np.asarray(view.depth, dtype=float)
+    H, W = d.shape
+    K = view.intrinsics
+    X = view.X_WC
+    m = X.rotation.T @ plane.normal  # the normal in the camera frame
+    u = (np.arange(W) - K.cx) / K.fx
+    v = (np.arange(H) - K.cy) / K.fy
+    ray = m[0] * u[None, :] + m[1] * v[:, None] + m[2]
+    ok = np.isfinite(d) & (d > 0) & (d < view.max_depth)
+    return np.where(ok, d * ray + float(plane.normal @ X.pos + plane.offset), np.nan)
+
+
+def _back_project(view: View, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World points and global pixel indices of the view's pixels ``flat`` (valid ones)."""
+    H, W = view.shape
+    v, u = np.divmod(flat, W)
+    z = np.asarray(view.depth, dtype=float)[v, u]
+    K = view.intrinsics
+    pts_C = np.stack([(u - K.cx) * z / K.fx, (v - K.cy) * z / K.fy, z], axis=1)
+    return pts_C @ view.X_WC.rotation.T + view.X_WC.pos, view.offset + flat
 
 
 def _over(o: ObjectEstimate, low: ObjectEstimate, margin: float = 0.01) -> bool:
