@@ -3,13 +3,16 @@ millimetres thick, which per-pixel depth noise hides (the head camera's 1.5 mm a
 averaging leaves a 4 mm plate under 3 sigma off the table).
 
 Averaged over a small image window the noise falls with the window's side, while a flat
-object's height does not: the height above the table plane of every pixel of a view,
-box-filtered, is compared with a threshold set from the table's own measured noise (the
-spread of the plane's inliers, divided by the window's side, times ``SIGMAS``). Connected
-image regions above it, away from what the segmentation already found (whose edges blur
-into the window) and from the robot, are new clusters unless they touch what was found
-(an L's flat leg beside its upright one) or lie over it (a bowl's floor); their points are fitted as any
-other cluster (``fitting.refit``) and kept as "unknown" boxes where no shape fits.
+object's height does not. Every pixel's height above the table plane (straight from the
+depth image), averaged in 2 x 2 blocks and box-filtered over 3 x 3 blocks, is compared
+with a threshold set from the table's own measured noise (the spread of the plane's
+inliers, over the 6 px window's side, times ``SIGMAS``). Connected regions above it, away
+from what the segmentation found and from anything tall (whose edges blur into the
+window) and off the robot, are new clusters, unless they lie over an object found (a
+bowl's floor) or touch one (an L's flat leg beside its upright one: merged into it, with
+the other low parts the region touches, a U-channel's two walls). Their points are
+fitted as any other cluster (``fitting.refit``), kept as "unknown" boxes where no shape
+fits.
 """
 
 from __future__ import annotations
@@ -21,14 +24,17 @@ from autograsp.perception.clouds import View
 from autograsp.perception.fitting import refit
 from autograsp.perception.types import ObjectEstimate, ParseResult, SceneDescription
 
-WINDOW = 5  # [px] side of the averaging window
+WINDOW2 = 3  # [blocks of 2 x 2 px] side of the averaging window (6 px)
 SIGMAS = 6.0  # the threshold, in standard deviations of the averaged table height
 MIN_LOW = 0.002  # [m] never lower than this (the table's own unevenness under calibration error)
-KEEP_OUT = 4  # [px] around pixels already explained (an object's blurred edge)
+KEEP_OUT2 = 2  # [blocks] around pixels already explained (an object's blurred edge: 4 px)
 MIN_PIXELS = 30  # [px] the smallest region taken for an object
+MIN_BLOCKS = 4  # [blocks] and this many blocks
+_r = np.arange(-KEEP_OUT2, KEEP_OUT2 + 1)
+_DIAMOND = np.abs(_r)[:, None] + np.abs(_r)[None, :] <= KEEP_OUT2  # the keep-out's footprint
 DUPLICATE = 0.015  # [m] a low region centred this close to one found in another view is that one
 JOIN_HEIGHT = 0.03  # [m] low parts up to this high that one low region touches are joined
-TOUCH = 0.02  # [m] a low region this close to an object found already is a part of it (KEEP_OUT px and a few mm)
+TOUCH = 0.02  # [m] a low region this close to an object found already is a part of it (the keep-out and a few mm)
 
 
 def find_low(result: ParseResult, views: list[View], desc: SceneDescription, keep=None) -> list[ObjectEstimate]:
@@ -48,41 +54,58 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
     out: list[ObjectEstimate] = []
     for view in views:
         H, W = view.shape
-        height_map = _heights(view, plane)
-        valid = np.isfinite(height_map)
-        if valid.sum() < 100:
+        H2, W2 = H // 2, W // 2
+        full = _heights(view, plane)
+        valid_full = np.isfinite(full)
+        if valid_full.sum() < 100:
             continue
-        table = valid & (np.abs(np.where(valid, height_map, 1.0)) < desc.plane_distance)
+        # 2 x 2 blocks: their valid pixels' mean height (a quarter of the pixels to filter).
+        f = np.where(valid_full, full, np.float32(0.0))[:2 * H2, :2 * W2]
+        vf = valid_full[:2 * H2, :2 * W2]
+        quads = ((slice(0, None, 2), slice(0, None, 2)), (slice(1, None, 2), slice(0, None, 2)),
+                 (slice(0, None, 2), slice(1, None, 2)), (slice(1, None, 2), slice(1, None, 2)))
+        blk_sum = sum(f[q] for q in quads)
+        n_blk = sum(vf[q].astype(np.float32) for q in quads)
+        valid = n_blk > 0
+        height_map = np.where(valid, blk_sum / np.maximum(n_blk, 1.0), np.float32(np.nan))
+        table = valid_full & (np.abs(np.where(valid_full, full, 1.0)) < desc.plane_distance)
         if table.sum() < 100:
             continue
-        # The table's noise, robustly: the inliers' median absolute deviation.
-        h_table = height_map[table]
+        # The table's noise, robustly (per pixel): the inliers' median absolute deviation.
+        h_table = full[table][::4]
         sigma = 1.4826 * float(np.median(np.abs(h_table - np.median(h_table))))
-        threshold = max(MIN_LOW, SIGMAS * sigma / WINDOW)
-        filled = np.where(valid, height_map, 0.0)
-        cnt = ndimage.uniform_filter(valid.astype(float), WINDOW, mode="constant")
-        mean = ndimage.uniform_filter(filled, WINDOW, mode="constant") / np.maximum(cnt, 1e-9)
-        low = valid & (cnt > 0.6) & (mean > threshold) & (height_map < desc.min_height + 0.01)
+        threshold = max(MIN_LOW, SIGMAS * sigma / (2 * WINDOW2))
+        # The window's mean over its valid pixels above the threshold.
+        cnt = ndimage.uniform_filter(n_blk, WINDOW2, mode="constant")
+        total = ndimage.uniform_filter(blk_sum, WINDOW2, mode="constant")
+        low = valid & (cnt > 0.6 * 4) & (total > threshold * cnt) & (height_map < desc.min_height + 0.01)
         # Pixels already explained, and tall ones (an object's, the bin's, a wall's, the
         # robot's), with the rims their heights blur into: no low object.
         block = valid & (height_map >= desc.min_height)
         own = explained[view.owns(explained)] - view.offset
         if len(own):
-            block.ravel()[own] = True
-        low &= ~ndimage.maximum_filter(block, size=2 * KEEP_OUT + 1)
-        if keep is not None and low.any():  # and the robot's own low parts (a fingertip)
-            idx = np.flatnonzero(low)
-            P_low, _ = _back_project(view, idx)
-            low.ravel()[idx[~keep(P_low)]] = False
+            ov, ou = np.divmod(own, W)
+            inside = (ov < 2 * H2) & (ou < 2 * W2)
+            block[ov[inside] // 2, ou[inside] // 2] = True
+        low &= ~ndimage.maximum_filter(block, footprint=_DIAMOND)
         labels, count = ndimage.label(low)
         if count == 0:
             continue
         sizes = np.bincount(labels.ravel(), minlength=count + 1)
-        for k in np.flatnonzero(sizes >= MIN_PIXELS):
+        for k in np.flatnonzero(sizes >= MIN_BLOCKS):
             if k == 0:
                 continue
-            region = np.flatnonzero(labels.ravel() == k)
-            P, px = _back_project(view, region)
+            bv, bu = np.nonzero(labels == k)
+            # The region's full-resolution pixels: every valid one of its blocks, off the robot.
+            fv = (2 * bv[:, None] + np.array([0, 0, 1, 1])).ravel()
+            fu = (2 * bu[:, None] + np.array([0, 1, 0, 1])).ravel()
+            ok = valid_full[fv, fu]
+            P, px = _back_project(view, fv[ok] * W + fu[ok])
+            if keep is not None:
+                on = keep(P)
+                P, px = P[on], px[on]
+            if len(P) < MIN_PIXELS:
+                continue
             c = P.mean(0)
             seed = ObjectEstimate("unknown", {}, _pose_at(c), np.full(3, 0.1), P, px, float("nan"))
             est = refit(seed, P, px, plane, _low_desc(desc, threshold))
@@ -111,16 +134,16 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
 def _heights(view: View, plane) -> np.ndarray:
     """(H, W) height of every pixel's point above the plane [m], NaN where the depth is
     invalid: n . (C + R z ray) + d, one multiply-add per pixel."""
-    d = np.asarray(view.depth, dtype=float)
+    d = np.asarray(view.depth, dtype=np.float32)
     H, W = d.shape
     K = view.intrinsics
     X = view.X_WC
     m = X.rotation.T @ plane.normal  # the normal in the camera frame
-    u = (np.arange(W) - K.cx) / K.fx
-    v = (np.arange(H) - K.cy) / K.fy
-    ray = m[0] * u[None, :] + m[1] * v[:, None] + m[2]
+    u = ((np.arange(W) - K.cx) / K.fx).astype(np.float32)
+    v = ((np.arange(H) - K.cy) / K.fy).astype(np.float32)
+    ray = np.float32(m[0]) * u[None, :] + np.float32(m[1]) * v[:, None] + np.float32(m[2])
     ok = np.isfinite(d) & (d > 0) & (d < view.max_depth)
-    return np.where(ok, d * ray + float(plane.normal @ X.pos + plane.offset), np.nan)
+    return np.where(ok, d * ray + np.float32(plane.normal @ X.pos + plane.offset), np.float32(np.nan))
 
 
 def _back_project(view: View, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
