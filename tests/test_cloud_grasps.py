@@ -87,10 +87,14 @@ def test_an_object_no_primitive_fits_gets_antipodal_grasps_where_both_faces_are_
     for g in grasps:
         c = g.info["contacts"]
         assert np.linalg.norm(c[1] - c[0]) <= 0.08 and g.approach[2] < 0.2
-    # Through the pick path's entry: a single view (normals towards the camera) of the far
-    # side of nothing gives few or none, and never a pair wider than the hand.
-    one_view = cloud_grasps(hand, obj, viewpoint=np.array([0.0, 0.0, 1.6]))
-    assert all(g.width <= 0.08 for g in one_view)
+    # Through the pick path's entry, with the blob's whole cloud: normals oriented towards
+    # a camera overhead point outwards on its top half only, and pairs between the top
+    # half's rim points come out within the hand's opening, in the estimate's frame too.
+    one_view = cloud_grasps(hand, obj, viewpoint=np.array([0.5, 0.0, 1.6]))
+    assert one_view
+    for g in one_view:
+        assert g.width <= 0.08 - 0.01 + 1e-9
+        assert np.allclose((obj.pose @ g.X_OG).pos, g.X_WG.pos)
 
 
 def test_sections_follow_the_local_width():

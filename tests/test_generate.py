@@ -20,9 +20,9 @@ def test_series_are_deterministic_per_seed_byte_for_byte(tmp_path):
     files = sorted(p.name for p in a.parent.iterdir())
     assert files == sorted(p.name for p in b.parent.iterdir()) and len(files) == 5
     assert all((a.parent / f).read_bytes() == (b.parent / f).read_bytes() for f in files)
-    objs_a = [f for f in files if f.endswith(".obj")]
-    assert any((a.parent / f).read_bytes() != (c.parent / f).read_bytes() for f in objs_a if (c.parent / f).exists()) \
-        or sorted(p.name for p in c.parent.iterdir()) != files
+    # Another seed, other objects: no mesh of seed 4 is one of seed 3's.
+    meshes_a = {f.read_bytes() for f in a.parent.glob("*.obj")}
+    assert not meshes_a & {f.read_bytes() for f in c.parent.glob("*.obj")}
     # The first objects of a series do not depend on how many are asked for.
     assert generate("known", n=2)[1].name == generate("known")[1].name
     assert np.array_equal(generate("known", n=2)[1].vertices, generate("known")[1].vertices)
