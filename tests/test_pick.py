@@ -309,6 +309,23 @@ def test_a_small_brick_is_pinched_and_judged_by_the_finger_pads():
         assert not chk.held and chk.reason.startswith(("empty", "no_touch")), chk.reason
 
 
+@pytest.mark.parametrize("obj, seed", [
+    # A 7 mm pin: from the narrow pinch, gently and pressing down (the fingertips rise as
+    # they close and, left to rise, meet it above its middle: it squirts out).
+    (ObjectSpec("capsule", name="pin", size=(0.0035, 0.06), mass=0.014,
+                place=PlacementHint(x=0.45, y=0.1, yaw=0.3)), 2),
+    # A 5 mm plate 2.7 cm across: from the wide pinch, gently (at 8 N the distal
+    # phalanges curl and ride up over its edge).
+    (ObjectSpec("box", name="plate", size=(0.074, 0.027, 0.005), mass=0.027,
+                place=PlacementHint(x=0.55, y=0.1, yaw=-0.4)), 3),
+])
+def test_an_object_thinner_than_a_fingertip_pad_is_pinched_gently_first_time(obj, seed):
+    with _picked(obj, "three_finger", seed=seed) as (pp, ok):
+        assert len(pp.attempts) == 1 and ok and ok[0].grasp["recipe"] == "pinch", [a.to_json() for a in pp.attempts]
+        assert ok[0].detector["held"] and ok[0].grasp["force_n"] == pp.cfg.pinch_narrow_force
+        assert ok[0].grasp["press"] is (obj.name == "pin")
+
+
 def test_a_screwdriver_lower_than_the_flat_height_takes_the_flat_recipe():
     # Lower than 3 cm: poked down to the table, closed with a downward press.
     tool = ObjectSpec("screwdriver", name="screwdriver", place=PlacementHint(x=0.5, y=0.05, yaw=0.6))

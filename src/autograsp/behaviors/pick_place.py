@@ -224,7 +224,7 @@ class PickPlace:
         # flat grasp's press on the table lets go with a jolt as the lift starts.)
         if peak > 0.2 and chk.mass_kg < min(0.3 * peak, THIN_MASS) and not (light and chk.held):
             verdict = False
-            grip = recipe_for(gp.grasp).force(self.robot, gp.grasp, self.cfg) * self.hand.thumb_ratio
+            grip = recipe_for(gp.grasp).force(self.robot, gp, self.cfg) * self.hand.thumb_ratio
             why = (f"too_heavy: the wrist carried up to {peak:.2f} kg while lifting, then the object slipped "
                    f"out of a {grip:.0f} N grip")
         held.update(closure=round(chk.closure, 3), mass_kg=round(chk.mass_kg, 4), held=verdict, light=light)
@@ -253,7 +253,8 @@ class PickPlace:
         rec.grasp = {"provenance": g.provenance, "recipe": str(g.kind),
                      "position": np.round(g.X_WG.pos, 4).tolist(), "quat": np.round(g.X_WG.quat, 4).tolist(),
                      "width": round(g.width, 4), "candidates": gp.candidates, "collision_free": gp.collision_free,
-                     "ik_checked": gp.ik_checked}
+                     "ik_checked": gp.ik_checked, "force_n": round(recipe.force(self.robot, gp, self.cfg), 2),
+                     "press": recipe.presses(gp, self.hand)}
         skip.append(g.X_WG)
         self.label = f"attempt {rec.index + 1}"
         held: dict = {}

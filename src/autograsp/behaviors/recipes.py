@@ -9,7 +9,9 @@ recipe registered in ``RECIPES``; the pick loop does not change.
   flat (lower than ``flat_height``; screwdrivers, hammers): tare, quickly to 2 cm short,
     poke until the fingers touch the table, close while servoing a downward force.
   pinch (flat objects at most 4.5 cm across): the two side fingers facing each other, the
-    thumb curled away; poke to the table, back off 1.5 mm, close the two fingers.
+    thumb curled away; poke to the table, back off 1.5 mm, close the two fingers; on an
+    object thinner than 1.2 cm (plates, pins, rings) gently (3 N), and from the narrow
+    pinch pressing down.
   span (low objects wider than the opening: books): the fingers bent back as far as they
     go; poke to the table, back off 1 cm, close on the object's sides from the table up.
 """
@@ -19,6 +21,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from autograsp.grasping.parametric import Grasp, GraspKind
+from autograsp.grasping.tabletop import THIN_HEIGHT
 from autograsp.outcome import Failure, Outcome
 from autograsp.primitives import force_grasp, poke
 from autograsp.primitives.cartesian_motion import move_straight
@@ -40,12 +43,17 @@ def preshape(g: Grasp, hand: HandConfig) -> str:
     return "open"
 
 
+def thin(gp: GraspPlan) -> bool:
+    """Whether the target is thinner than ``grasping.tabletop.THIN_HEIGHT`` (plates,
+    pins, rings: their edges below the fingertip pads' lower end)."""
+    return float(gp.target.extents[2]) < THIN_HEIGHT
+
+
 class Recipe:
     """Regular: approach until the grasp pose or a touch, close with the hand's force."""
 
     kind = GraspKind.REGULAR
     back_off = 0.0  # [m] off the table after the poke, before closing
-    press = False  # servo a downward force while closing
 
     def open(self, robot: Robot, g: Grasp) -> Outcome:
         """Form the preshape; the fingers move while the arm goes to the pre-grasp."""
@@ -92,14 +100,18 @@ class Recipe:
     def back_off_m(self, cfg: PickConfig) -> float:
         return 0.0
 
-    def force(self, robot: Robot, g: Grasp, cfg: PickConfig) -> float:
+    def force(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> float:
         """The closing force [N] (per finger for a tendon hand)."""
         return cfg.grip_force if cfg.grip_force is not None else robot.hand.config.grip_force
 
+    def presses(self, gp: GraspPlan, hand: HandConfig) -> bool:
+        """Whether the hand servos a downward force while it closes."""
+        return False
+
     def close(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> Outcome:
         hand = robot.hand.config
-        press = (cfg.press_force or hand.press_force) if self.press and gp.flat else 0.0
-        out = force_grasp(robot, self.force(robot, gp.grasp, cfg), press=press, pinch=self.kind is GraspKind.PINCH)
+        press = (cfg.press_force or hand.press_force) if self.presses(gp, hand) else 0.0
+        out = force_grasp(robot, self.force(robot, gp, cfg), press=press, pinch=self.kind is GraspKind.PINCH)
         if out.is_(Failure.TIMED_OUT, Failure.EMPTY):
             # Still creeping round the object, or closed as far as on nothing (which a thin
             # handle allows too): the lift and the wrist's weight decide.
@@ -111,7 +123,9 @@ class Flat(Recipe):
     """Flat: poke to the table, close while pressing down (seed 001 §3.6)."""
 
     kind = GraspKind.FLAT
-    press = True
+
+    def presses(self, gp: GraspPlan, hand: HandConfig) -> bool:
+        return gp.flat
 
 
 class Pinch(Recipe):
@@ -121,14 +135,23 @@ class Pinch(Recipe):
 
     kind = GraspKind.PINCH
 
+    def presses(self, gp: GraspPlan, hand: HandConfig) -> bool:
+        # Narrow and thinner than ``THIN_HEIGHT`` (a 7 mm pin), the fingertips rise off the
+        # table as they close and their pads meet it above its middle: it squirts out from
+        # under them unless the hand follows them down. (From the wide pinch the fingertips
+        # drag over the table for 5 cm pressed down, and ride up over a 5 mm plate's edge.)
+        return thin(gp) and preshape(gp.grasp, hand) == "pinch_narrow"
+
     def back_off_m(self, cfg: PickConfig) -> float:
         # Pinching, the fingertips dip 1 mm, then rise as they close (dragged, the distal
         # phalanges curl and flick the object up).
         return cfg.pinch_back_off
 
-    def force(self, robot: Robot, g: Grasp, cfg: PickConfig) -> float:
-        f = super().force(robot, g, cfg)
-        if preshape(g, robot.hand.config) == "pinch_narrow":
+    def force(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> float:
+        f = super().force(robot, gp, cfg)
+        # Thinner than ``THIN_HEIGHT`` (a 5 mm plate), the fingertips' pads reach only the
+        # top of its edge: at the full force the distal phalanges curl and ride up over it.
+        if thin(gp) or preshape(gp.grasp, robot.hand.config) == "pinch_narrow":
             f = min(f, cfg.pinch_narrow_force)
         return f
 
