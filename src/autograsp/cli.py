@@ -16,7 +16,7 @@ from pathlib import Path
 
 from autograsp.errors import AutograspError
 
-BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "pick", "clear")
+BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "pick", "clear", "protocol")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -138,13 +138,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     extra = {}
     params = inspect.signature(bench.run).parameters
-    for opt in ("hand", "objects", "series", "sensors", "config", "robot"):
+    for opt in ("hand", "objects", "series", "sensors", "config", "robot", "method", "strategy", "trials_per_object",
+                "db", "resume"):
         value = getattr(args, opt)
-        if value is not None:
+        if value is not None and value is not False:
             if opt not in params:
                 takers = [b for b in BENCHMARKS
                           if opt in inspect.signature(importlib.import_module(f"autograsp.bench.{b}").run).parameters]
-                raise AutograspError(f"--{opt}: benchmark {args.name!r} does not take it ({', '.join(takers)} do)")
+                raise AutograspError(f"--{opt.replace('_', '-')}: benchmark {args.name!r} does not take it "
+                                     f"({', '.join(takers)} do)")
             extra[opt] = _pick_config(value) if opt == "config" else value
     if "sensors" in extra:
         from autograsp.world.scene import SensorSpec
@@ -153,6 +155,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.tag is not None and not re.fullmatch(r"[a-z0-9_]+", args.tag):
         raise AutograspError(f"--tag: got {args.tag!r}; expected lower-case letters, digits and '_'")
     metrics, config, rows = bench.run(n=n, seed=args.seed, workers=args.workers, **extra)
+    n = int(config.get("n", n))  # (one that sets its own number of cases: protocol's --trials-per-object)
     file = f"{args.name}-{args.tag}" if args.tag else args.name
     path = write_result(args.out, file, seed=args.seed, n=n, wall_s=time.perf_counter() - t,
                         config=config, metrics=metrics, rows=rows, benchmark=args.name)
@@ -303,16 +306,23 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     b.add_argument("--out", default="runs/bench", help="output folder (default runs/bench)")
     b.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
-    b.add_argument("--hand", default=None, help="pick, clear: parallel | three_finger (default three_finger, or the "
-                   "robot file's)")
+    b.add_argument("--hand", default=None, help="pick, clear, protocol: parallel | three_finger (default three_finger, "
+                   "or the robot file's; protocol: parallel)")
     b.add_argument("--robot", default=None, help="pick, clear: robot YAML (a scene's robot: block, e.g. your own "
                    "MJCF arm as external_arm; default the built-in Panda)")
-    b.add_argument("--objects", default=None, help="pick, clear: YAML list of object specs to use instead of the library")
-    b.add_argument("--series", default=None, help="pick: a generated series instead of the library: known | unknown | "
+    b.add_argument("--objects", default=None, help="pick, clear, protocol: YAML list of object specs to use instead of "
+                   "the library")
+    b.add_argument("--series", default=None, help="pick, protocol: a generated series instead of the library: known | unknown | "
                    "misc (made with the bench's seed)")
     b.add_argument("--sensors", default=None, help="realistic (noisy, the default) | exact: the robot's sensors "
                    "(pick, clear, perception, grasps)")
     b.add_argument("--config", default=None, help="pick, clear: YAML file of PickConfig settings")
+    b.add_argument("--method", default=None, help="protocol: the grasp method under test (default parametric)")
+    b.add_argument("--strategy", default=None, help="protocol: how one grasp is chosen from the method's "
+                   "(default ranked)")
+    b.add_argument("--trials-per-object", type=int, default=None, help="protocol: trials per object (sets --n)")
+    b.add_argument("--db", default=None, help="protocol: the study's SQLite file (one row per trial)")
+    b.add_argument("--resume", action="store_true", help="protocol: go on with the study in --db")
     b.set_defaults(func=_cmd_bench)
 
     r = sub.add_parser("render", help="render one camera of a scene to PNG")

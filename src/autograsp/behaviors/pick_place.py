@@ -67,12 +67,16 @@ class PickPlace:
         on_step: per-step hook (video).
         observer: ``observer(event, info)`` for benchmarks; events "lifted" (the
             detector's verdict after the lift), "opened" (the hand let go over the bin),
-            "released" (the verdict after backing off).
+            "released" (the verdict after backing off); ``place_step``'s own.
+        place_step: ``f(pick, grasp_plan, held) -> Outcome``, what happens with the object
+            once lifted and judged held: ``placing.carry_and_place`` (into the bin, the
+            default) or ``put_back.hold_and_put_back`` (seed 003's protocol).
     """
 
     def __init__(self, robot, config: PickConfig | None = None, rng: np.random.Generator | None = None,
-                 on_step=None, observer=None, camera: str = "head") -> None:
+                 on_step=None, observer=None, camera: str = "head", place_step=None) -> None:
         self.io = robot
+        self.place_step = place_step or placing.carry_and_place
         self.cfg = config or PickConfig()
         self.rng = rng or np.random.default_rng(0)
         self.robot = Robot(robot, on_step=on_step)
@@ -266,7 +270,7 @@ class PickPlace:
             ("approach", lambda: recipe.approach(self.robot, gp, self.cfg)),
             ("close", lambda: recipe.close(self.robot, gp, self.cfg)),
             ("lift", lambda: self._lift_and_check(gp, held)),
-            ("carry_and_place", lambda: placing.carry_and_place(self, gp, held)),
+            ("place", lambda: self.place_step(self, gp, held)),
         )
         out = steps()
         rec.timings["motion_planning_ms"] = sum(v for k, v in out.telemetry.items() if k.endswith("planning_ms"))

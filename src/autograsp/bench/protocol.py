@@ -1,0 +1,332 @@
+"""``autograsp bench protocol``: seed 003's grasp benchmarking protocol (§4.2) on the table.
+
+One trial: the object is set down at a random position within ``DROP_RADIUS`` of the
+vision camera's centre (where seed 003's belt stops it), at a random yaw and, for a mesh,
+in one of its stable resting poses; the pre-grasp mask is imaged; the pick behaviour
+perceives it with the robot's own sensors, plans and executes its best grasp, lifts it
+15 cm and holds it 10 s, puts it back down where it grasped it, lets go and backs off
+(``behaviors.put_back``); the robot goes home and the post-grasp mask is imaged.
+
+Pass: the object never fell and was held by the hand alone for the whole hold, off the
+table (ground truth, sampled through the hold). OS and OE (``bench.scores``) from the two
+masks, which the benchmark's own top-down camera (``VISION``: 45 cm above the table,
+looking straight down, its depth noise that of the scene's sensors) measures as the
+pixels higher than ``MASK_HEIGHT`` over the table, averaged over ``MASK_FRAMES`` frames.
+A trial that plans no grasp, or whose grasp fails before the hold, fails with its reason;
+its OS and OE still say how much the attempt disturbed the object. OE is None where the
+object's mask has no major axis (a ball, a can standing), and such trials are left out of
+``oe_mean``.
+
+Metrics: ``pass_rate`` (goal >= 0.99; seed 003's best strategy 0.990), ``os_mean``
+(>= 0.75; seed 003: 0.63), ``oe_mean`` (>= 0.99; 0.98), the same over passed and failed
+trials (``os_mean_pass`` ...; seed 003 Figs. 18-19), ``oe_undefined`` (trials without a
+major axis), ``failure_reasons``, ``per_object``, ``per_category``, ``trials_per_hour``
+(wall clock, this process). Results go to an SQLite study (``--db``, ``bench.store``) that
+an interrupted run resumes (``--resume``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autograsp.errors import AutograspError, ConfigError
+
+DEFAULT_N = 40
+GOALS = {"pass_rate": ">= 0.99", "os_mean": ">= 0.75", "oe_mean": ">= 0.99"}
+HOLD_S = 10.0  # [s] seed 003: held 10 s
+LIFT_M = 0.15  # [m] seed 003: lifted 15 cm
+HELD_ABOVE = 0.05  # [m] held means off the table by at least this, touching the hand only
+VISION_CENTRE = (0.5, 0.05)  # [m] where the belt would stop the object: the image centre
+VISION_HEIGHT = 0.45  # [m] the vision camera above the table (seed 003's enclosure: 420 mm)
+DROP_RADIUS = 0.05  # [m] the object lands this far from the image centre at most
+MASK_HEIGHT = 0.0015  # [m] a pixel this far above the table is the object's
+MASK_FRAMES = 4
+METHODS = ("parametric",)
+STRATEGIES = ("ranked",)
+
+
+def vision_camera():
+    from autograsp.world.scene import CameraSpec, TableSpec
+
+    top = TableSpec().top_z
+    c = VISION_CENTRE
+    return CameraSpec(name="vision", mount="fixed", width=640, height=480, fovy=50.0,
+                      pos=(c[0], c[1], top + VISION_HEIGHT), lookat=(c[0], c[1] + 1e-4, top))
+
+
+def object_mask(sim, table_z: float, noise_std_1m: float, rng: np.random.Generator,
+                frames: int = MASK_FRAMES) -> np.ndarray:
+    """The vision camera's mask of what stands on the table: the pixels whose depth, averaged
+    over ``frames`` noisy frames, puts them ``MASK_HEIGHT`` over the table plane."""
+    cam = sim.camera("vision")
+    z = cam.depth(exact=True).astype(float)
+    acc = np.zeros_like(z)
+    for _ in range(frames):
+        acc += z + rng.standard_normal(z.shape) * noise_std_1m * z * z
+    z = acc / frames
+    X = cam.X_WC()
+    K = cam.intrinsics
+    H, W = z.shape
+    u, v = np.meshgrid(np.arange(W), np.arange(H))
+    ray = np.stack([(u - K.cx) / K.fx, (v - K.cy) / K.fy, np.ones_like(z, dtype=float)], -1)
+    height = (ray @ X.rotation.T)[..., 2] * z + X.pos[2] - table_z
+    from scipy import ndimage
+
+    mask = (z > 0) & (height > MASK_HEIGHT)
+    mask = ndimage.binary_opening(mask, iterations=1)
+    labels, n = ndimage.label(mask)
+    if n > 1:  # the object: the biggest blob (speckle and the robot's far parts are smaller)
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        mask = labels == int(np.argmax(sizes))
+    return mask
+
+
+def _scene(i: int, seed: int, hand: str, specs, sensors: str):
+    from autograsp.bench.pick import BENCH_KINDS
+    from autograsp.world.objects import ObjectSpec, PlacementHint
+    from autograsp.world.scene import RobotSpec, SceneSpec, SensorSpec
+
+    s = seed * 100_003 + i
+    rng = np.random.default_rng([seed, 3, i])
+    r, a = DROP_RADIUS * np.sqrt(rng.uniform()), rng.uniform(0, 2 * np.pi)
+    place = PlacementHint(x=VISION_CENTRE[0] + r * np.cos(a), y=VISION_CENTRE[1] + r * np.sin(a),
+                          yaw=float(rng.uniform(-np.pi, np.pi)))
+    if specs is None:
+        kind = BENCH_KINDS[i % len(BENCH_KINDS)]
+        spec, label = ObjectSpec(kind, name=kind), kind
+    else:
+        spec = specs[i % len(specs)]
+        label = spec.name or (Path(spec.mesh_file).stem if spec.mesh_file else spec.kind)
+        if spec.kind == "mesh" and spec.rest is None:
+            spec = replace(spec, rest="stable")
+    from autograsp.world.scene import DEFAULT_CAMERAS
+
+    scene = SceneSpec(objects=[replace(spec, place=place)], bin=None, robot=RobotSpec(hand=hand), seed=s,
+                      sensors=SensorSpec.named(sensors), cameras=[*DEFAULT_CAMERAS, vision_camera()])
+    return scene, label
+
+
+def trial(scene, hold_s: float = HOLD_S, during_hold=None) -> dict:
+    """One protocol trial; its row (``pass``, ``os``, ``oe``, ``reason``, timings, the grasp).
+    ``during_hold(pick)``: called as the hold starts (a test's scripted drop)."""
+    from autograsp.behaviors.pick_place import PickConfig, PickPlace
+    from autograsp.behaviors.put_back import hold_and_put_back
+    from autograsp.behaviors.recovery import go_home
+    from autograsp.bench.scores import major_axis_deg, orientation_score, overlap_score
+    from autograsp.sim.robot import SimRobot
+    from autograsp.sim.simulator import Simulator, settle
+    from autograsp.world.build import build_world
+
+    world = build_world(scene)
+    sim = Simulator(world)
+    robot = SimRobot(sim)
+    name = sim.object_names[0]
+    table_z = scene.table.top_z
+    noise = 0.0 if scene.sensors.exact else scene.sensors.depth_std_1m
+    mrng = np.random.default_rng([scene.seed, 5])
+    hold: dict = {"samples": 0, "held": 0}
+
+    def held_now() -> bool:
+        z = sim.object_pose(name).pos[2]
+        touching = {c.body2 if c.body1 == name else c.body1 for c in sim.contacts() if name in (c.body1, c.body2)}
+        return bool(z - hold["z0"] > HELD_ABOVE and touching and touching <= sim.hand_body_names)
+
+    def observer(event: str, info: dict) -> None:  # ground truth, for grading only
+        if event == "hold_start":
+            hold["t0"] = sim.t
+            sim_hook.append(True)
+            if during_hold is not None:
+                during_hold(pp)
+        elif event == "hold_end":
+            sim_hook.clear()
+            hold["t1"] = sim.t
+
+    sim_hook: list = []
+
+    def on_step(_robot) -> None:
+        if sim_hook:
+            hold["samples"] += 1
+            hold["held"] += held_now()
+
+    try:
+        cfg = PickConfig(lift_height=LIFT_M, attempts_per_object=1, max_attempts=1)
+        pp = PickPlace(robot, cfg, np.random.default_rng(scene.seed), observer=observer, on_step=on_step,
+                       place_step=lambda p, gp, held: hold_and_put_back(p, gp, held, hold_s=hold_s))
+        settle(sim, pp.robot.joint)
+        hold["z0"] = sim.object_pose(name).pos[2]
+        pre = object_mask(sim, table_z, noise, mrng)
+        w0 = time.perf_counter()
+        crashed = ""
+        try:
+            objs, view, ms = pp.perceive()
+            attempt = pp.attempt(objs[0], view, ms, []) if objs else None
+            go_home(pp)
+        except AutograspError as err:  # a command the behaviour should not have sent
+            attempt, crashed = None, f"error: {err}"
+        post = object_mask(sim, table_z, noise, mrng)
+        wall = time.perf_counter() - w0
+        held_whole = hold["samples"] > 0 and hold["held"] == hold["samples"]
+        ok = bool(held_whole and attempt is not None and attempt.success)
+        if crashed:
+            reason = crashed
+        elif attempt is None:
+            reason = "perception: the object was never found"
+        elif not held_whole and attempt.success:
+            reason = "dropped: the object was not held by the hand alone for the whole hold (ground truth)"
+        else:
+            reason = attempt.reason
+        os_ = overlap_score(pre, post)
+        row = {
+            "pass": ok, "reason": "" if ok else reason, "os": os_, "oe": orientation_score(pre, post),
+            "theta_pre": major_axis_deg(pre), "theta_post": major_axis_deg(post),
+            "mask_px_pre": int(pre.sum()), "mask_px_post": int(post.sum()),
+            "held_share": hold["held"] / hold["samples"] if hold["samples"] else 0.0,
+            "wall_s": wall, "sim_s": sim.t,
+            "grasp": attempt.grasp if attempt is not None else None,
+            "category": world.objects[0].spec.category,
+            "edge": bool(pre[0].any() or pre[-1].any() or pre[:, 0].any() or pre[:, -1].any()),
+        }
+    finally:
+        sim.close()
+    return row
+
+
+def _case(i: int, seed: int, hand: str, specs, sensors: str, method: str, strategy: str,
+          of_series: list) -> dict:
+    """Trial ``i`` of a study, as a row: a scene that cannot be built or settled is a setup
+    failure, any other exception a crash, recorded with its reason (the study goes on)."""
+    scene, label = _scene(i, seed, hand, specs, sensors)
+    try:
+        row = trial(scene)
+    except Exception as err:  # noqa: BLE001 - a study records a crashed trial and goes on
+        setup = isinstance(err, AutograspError)
+        why = f"setup: {err}" if setup else f"crash: {type(err).__name__}: {err}"
+        row = {"pass": False, "reason": why, "os": None, "oe": None, "setup_failed": setup, "crashed": not setup,
+               "category": specs[i % len(specs)].category if specs else None}
+    return dict(row, case=i, object=label, scene_seed=scene.seed, method=method, strategy=strategy,
+                series=of_series[i % len(of_series)] if of_series else None)
+
+
+def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = None,
+        series: str | None = None, objects: str | None = None, sensors: str = "realistic",
+        method: str | None = None, strategy: str | None = None, trials_per_object: int | None = None,
+        db: str | None = None, resume: bool = False, progress: bool = True) -> tuple[dict, dict, list[dict]]:
+    from autograsp.bench import store
+    from autograsp.bench.pick import BENCH_KINDS, load_objects, series_objects
+
+    method = method or "parametric"
+    strategy = strategy or "ranked"
+    if method not in METHODS:
+        raise ConfigError(f"--method: unknown method {method!r}; known methods are {', '.join(METHODS)}")
+    if strategy not in STRATEGIES:
+        raise ConfigError(f"--strategy: unknown strategy {strategy!r}; known strategies are {', '.join(STRATEGIES)}")
+    if objects and series:
+        raise ConfigError("--objects and --series: give one of them (a YAML list, or a generated series)")
+    hand = hand or "parallel"
+    from autograsp.world.scene import HAND_KINDS, SensorSpec
+
+    if hand not in HAND_KINDS:
+        raise ConfigError(f"--hand: unknown hand {hand!r}; known hands are {', '.join(HAND_KINDS)}")
+    SensorSpec.named(sensors)
+    specs = load_objects(objects) if objects else None
+    of_series: list[str | None] = []
+    if series:  # "known,unknown,misc": the series one after the other
+        names = [x.strip() for x in series.split(",")]
+        specs, of_series = [], []
+        for name in names:
+            got = series_objects(name, seed)[0]
+            specs += got
+            of_series += [name] * len(got)
+    if trials_per_object is not None:
+        if trials_per_object < 1:
+            raise ConfigError(f"--trials-per-object: got {trials_per_object}; expected >= 1")
+        n = trials_per_object * (len(specs) if specs is not None else len(BENCH_KINDS))
+    study = {"benchmark": "protocol", "method": method, "strategy": strategy, "seed": seed, "hand": hand,
+             "objects": objects or (f"series {series}" if series else "library"), "sensors": sensors}
+    st = store.open_study(db, study, resume) if db else None
+    from tqdm import tqdm
+
+    done = st.done() if st else {}
+    todo = [i for i in range(n) if i not in done]
+    job: dict[str, Any] = dict(seed=seed, hand=hand, specs=specs, sensors=sensors, method=method,
+                               strategy=strategy, of_series=of_series)
+    out: dict[int, dict] = {}
+    t0 = time.perf_counter()
+    bar = tqdm(total=len(todo), desc=f"protocol ({hand})", disable=not progress)
+    if workers > 1 and len(todo) > 1:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        # Spawned, not forked: each worker opens its own rendering context.
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as ex:
+            futures = [ex.submit(_case, i, **job) for i in todo]
+            for f in as_completed(futures):
+                row = f.result()
+                out[row["case"]] = row
+                if st:
+                    st.add(row)
+                bar.update()
+    else:
+        for i in todo:
+            row = _case(i, **job)
+            out[i] = row
+            if st:
+                st.add(row)
+            bar.update()
+    bar.close()
+    ran = len(todo)
+    rows = [done[i] if i in done else out[i] for i in range(n)]
+    elapsed = time.perf_counter() - t0
+    metrics = summarise(rows)
+    metrics["trials_per_hour"] = 3600.0 * ran / elapsed if ran and elapsed > 0 else None
+    settings = {**study, "n": n, "workers": workers, "hold_s": HOLD_S, "lift_m": LIFT_M, "vision_height_m": VISION_HEIGHT,
+                "mask_height_m": MASK_HEIGHT, "mask_frames": MASK_FRAMES, "drop_radius_m": DROP_RADIUS,
+                "db": str(db) if db else None, "resumed_trials": len(done)}
+    if st:
+        st.close()
+    return metrics, settings, rows
+
+
+def _mean(xs) -> float | None:
+    xs = [x for x in xs if x is not None]
+    return float(np.mean(xs)) if xs else None
+
+
+def summarise(rows: list[dict]) -> dict:
+    n = len(rows)
+    ok = [r for r in rows if r["pass"]]
+    bad = [r for r in rows if not r["pass"]]
+    reasons = Counter(r["reason"].split(":")[0] for r in bad)
+    per: dict[str, list[bool]] = {}
+    cats: dict[str, list[bool]] = {}
+    by_series: dict[str, list[dict]] = {}
+    for r in rows:
+        per.setdefault(r["object"], []).append(r["pass"])
+        if r.get("category"):
+            cats.setdefault(r["category"], []).append(r["pass"])
+        if r.get("series"):
+            by_series.setdefault(r["series"], []).append(r)
+    return {
+        "pass_rate": len(ok) / n,
+        "os_mean": _mean(r["os"] for r in rows), "oe_mean": _mean(r["oe"] for r in rows),
+        "os_mean_pass": _mean(r["os"] for r in ok), "oe_mean_pass": _mean(r["oe"] for r in ok),
+        "os_mean_fail": _mean(r["os"] for r in bad), "oe_mean_fail": _mean(r["oe"] for r in bad),
+        "oe_undefined": sum(r["oe"] is None and not r.get("setup_failed") for r in rows),
+        "setup_failure_rate": sum(bool(r.get("setup_failed")) for r in rows) / n,
+        "crashed_trials": sum(bool(r.get("crashed")) for r in rows),
+        "mask_at_image_edge": sum(bool(r.get("edge")) for r in rows),
+        "wall_s_per_trial": _mean(r.get("wall_s") for r in rows),
+        "failure_reasons": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
+        "per_object": {k: sum(v) / len(v) for k, v in sorted(per.items())},
+        "per_category": {k: sum(v) / len(v) for k, v in sorted(cats.items())} or None,
+        "pass_rate_by_series": {k: sum(r["pass"] for r in v) / len(v) for k, v in sorted(by_series.items())} or None,
+        "os_mean_by_series": {k: _mean(r["os"] for r in v) for k, v in sorted(by_series.items())} or None,
+        "oe_mean_by_series": {k: _mean(r["oe"] for r in v) for k, v in sorted(by_series.items())} or None,
+    }
