@@ -40,6 +40,25 @@ def test_a_plate_four_millimetres_thin_is_found_and_an_empty_table_has_none():
         sim.close()
 
 
+def test_a_ramps_low_end_under_min_height_is_part_of_it(tmp_path):
+    # A wedge 3.5 cm long rising from the table to 2.3 cm (a T-profile's tilted flange):
+    # the segmentation sees its upper 2.3 cm; its lower end, 2 to 8 mm high and 1 cm wide,
+    # lies mostly within the rim the low pass keeps clear of what was found, and is merged
+    # in across it.
+    L, W, H = 0.035, 0.045, 0.023
+    pts = np.array([[0, 0, 0], [L, 0, 0], [0, W, 0], [L, W, 0], [L, 0, H], [L, W, H]])
+    trimesh.convex.convex_hull(pts - [L / 2, W / 2, 0.0]).export(tmp_path / "wedge.obj")
+    spec = ObjectSpec(kind="mesh", mesh_file=str(tmp_path / "wedge.obj"), mass=0.05, name="wedge", rest="file",
+                      place=PlacementHint(x=0.5, y=0.12, yaw=0.3))
+    sim, pp = _pick([spec])
+    objs, view, _ = pp.perceive()
+    truth = sim.object_pose("wedge")
+    near = [o for o in objs if np.linalg.norm(o.pose.pos[:2] - truth.pos[:2]) < 0.05]
+    assert len(near) == 1, [(o.source, o.pose.pos, o.extents) for o in objs]
+    assert near[0].source == "merged" and min(near[0].extents[:2]) >= 0.03, (near[0].source, near[0].extents)
+    sim.close()
+
+
 def _hammer(path):
     """A hammer 25 cm long whose head is 13 cm across: wider than any hand opens."""
     handle = trimesh.creation.box((0.22, 0.026, 0.026))

@@ -20,6 +20,7 @@ placing (``placing``), recovery (``recovery``) and the clearing loop (``clear_ta
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -32,9 +33,9 @@ from autograsp.behaviors.recovery import go_home
 from autograsp.behaviors.transfer import Transfer
 from autograsp.errors import ConfigError
 from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps
-from autograsp.grasping.collision import HandSpheres, collision_free
+from autograsp.grasping.collision import HandSpheres, collision_free, lands_on
 from autograsp.grasping.feasibility import first_executable
-from autograsp.grasping.parametric import Grasp, HandSpec, ParametricPlanner
+from autograsp.grasping.parametric import Grasp, GraspKind, HandSpec, ParametricPlanner
 from autograsp.grasping.ranking import rank
 from autograsp.grasping.tabletop import candidates
 from autograsp.outcome import Failure, Outcome
@@ -166,6 +167,10 @@ class PickPlace:
                 self.hand_spec, obj, self.perceiver.camera.X_WC().pos, seed=len(self.attempts))
         grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
                                   crown=view.crown(k), extra=extra)
+        # A pinch's fingertips go down to the table: where the target goes on beside the
+        # part pinched, they would land on it (ranked last).
+        grasps = [replace(g, fallback=True) if g.kind is GraspKind.PINCH and not g.fallback
+                  and lands_on(g, self.spheres(g), obj.points, view.table_z) else g for g in grasps]
         n_cand = len(grasps)
         if not grasps:
             return None, "no_grasp: the object is too big for the hand from above", 1000 * (time.perf_counter() - t0)

@@ -44,3 +44,24 @@ def collision_free(grasps: list, hand: HandSpheres, sdf: SignedDistanceField, ma
         if c >= margin:
             out.append(g)
     return out
+
+
+FINGERTIP_BAND = 0.015  # [m] spheres whose bottom is this close to the lowest one are the fingertips
+
+
+def lands_on(g, hand: HandSpheres, points: np.ndarray, table_z: float, tol: float = 0.004,
+             margin: float = 0.002) -> bool:
+    """Whether the open hand's fingertips, at grasp ``g`` (poked down to the table: a
+    pinch), would come down on the target's own ``points`` higher than ``tol`` over the
+    table: a section of an object pinched where the object goes on beside it (a tilted
+    flange's upper edge). The collision check leaves the target out; this is its test
+    for the fingertips alone."""
+    P = np.asarray(points, dtype=float)
+    P = P[P[:, 2] > table_z + tol]
+    if len(P) == 0:
+        return False
+    c = hand.centres @ g.X_WG.rotation.T + g.X_WG.pos
+    bottom = c[:, 2] - hand.radii
+    tips = bottom <= bottom.min() + FINGERTIP_BAND
+    d = np.linalg.norm(P[:, None, :] - c[None, tips, :], axis=2) - hand.radii[tips][None, :]
+    return bool(np.min(d) < margin)

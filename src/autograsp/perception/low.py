@@ -27,7 +27,7 @@ from autograsp.perception.types import ObjectEstimate, ParseResult, SceneDescrip
 WINDOW2 = 3  # [blocks of 2 x 2 px] side of the averaging window (6 px)
 SIGMAS = 6.0  # the threshold, in standard deviations of the averaged table height
 MIN_LOW = 0.002  # [m] never lower than this (the table's own unevenness under calibration error)
-KEEP_OUT2 = 2  # [blocks] around pixels already explained (an object's blurred edge: 4 px)
+KEEP_OUT2 = 1  # [blocks] around pixels already explained (the blocks that straddle its edge)
 MIN_PIXELS = 30  # [px] the smallest region taken for an object
 MIN_BLOCKS = 4  # [blocks] and this many blocks
 _r = np.arange(-KEEP_OUT2, KEEP_OUT2 + 1)
@@ -75,27 +75,41 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
         h_table = full[table][::4]
         sigma = 1.4826 * float(np.median(np.abs(h_table - np.median(h_table))))
         threshold = max(MIN_LOW, SIGMAS * sigma / (2 * WINDOW2))
-        # The window's mean over its valid pixels above the threshold.
-        cnt = ndimage.uniform_filter(n_blk, WINDOW2, mode="constant")
-        total = ndimage.uniform_filter(blk_sum, WINDOW2, mode="constant")
-        low = valid & (cnt > 0.6 * 4) & (total > threshold * cnt) & (height_map < desc.min_height + 0.01)
+        # The window's mean over its valid pixels above the threshold, tall blocks left out
+        # (beside a tall object every window reaches over its edge).
+        tall = valid & (height_map >= desc.min_height)
+        n_low = np.where(tall, np.float32(0.0), n_blk)
+        cnt = ndimage.uniform_filter(n_low, WINDOW2, mode="constant")
+        total = ndimage.uniform_filter(np.where(tall, np.float32(0.0), blk_sum), WINDOW2, mode="constant")
+        low = valid & ~tall & (cnt > 0.6 * 4) & (total > threshold * cnt)
         # Pixels already explained, and tall ones (an object's, the bin's, a wall's, the
         # robot's), with the rims their heights blur into: no low object.
-        block = valid & (height_map >= desc.min_height)
+        expl = np.zeros_like(tall)
         own = explained[view.owns(explained)] - view.offset
         if len(own):
             ov, ou = np.divmod(own, W)
             inside = (ov < 2 * H2) & (ou < 2 * W2)
-            block[ov[inside] // 2, ou[inside] // 2] = True
-        low &= ~ndimage.maximum_filter(block, footprint=_DIAMOND)
+            expl[ov[inside] // 2, ou[inside] // 2] = True
+        block = tall | expl
+        ring = ndimage.maximum_filter(block, footprint=_DIAMOND)
+        # The rims of what was found and of the rest (tall and unexplained).
+        found_rim = ndimage.maximum_filter(expl, footprint=_DIAMOND) & ~ndimage.maximum_filter(
+            tall & ~expl, footprint=_DIAMOND)
+        low &= ~block
         labels, count = ndimage.label(low)
         if count == 0:
             continue
-        sizes = np.bincount(labels.ravel(), minlength=count + 1)
-        for k in np.flatnonzero(sizes >= MIN_BLOCKS):
+        # A region is what lies beyond the rims. One that reaches in through the rim of
+        # an object found (a T's tilted flange: its lower half under min_height, beside
+        # its upper half) keeps its pixels there too: a low part of that object, merged
+        # into it below (cut at the rim, what is left of a 2 cm band is a sliver).
+        beyond = np.bincount(labels[~ring].ravel(), minlength=count + 1)
+        for k in np.flatnonzero(beyond >= MIN_BLOCKS):
             if k == 0:
                 continue
-            bv, bu = np.nonzero(labels == k)
+            region = labels == k
+            region &= ~ring | found_rim
+            bv, bu = np.nonzero(region)
             # The region's full-resolution pixels: every valid one of its blocks, off the robot.
             fv = (2 * bv[:, None] + np.array([0, 0, 1, 1])).ravel()
             fu = (2 * bu[:, None] + np.array([0, 1, 0, 1])).ravel()
@@ -156,10 +170,13 @@ def _back_project(view: View, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return pts_C @ view.X_WC.rotation.T + view.X_WC.pos, view.offset + flat
 
 
-def _over(o: ObjectEstimate, low: ObjectEstimate, margin: float = 0.01) -> bool:
-    """Whether the low region's centre lies over object ``o``'s footprint (``margin`` wider)."""
-    local = (low.pose.pos - o.pose.pos) @ o.pose.rotation
-    return bool(np.all(np.abs(local[:2]) <= np.asarray(o.extents[:2]) / 2 + margin))
+def _over(o: ObjectEstimate, low: ObjectEstimate, margin: float = 0.003) -> bool:
+    """Whether most of the low region lies over object ``o``'s footprint (``margin`` wider):
+    a bowl's floor, a channel's (a band along its edge, a tilted flange's lower half, does
+    not)."""
+    local = (low.points - o.pose.pos) @ o.pose.rotation
+    inside = np.all(np.abs(local[:, :2]) <= np.asarray(o.extents[:2]) / 2 + margin, axis=1)
+    return bool(inside.mean() > 0.5)
 
 
 def _absorb(result: ParseResult, nearest: int, near: list[int], P: np.ndarray, px: np.ndarray, plane,
