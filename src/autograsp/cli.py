@@ -1,4 +1,4 @@
-"""The ``autograsp`` command line: demo, pick, bench, render, reach build, scene check.
+"""The ``autograsp`` command line: demo, pick, bench, report, render, reach build, scene check.
 
 User errors (bad scene files, unknown names, impossible values) print one line and exit
 with status 2; no traceback.
@@ -139,7 +139,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     extra = {}
     params = inspect.signature(bench.run).parameters
     for opt in ("hand", "objects", "series", "sensors", "config", "robot", "method", "strategy", "trials_per_object",
-                "db", "resume"):
+                "db", "resume", "executor", "address"):
         value = getattr(args, opt)
         if value is not None and value is not False:
             if opt not in params:
@@ -165,6 +165,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     for r in failed[:5]:
         print(f"  placement seed {r['seed']}: {r['reason']}")
     print(f"wrote {path}")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from autograsp.bench.study_report import write_report
+
+    print(f"wrote {write_report(args.db, args.out)}")
     return 0
 
 
@@ -317,13 +324,22 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--sensors", default=None, help="realistic (noisy, the default) | exact: the robot's sensors "
                    "(pick, clear, perception, grasps)")
     b.add_argument("--config", default=None, help="pick, clear: YAML file of PickConfig settings")
-    b.add_argument("--method", default=None, help="protocol: the grasp method under test (default parametric)")
-    b.add_argument("--strategy", default=None, help="protocol: how one grasp is chosen from the method's "
-                   "(default ranked)")
+    b.add_argument("--method", default=None, help="protocol: the grasp method under test: parametric (default), "
+                   "antipodal, random, or an installed plug-in's")
+    b.add_argument("--strategy", default=None, help="protocol: the order the method's grasps are tried in: "
+                   "ranked (default), score, random")
     b.add_argument("--trials-per-object", type=int, default=None, help="protocol: trials per object (sets --n)")
     b.add_argument("--db", default=None, help="protocol: the study's SQLite file (one row per trial)")
     b.add_argument("--resume", action="store_true", help="protocol: go on with the study in --db")
+    b.add_argument("--executor", default=None, help="protocol: pool (local processes, the default) | ray")
+    b.add_argument("--address", default=None, help="protocol: the Ray cluster's address (default: a local Ray "
+                   "instance of --workers CPUs)")
     b.set_defaults(func=_cmd_bench)
+
+    rp = sub.add_parser("report", help="an HTML page of a protocol study (seed 003's figures)")
+    rp.add_argument("db", help="the study's SQLite file (bench protocol --db)")
+    rp.add_argument("--out", default="runs/report", help="folder to write index.html and its figures to")
+    rp.set_defaults(func=_cmd_report)
 
     r = sub.add_parser("render", help="render one camera of a scene to PNG")
     r.add_argument("--scene", default=None, help="scene YAML (default: the demo scene)")

@@ -38,6 +38,7 @@ class Failure(StrEnum):
     GONE = "gone"  # the target is no longer seen
     ATTEMPT_LIMIT = "attempt_limit"  # the attempt budget is spent
     PERCEPTION = "perception"  # the camera gave nothing to work with
+    METHOD_ERROR = "method_error"  # a grasp method returned something that is not a grasp
 
     @classmethod
     def of(cls, reason: str) -> Failure:

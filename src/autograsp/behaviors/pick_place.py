@@ -35,6 +35,7 @@ from autograsp.errors import ConfigError
 from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps
 from autograsp.grasping.collision import HandSpheres, collision_free, lands_on
 from autograsp.grasping.feasibility import first_executable
+from autograsp.grasping.methods import GraspMethod, MethodError, Observation, order, validate
 from autograsp.grasping.parametric import Grasp, GraspKind, HandSpec, ParametricPlanner
 from autograsp.grasping.ranking import rank
 from autograsp.grasping.tabletop import candidates
@@ -72,12 +73,18 @@ class PickPlace:
         place_step: ``f(pick, grasp_plan, held) -> Outcome``, what happens with the object
             once lifted and judged held: ``placing.carry_and_place`` (into the bin, the
             default) or ``put_back.hold_and_put_back`` (seed 003's protocol).
+        grasp_method: where the candidates come from (``grasping.methods``); None: the
+            built-in ones (``candidates``).
+        strategy: how the collision-free candidates are ordered for the IK check
+            (``grasping.methods.order``: ranked, score, random).
     """
 
     def __init__(self, robot, config: PickConfig | None = None, rng: np.random.Generator | None = None,
-                 on_step=None, observer=None, camera: str = "head", place_step=None) -> None:
+                 on_step=None, observer=None, camera: str = "head", place_step=None,
+                 grasp_method: GraspMethod | None = None, strategy: str = "ranked") -> None:
         self.io = robot
         self.place_step = place_step or placing.carry_and_place
+        self.grasp_method, self.strategy = grasp_method, strategy
         self.cfg = config or PickConfig()
         self.rng = rng or np.random.default_rng(0)
         self.robot = Robot(robot, on_step=on_step)
@@ -154,6 +161,35 @@ class PickPlace:
             self._spheres_by_preshape[key] = HandSpheres.open_hand(self.io.cell, preshape=key)
         return self._spheres_by_preshape[key]
 
+    def candidates(self, obj: ObjectEstimate, view: ParseResult, parametric: bool = True,
+                   cloud: bool | None = None) -> tuple[list[Grasp], bool]:
+        """The built-in candidates on ``obj`` and whether it is flat: parametric ones on its
+        primitive (``parametric``), with cross sections and antipodal pairs on its cloud
+        where the primitive explains it poorly (``cloud`` None), always (True) or never."""
+        c = self.cfg
+        k = next(i for i, o in enumerate(view.objects) if o is obj)
+        extra = []
+        if cloud or (cloud is None and needs_cloud(obj, self.hand_spec.max_opening - self.grasp_planner.clearance)):
+            extra = cloud_grasps(self.hand_spec, obj, self.perceiver.camera.X_WC().pos, seed=len(self.attempts))
+            if parametric:
+                extra = section_grasps(self.grasp_planner, obj) + extra
+        grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
+                                  crown=view.crown(k), extra=extra, parametric=parametric)
+        # A pinch's fingertips go down to the table: where the target goes on beside the
+        # part pinched, they would land on it (ranked last).
+        grasps = [replace(g, fallback=True) if g.kind is GraspKind.PINCH and not g.fallback
+                  and lands_on(g, self.spheres(g), obj.points, view.table_z) else g for g in grasps]
+        return grasps, flat
+
+    def observation(self, obj: ObjectEstimate, view: ParseResult) -> Observation:
+        """What a grasp method sees (``grasping.methods``): the last depth image the
+        perception parsed, its camera, the table and the target."""
+        v = view.views[0]
+        return Observation(depth=np.asarray(v.depth), rgb=None, intrinsics=v.intrinsics, X_WC=v.X_WC,
+                           table_z=view.table_z, target=obj, hand=self.hand_spec, rng=self.rng,
+                           extra={"builtin": lambda o, parametric=True, cloud=None:
+                                  self.candidates(o, view, parametric, cloud)[0], "view": view, "config": self.cfg})
+
     def plan_grasp(self, obj: ObjectEstimate, view: ParseResult, skip: list[Pose]) -> tuple[GraspPlan | None, str, float]:
         """The best grasp on ``obj`` that is collision-free and executable; skips grasps
         near the ones in ``skip`` (tried and failed). Returns the plan (or None), why
@@ -161,16 +197,17 @@ class PickPlace:
         t0 = time.perf_counter()
         c = self.cfg
         k = next(i for i, o in enumerate(view.objects) if o is obj)
-        extra = []
-        if needs_cloud(obj, self.hand_spec.max_opening - self.grasp_planner.clearance):
-            extra = section_grasps(self.grasp_planner, obj) + cloud_grasps(
-                self.hand_spec, obj, self.perceiver.camera.X_WC().pos, seed=len(self.attempts))
-        grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
-                                  crown=view.crown(k), extra=extra)
-        # A pinch's fingertips go down to the table: where the target goes on beside the
-        # part pinched, they would land on it (ranked last).
-        grasps = [replace(g, fallback=True) if g.kind is GraspKind.PINCH and not g.fallback
-                  and lands_on(g, self.spheres(g), obj.points, view.table_z) else g for g in grasps]
+        flat = float(obj.pose.pos[2] + obj.extents[2] / 2 - view.table_z) < c.flat_height
+        if self.grasp_method is None:
+            grasps, flat = self.candidates(obj, view)
+        else:
+            obs = self.observation(obj, view)
+            try:
+                grasps = validate(self.grasp_method.propose(obs), obs)
+            except Exception as err:  # noqa: BLE001 - whatever a plug-in raises is its error, named
+                why = str(err) if isinstance(err, MethodError) else f"{self.grasp_method.name} raised " \
+                    f"{type(err).__name__}: {err}"
+                return None, f"{Failure.METHOD_ERROR}: {why}", 1000 * (time.perf_counter() - t0)
         n_cand = len(grasps)
         if not grasps:
             return None, "no_grasp: the object is too big for the hand from above", 1000 * (time.perf_counter() - t0)
@@ -189,7 +226,8 @@ class PickPlace:
             far = [g for g in free if all(np.linalg.norm(g.X_WG.pos - s.pos) > 0.01
                                           or abs(g.X_WG.rotation[:, 1] @ s.rotation[:, 1]) < 0.9 for s in skip)]
             free = far or free
-        free = rank(free, obj, self.planner.chain.base_p, self.hand_spec.max_opening, c.centre_scale)
+        free = order(free, self.strategy, lambda gs: rank(gs, obj, self.planner.chain.base_p,
+                                                          self.hand_spec.max_opening, c.centre_scale), self.rng)
 
         def hand_at(g: Grasp) -> None:  # pre-grasps are checked with the hand open as it will be there
             self.transfer.hand_at(self.spheres(g).open_q)

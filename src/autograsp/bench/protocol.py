@@ -47,8 +47,6 @@ VISION_HEIGHT = 0.45  # [m] the vision camera above the table (seed 003's enclos
 DROP_RADIUS = 0.05  # [m] the object lands this far from the image centre at most
 MASK_HEIGHT = 0.0015  # [m] a pixel this far above the table is the object's
 MASK_FRAMES = 4
-METHODS = ("parametric",)
-STRATEGIES = ("ranked",)
 
 
 def vision_camera():
@@ -113,65 +111,93 @@ def _scene(i: int, seed: int, hand: str, specs, sensors: str):
     return scene, label
 
 
-def trial(scene, hold_s: float = HOLD_S, during_hold=None) -> dict:
-    """One protocol trial; its row (``pass``, ``os``, ``oe``, ``reason``, timings, the grasp).
-    ``during_hold(pick)``: called as the hold starts (a test's scripted drop)."""
-    from autograsp.behaviors.pick_place import PickConfig, PickPlace
-    from autograsp.behaviors.put_back import hold_and_put_back
-    from autograsp.behaviors.recovery import go_home
-    from autograsp.bench.scores import major_axis_deg, orientation_score, overlap_score
-    from autograsp.sim.robot import SimRobot
-    from autograsp.sim.simulator import Simulator, settle
-    from autograsp.world.build import build_world
+class Trial:
+    """One protocol trial, step by step (``trial`` runs it whole; the Gymnasium environment
+    ``autograsp.envs`` stops between ``look`` and ``grasp`` for its agent's action).
 
-    world = build_world(scene)
-    sim = Simulator(world)
-    robot = SimRobot(sim)
-    name = sim.object_names[0]
-    table_z = scene.table.top_z
-    noise = 0.0 if scene.sensors.exact else scene.sensors.depth_std_1m
-    mrng = np.random.default_rng([scene.seed, 5])
-    hold: dict = {"samples": 0, "held": 0}
+    Built: the scene settled, the pre-grasp mask imaged. ``look()``: the robot perceives
+    the table (its own camera and noise). ``grasp(method)``: it plans with ``method``
+    (default the trial's), executes, holds, puts back and goes home; the post-grasp
+    mask is imaged and the row returned. ``close()`` frees the simulator."""
 
-    def held_now() -> bool:
+    def __init__(self, scene, hold_s: float = HOLD_S, method: str = "parametric", strategy: str = "ranked",
+                 during_hold=None) -> None:
+        from autograsp.behaviors.pick_place import PickConfig, PickPlace
+        from autograsp.behaviors.put_back import hold_and_put_back
+        from autograsp.grasping.methods import get_method
+        from autograsp.sim.robot import SimRobot
+        from autograsp.sim.simulator import Simulator, settle
+        from autograsp.world.build import build_world
+
+        self.scene, self.during_hold = scene, during_hold
+        self.world = build_world(scene)
+        self.sim = sim = Simulator(self.world)
+        self.name = sim.object_names[0]
+        self.table_z = scene.table.top_z
+        self._noise = 0.0 if scene.sensors.exact else scene.sensors.depth_std_1m
+        self._mrng = np.random.default_rng([scene.seed, 5])
+        self.hold: dict = {"samples": 0, "held": 0, "on": False}
+        try:
+            cfg = PickConfig(lift_height=LIFT_M, attempts_per_object=1, max_attempts=1)
+            self.pick = PickPlace(SimRobot(sim), cfg, np.random.default_rng(scene.seed), observer=self._observer,
+                                  on_step=self._on_step,
+                                  place_step=lambda p, gp, held: hold_and_put_back(p, gp, held, hold_s=hold_s),
+                                  grasp_method=get_method(method), strategy=strategy)
+            settle(sim, self.pick.robot.joint)
+            self.hold["z0"] = sim.object_pose(self.name).pos[2]
+            self.pre = object_mask(sim, self.table_z, self._noise, self._mrng)
+        except BaseException:
+            sim.close()
+            raise
+        self.objs: list = []
+        self.view: Any = None  # the ParseResult of ``look``
+        self._ms = 0.0
+        self._w0 = time.perf_counter()
+
+    def _held_now(self) -> bool:
+        sim, name = self.sim, self.name
         z = sim.object_pose(name).pos[2]
         touching = {c.body2 if c.body1 == name else c.body1 for c in sim.contacts() if name in (c.body1, c.body2)}
-        return bool(z - hold["z0"] > HELD_ABOVE and touching and touching <= sim.hand_body_names)
+        return bool(z - self.hold["z0"] > HELD_ABOVE and touching and touching <= sim.hand_body_names)
 
-    def observer(event: str, info: dict) -> None:  # ground truth, for grading only
+    def _observer(self, event: str, info: dict) -> None:  # ground truth, for grading only
         if event == "hold_start":
-            hold["t0"] = sim.t
-            sim_hook.append(True)
-            if during_hold is not None:
-                during_hold(pp)
+            self.hold["on"] = True
+            if self.during_hold is not None:
+                self.during_hold(self.pick)
         elif event == "hold_end":
-            sim_hook.clear()
-            hold["t1"] = sim.t
+            self.hold["on"] = False
 
-    sim_hook: list = []
+    def _on_step(self, _robot) -> None:
+        if self.hold["on"]:
+            self.hold["samples"] += 1
+            self.hold["held"] += self._held_now()
 
-    def on_step(_robot) -> None:
-        if sim_hook:
-            hold["samples"] += 1
-            hold["held"] += held_now()
+    def look(self) -> list:
+        """Perceive the table; the estimates, nearest cluster first."""
+        self._w0 = time.perf_counter()
+        self.objs, self.view, self._ms = self.pick.perceive()
+        return self.objs
 
-    try:
-        cfg = PickConfig(lift_height=LIFT_M, attempts_per_object=1, max_attempts=1)
-        pp = PickPlace(robot, cfg, np.random.default_rng(scene.seed), observer=observer, on_step=on_step,
-                       place_step=lambda p, gp, held: hold_and_put_back(p, gp, held, hold_s=hold_s))
-        settle(sim, pp.robot.joint)
-        hold["z0"] = sim.object_pose(name).pos[2]
-        pre = object_mask(sim, table_z, noise, mrng)
-        w0 = time.perf_counter()
+    def grasp(self, method=None) -> dict:
+        """Grasp the first estimate (``method``: a ``GraspMethod`` for this grasp only),
+        hold, put back, go home; the trial's row."""
+        from autograsp.behaviors.recovery import go_home
+        from autograsp.bench.scores import major_axis_deg, orientation_score, overlap_score
+        from autograsp.bench.store import encode_masks
+
+        pp = self.pick
+        if method is not None:
+            pp.grasp_method = method
         crashed = ""
         try:
-            objs, view, ms = pp.perceive()
-            attempt = pp.attempt(objs[0], view, ms, []) if objs else None
+            attempt = pp.attempt(self.objs[0], self.view, self._ms, []) if self.objs else None
             go_home(pp)
         except AutograspError as err:  # a command the behaviour should not have sent
             attempt, crashed = None, f"error: {err}"
-        post = object_mask(sim, table_z, noise, mrng)
-        wall = time.perf_counter() - w0
+        post = object_mask(self.sim, self.table_z, self._noise, self._mrng)
+        wall = time.perf_counter() - self._w0
+        hold, pre = self.hold, self.pre
         held_whole = hold["samples"] > 0 and hold["held"] == hold["samples"]
         ok = bool(held_whole and attempt is not None and attempt.success)
         if crashed:
@@ -182,49 +208,103 @@ def trial(scene, hold_s: float = HOLD_S, during_hold=None) -> dict:
             reason = "dropped: the object was not held by the hand alone for the whole hold (ground truth)"
         else:
             reason = attempt.reason
-        os_ = overlap_score(pre, post)
-        row = {
-            "pass": ok, "reason": "" if ok else reason, "os": os_, "oe": orientation_score(pre, post),
-            "theta_pre": major_axis_deg(pre), "theta_post": major_axis_deg(post),
+        return {
+            "pass": ok, "reason": "" if ok else reason, "os": overlap_score(pre, post),
+            "oe": orientation_score(pre, post), "theta_pre": major_axis_deg(pre), "theta_post": major_axis_deg(post),
             "mask_px_pre": int(pre.sum()), "mask_px_post": int(post.sum()),
             "held_share": hold["held"] / hold["samples"] if hold["samples"] else 0.0,
-            "wall_s": wall, "sim_s": sim.t,
+            "wall_s": wall, "sim_s": self.sim.t,
             "grasp": attempt.grasp if attempt is not None else None,
-            "category": world.objects[0].spec.category,
+            "category": self.world.objects[0].spec.category,
             "edge": bool(pre[0].any() or pre[-1].any() or pre[:, 0].any() or pre[:, -1].any()),
+            "_masks": encode_masks(pre, post),
         }
+
+    def close(self) -> None:
+        self.sim.close()
+
+
+def trial(scene, hold_s: float = HOLD_S, during_hold=None, method: str = "parametric",
+          strategy: str = "ranked") -> dict:
+    """One protocol trial; its row (``pass``, ``os``, ``oe``, ``reason``, timings, the grasp).
+    ``method``, ``strategy``: where the candidates come from and how one is chosen
+    (``grasping.methods``). ``during_hold(pick)``: called as the hold starts (a test's
+    scripted drop)."""
+    t = Trial(scene, hold_s, method, strategy, during_hold)
+    try:
+        t.look()
+        return t.grasp()
     finally:
-        sim.close()
-    return row
+        t.close()
+
+
+EXECUTORS = ("pool", "ray")
+
+
+def _run_ray(todo: list[int], job: dict, workers: int, address: str | None, finished) -> None:
+    """The trials as Ray tasks: on the cluster at ``address``, or on a local Ray instance of
+    ``workers`` CPUs started (and stopped) here. Each trial is seeded by its index, so the
+    rows are those of the process pool."""
+    import os
+
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError("--executor ray: Ray is not installed (pip install 'autograsp[ray]')") from None
+    started = not ray.is_initialized()
+    if started:
+        env = {"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}}
+        try:
+            if address:
+                ray.init(address=address, runtime_env=env, log_to_driver=False)
+            else:
+                ray.init(num_cpus=workers, include_dashboard=False, runtime_env=env, log_to_driver=False)
+        except Exception as err:  # noqa: BLE001 - a cluster that cannot be reached is named
+            raise ConfigError(f"--executor ray: could not start or reach Ray ({type(err).__name__}: {err})") from None
+    try:
+        task = ray.remote(num_cpus=1)(_case)
+        pending = [task.remote(i, **job) for i in todo]
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            finished(ray.get(ready[0]))
+    finally:
+        if started:
+            ray.shutdown()
 
 
 def _case(i: int, seed: int, hand: str, specs, sensors: str, method: str, strategy: str,
-          of_series: list) -> dict:
+          of_series: list, commit: str = "") -> dict:
     """Trial ``i`` of a study, as a row: a scene that cannot be built or settled is a setup
     failure, any other exception a crash, recorded with its reason (the study goes on)."""
     scene, label = _scene(i, seed, hand, specs, sensors)
     try:
-        row = trial(scene)
+        row = trial(scene, method=method, strategy=strategy)
     except Exception as err:  # noqa: BLE001 - a study records a crashed trial and goes on
         setup = isinstance(err, AutograspError)
         why = f"setup: {err}" if setup else f"crash: {type(err).__name__}: {err}"
         row = {"pass": False, "reason": why, "os": None, "oe": None, "setup_failed": setup, "crashed": not setup,
                "category": specs[i % len(specs)].category if specs else None}
     return dict(row, case=i, object=label, scene_seed=scene.seed, method=method, strategy=strategy,
-                series=of_series[i % len(of_series)] if of_series else None)
+                series=of_series[i % len(of_series)] if of_series else None, git_commit=commit)
 
 
 def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = None,
         series: str | None = None, objects: str | None = None, sensors: str = "realistic",
         method: str | None = None, strategy: str | None = None, trials_per_object: int | None = None,
-        db: str | None = None, resume: bool = False, progress: bool = True) -> tuple[dict, dict, list[dict]]:
+        db: str | None = None, resume: bool = False, progress: bool = True, executor: str | None = None,
+        address: str | None = None) -> tuple[dict, dict, list[dict]]:
     from autograsp.bench import store
     from autograsp.bench.pick import BENCH_KINDS, load_objects, series_objects
+    from autograsp.grasping.methods import STRATEGIES, get_method
 
     method = method or "parametric"
     strategy = strategy or "ranked"
-    if method not in METHODS:
-        raise ConfigError(f"--method: unknown method {method!r}; known methods are {', '.join(METHODS)}")
+    executor = executor or "pool"
+    if executor not in EXECUTORS:
+        raise ConfigError(f"--executor: unknown executor {executor!r}; known executors are {', '.join(EXECUTORS)}")
+    if address is not None and executor != "ray":
+        raise ConfigError("--address: only with --executor ray (the Ray cluster to run the trials on)")
+    get_method(method)  # an unknown one (or a plug-in that does not load) is named here
     if strategy not in STRATEGIES:
         raise ConfigError(f"--strategy: unknown strategy {strategy!r}; known strategies are {', '.join(STRATEGIES)}")
     if objects and series:
@@ -255,38 +335,41 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
 
     done = st.done() if st else {}
     todo = [i for i in range(n) if i not in done]
+    from autograsp.bench.report import git_commit
+
     job: dict[str, Any] = dict(seed=seed, hand=hand, specs=specs, sensors=sensors, method=method,
-                               strategy=strategy, of_series=of_series)
+                               strategy=strategy, of_series=of_series, commit=git_commit())
     out: dict[int, dict] = {}
     t0 = time.perf_counter()
-    bar = tqdm(total=len(todo), desc=f"protocol ({hand})", disable=not progress)
-    if workers > 1 and len(todo) > 1:
+    bar = tqdm(total=len(todo), desc=f"protocol ({hand}, {executor})", disable=not progress)
+
+    def finished(row: dict) -> None:  # every trial is stored as soon as it ends
+        masks = row.pop("_masks", None)
+        out[row["case"]] = row
+        if st:
+            st.add(row, masks)
+        bar.update()
+
+    if executor == "ray":
+        _run_ray(todo, job, workers, address, finished)
+    elif workers > 1 and len(todo) > 1:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         # Spawned, not forked: each worker opens its own rendering context.
         with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as ex:
-            futures = [ex.submit(_case, i, **job) for i in todo]
-            for f in as_completed(futures):
-                row = f.result()
-                out[row["case"]] = row
-                if st:
-                    st.add(row)
-                bar.update()
+            for f in as_completed([ex.submit(_case, i, **job) for i in todo]):
+                finished(f.result())
     else:
         for i in todo:
-            row = _case(i, **job)
-            out[i] = row
-            if st:
-                st.add(row)
-            bar.update()
+            finished(_case(i, **job))
     bar.close()
     ran = len(todo)
     rows = [done[i] if i in done else out[i] for i in range(n)]
     elapsed = time.perf_counter() - t0
     metrics = summarise(rows)
     metrics["trials_per_hour"] = 3600.0 * ran / elapsed if ran and elapsed > 0 else None
-    settings = {**study, "n": n, "workers": workers, "hold_s": HOLD_S, "lift_m": LIFT_M, "vision_height_m": VISION_HEIGHT,
+    settings = {**study, "n": n, "workers": workers, "executor": executor, "hold_s": HOLD_S, "lift_m": LIFT_M, "vision_height_m": VISION_HEIGHT,
                 "mask_height_m": MASK_HEIGHT, "mask_frames": MASK_FRAMES, "drop_radius_m": DROP_RADIUS,
                 "db": str(db) if db else None, "resumed_trials": len(done)}
     if st:

@@ -24,6 +24,7 @@ CREATE TABLE IF NOT EXISTS trials (
     pass INTEGER NOT NULL, os REAL, oe REAL, reason TEXT, wall_s REAL,
     row TEXT NOT NULL
 );
+CREATE TABLE IF NOT EXISTS masks (case_index INTEGER PRIMARY KEY, origin TEXT, pre BLOB, post BLOB);
 """
 
 
@@ -37,14 +38,31 @@ class Study:
         """The trials already in the file, by case index."""
         return {int(k): json.loads(r) for k, r in self.con.execute("SELECT case_index, row FROM trials")}
 
-    def add(self, row: dict) -> None:
-        """Write one trial's row (``case`` is its key) and commit."""
+    def add(self, row: dict, masks: dict | None = None) -> None:
+        """Write one trial's row (``case`` is its key) and its masks (``origin`` [px], the
+        ``pre`` and ``post`` crops as PNG bytes), and commit."""
+        if masks is not None:
+            self.con.execute("INSERT OR REPLACE INTO masks VALUES (?, ?, ?, ?)",
+                             (int(row["case"]), json.dumps(masks["origin"]), masks["pre"], masks["post"]))
         self.con.execute(
             "INSERT OR REPLACE INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             (int(row["case"]), row.get("object"), row.get("category"), row.get("method"), row.get("strategy"),
              row.get("scene_seed"), int(bool(row["pass"])), row.get("os"), row.get("oe"), row.get("reason"),
              row.get("wall_s"), json.dumps(row, default=_plain)))
         self.con.commit()
+
+    def masks(self, case: int):
+        """The trial's pre- and post-grasp mask crops (bool arrays) and their origin, or None."""
+        r = self.con.execute("SELECT origin, pre, post FROM masks WHERE case_index = ?", (int(case),)).fetchone()
+        if r is None:
+            return None
+        import imageio.v3 as iio
+
+        return json.loads(r[0]), iio.imread(r[1]) > 127, iio.imread(r[2]) > 127
+
+    def meta(self) -> dict:
+        """The study's keys and values."""
+        return {k: json.loads(v) for k, v in self.con.execute("SELECT key, value FROM study")}
 
     def close(self) -> None:
         self.con.close()
@@ -89,3 +107,34 @@ def open_study(path: str | Path, study: dict, resume: bool = False) -> Study:
         con.executemany("INSERT INTO study VALUES (?, ?)", sorted(want.items()))
         con.commit()
     return Study(con, p)
+
+
+def open_existing(path: str | Path) -> Study:
+    """An existing study file, to read (``autograsp report``)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"{p}: no such study file (write one with `autograsp bench protocol --db FILE`)")
+    try:
+        con = sqlite3.connect(f"file:{p}?mode=ro", uri=True)
+        con.execute("SELECT COUNT(*) FROM trials").fetchone()
+    except sqlite3.Error as err:
+        raise ConfigError(f"{p}: not a study file ({err})") from None
+    return Study(con, p)
+
+
+def encode_masks(pre, post, margin: int = 8) -> dict:
+    """The two masks cropped to what either covers (``margin`` px round it), as PNG bytes."""
+    import imageio.v3 as iio
+    import numpy as np
+
+    both = np.asarray(pre, bool) | np.asarray(post, bool)
+    if not both.any():
+        both[both.shape[0] // 2, both.shape[1] // 2] = True
+    v, u = np.nonzero(both)
+    v0, v1 = max(0, v.min() - margin), min(both.shape[0], v.max() + margin + 1)
+    u0, u1 = max(0, u.min() - margin), min(both.shape[1], u.max() + margin + 1)
+
+    def png(m):
+        return iio.imwrite("<bytes>", (np.asarray(m, bool)[v0:v1, u0:u1] * 255).astype(np.uint8), extension=".png")
+
+    return {"origin": [int(u0), int(v0)], "pre": png(pre), "post": png(post)}

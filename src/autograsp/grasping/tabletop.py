@@ -76,7 +76,8 @@ def pinch(g: Grasp, offset: float) -> Grasp:
 
 def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float = np.radians(35),
                side_grasp_height: float = 0.12, flat_height: float = 0.03,
-               crown: float | None = None, extra: list[Grasp] | None = None) -> tuple[list[Grasp], bool]:
+               crown: float | None = None, extra: list[Grasp] | None = None,
+               parametric: bool = True) -> tuple[list[Grasp], bool]:
     """Candidates on the estimate ``obj`` (``perception.scene.ObjectEstimate``) and whether
     it is flat (lower than ``flat_height``: the flat-tool recipe). A hand with a pinch
     pinches flat objects (at most ``PINCH_MAX_NARROW`` across their narrow side), from
@@ -84,11 +85,11 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     its footprint that the estimate leaves out (a bottle's neck; ``ParseResult.crown``),
     which the palm and the pre-grasp stay above. ``extra``: more raw grasps (tcp where the
     fingers meet, as the parametric planner gives them: antipodal ones on the cloud,
-    ``grasping.cloud``), placed by the same rules."""
+    ``grasping.cloud``), placed by the same rules; ``parametric`` False: those alone."""
     shape, params = obj.shape, obj.params
     if shape == "unknown":  # no primitive fits: grasp its bounding box
         shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
-    grasps = planner.plan(shape, params, obj.pose)
+    grasps = planner.plan(shape, params, obj.pose) if parametric else []
     grasps = grasps + [flip(g) for g in grasps] + list(extra or [])
     if shape == "box" and float(obj.extents[2]) >= flat_height:
         # A box's top is grasped from straight above only; tilted about the closing axis
@@ -108,7 +109,7 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     # Spanned only when the regular opening takes neither side: a part of a long object
     # (a hammer seen as its 12 cm head) spanned end to end swings out of the span.
     too_wide = float(np.min(obj.extents[:2])) + planner.clearance > planner.hand.max_opening
-    if planner.hand.span_opening is not None and height <= SPAN_MAX_HEIGHT and too_wide:
+    if parametric and planner.hand.span_opening is not None and height <= SPAN_MAX_HEIGHT and too_wide:
         grasps = grasps + spans(planner, shape, params, obj.pose, table_z, top)
     for g in grasps:
         if g.kind is GraspKind.SPAN:
