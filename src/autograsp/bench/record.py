@@ -61,6 +61,8 @@ RECORD = (
     Run("pick-misc_parallel", "pick", 200, ("--series", "misc", "--hand", "parallel")),
     # Seed 003's protocol (issue 17) over the three generated series: 2 trials per object.
     Run("protocol", "protocol", 200, ("--series", "known,unknown,misc", "--workers", "2")),
+    Run("protocol-three_finger", "protocol", 200, ("--series", "known,unknown,misc", "--workers", "2", "--hand",
+                                                   "three_finger")),
 )
 
 
@@ -103,7 +105,7 @@ TABLES = {
          "per_category_success.components": ">= 0.95", "per_category_success.household": ">= 0.95",
          "per_category_success.tools": ">= 0.95", "false_success_rate": "<= 0.01", "setup_failure_rate": "<= 0.01",
          "wall_s_per_trial": "<= 2"}),
-    "protocol": Table((("Panda, parallel gripper", "protocol"),), (
+    "protocol": Table((("Panda, parallel gripper", "protocol"), ("Panda, three-finger", "protocol-three_finger")), (
         "pass_rate", "os_mean", "oe_mean", "os_mean_pass", "oe_mean_pass", "os_mean_fail", "oe_mean_fail",
         "oe_undefined", "pass_rate_by_series", "os_mean_by_series", "oe_mean_by_series", "per_category", "failure_reasons", "setup_failure_rate", "crashed_trials",
         "mask_at_image_edge", "wall_s_per_trial", "trials_per_hour"),

@@ -120,6 +120,8 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
                 P, px = P[on], px[on]
             if len(P) < MIN_PIXELS:
                 continue
+            if float(np.median(P @ plane.normal + plane.offset)) < threshold:
+                continue  # its windows were lifted by what stands beside it (a face's foot), not by it
             c = P.mean(0)
             seed = ObjectEstimate("unknown", {}, _pose_at(c), np.full(3, 0.1), P, px, float("nan"))
             est = refit(seed, P, px, plane, _low_desc(desc, threshold))
