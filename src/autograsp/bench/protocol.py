@@ -8,7 +8,9 @@ perceives it with the robot's own sensors, plans and executes its best grasp, li
 (``behaviors.put_back``); the robot goes home and the post-grasp mask is imaged.
 
 Pass: the object never fell and was held by the hand alone for the whole hold, off the
-table (ground truth, sampled through the hold). OS and OE (``bench.scores``) from the two
+table (ground truth, sampled through the hold: never lower than ``HELD_ABOVE`` over
+where it stood, never touching anything but the hand), and the hand's own check after
+the hold found it still held. OS and OE (``bench.scores``) from the two
 masks, which the benchmark's own top-down camera (``VISION``: 45 cm above the table,
 looking straight down, its depth noise that of the scene's sensors) measures as the
 pixels higher than ``MASK_HEIGHT`` over the table, averaged over ``MASK_FRAMES`` frames.
@@ -155,10 +157,14 @@ class Trial:
         self._w0 = time.perf_counter()
 
     def _held_now(self) -> bool:
+        """Up off the table and touching nothing but the hand. (Touching nothing at all is
+        an object shifting in the grip, a few steps without a contact while the fingers
+        catch it again: held, unless it falls below ``HELD_ABOVE`` or ends up out of the
+        hand, which the height and the attempt's own held check tell.)"""
         sim, name = self.sim, self.name
         z = sim.object_pose(name).pos[2]
         touching = {c.body2 if c.body1 == name else c.body1 for c in sim.contacts() if name in (c.body1, c.body2)}
-        return bool(z - self.hold["z0"] > HELD_ABOVE and touching and touching <= sim.hand_body_names)
+        return bool(z - self.hold["z0"] > HELD_ABOVE and touching <= sim.hand_body_names)
 
     def _observer(self, event: str, info: dict) -> None:  # ground truth, for grading only
         if event == "hold_start":
