@@ -231,6 +231,15 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
     return metrics, settings, rows
 
 
+def rates_by(rows: list[dict], key: str, outcome: str) -> dict[str, float]:
+    """The share of rows with ``outcome`` true, per value of ``key`` (rows without one left out)."""
+    groups: dict[str, list[bool]] = {}
+    for r in rows:
+        if r.get(key):
+            groups.setdefault(r[key], []).append(bool(r[outcome]))
+    return {k: sum(v) / len(v) for k, v in sorted(groups.items())}
+
+
 def summarise(rows: list[dict], hand: str = "three_finger") -> dict:
     n = len(rows)
     ok = [r for r in rows if r["success"]]
@@ -243,12 +252,6 @@ def summarise(rows: list[dict], hand: str = "three_finger") -> dict:
     walls = [r["wall_s"] for r in rows if r["wall_s"] is not None]
     inside = [r for r in rows if r.get("in_stroke", True) and not r.get("setup_failed")]
     outside = [r for r in rows if not r.get("in_stroke", True) and not r.get("setup_failed")]
-    per: dict[str, list[bool]] = {}
-    cats: dict[str, list[bool]] = {}
-    for r in rows:
-        per.setdefault(r["object"], []).append(r["success"])
-        if r.get("category"):
-            cats.setdefault(r["category"], []).append(r["success"])
     return {
         "success_rate": len(ok) / n,
         "first_attempt_success_rate": sum(r["first_attempt"] for r in rows) / n,
@@ -265,8 +268,8 @@ def summarise(rows: list[dict], hand: str = "three_finger") -> dict:
         "detector_checks": len(det),
         "mean_attempts": float(np.mean([r["attempts"] for r in rows])),
         "failure_reasons": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
-        "per_object_success": {k: sum(v) / len(v) for k, v in sorted(per.items())},
-        "per_category_success": {k: sum(v) / len(v) for k, v in sorted(cats.items())} or None,
+        "per_object_success": rates_by(rows, "object", "success"),
+        "per_category_success": rates_by(rows, "category", "success") or None,
         # Decompositions and stable poses made now (not cached), apart from the trials' wall time.
         "import_s_total": round(sum(r.get("import_s") or 0.0 for r in rows), 2),
     }

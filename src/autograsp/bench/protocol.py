@@ -393,13 +393,10 @@ def summarise(rows: list[dict]) -> dict:
     ok = [r for r in rows if r["pass"]]
     bad = [r for r in rows if not r["pass"]]
     reasons = Counter(r["reason"].split(":")[0] for r in bad)
-    per: dict[str, list[bool]] = {}
-    cats: dict[str, list[bool]] = {}
+    from autograsp.bench.pick import rates_by
+
     by_series: dict[str, list[dict]] = {}
     for r in rows:
-        per.setdefault(r["object"], []).append(r["pass"])
-        if r.get("category"):
-            cats.setdefault(r["category"], []).append(r["pass"])
         if r.get("series"):
             by_series.setdefault(r["series"], []).append(r)
     return {
@@ -413,9 +410,9 @@ def summarise(rows: list[dict]) -> dict:
         "mask_at_image_edge": sum(bool(r.get("edge")) for r in rows),
         "wall_s_per_trial": _mean(r.get("wall_s") for r in rows),
         "failure_reasons": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
-        "per_object": {k: sum(v) / len(v) for k, v in sorted(per.items())},
-        "per_category": {k: sum(v) / len(v) for k, v in sorted(cats.items())} or None,
-        "pass_rate_by_series": {k: sum(r["pass"] for r in v) / len(v) for k, v in sorted(by_series.items())} or None,
+        "per_object": rates_by(rows, "object", "pass"),
+        "per_category": rates_by(rows, "category", "pass") or None,
+        "pass_rate_by_series": rates_by(rows, "series", "pass") or None,
         "os_mean_by_series": {k: _mean(r["os"] for r in v) for k, v in sorted(by_series.items())} or None,
         "oe_mean_by_series": {k: _mean(r["oe"] for r in v) for k, v in sorted(by_series.items())} or None,
     }
