@@ -147,9 +147,13 @@ def test_the_process_pool_and_ray_give_the_trials_of_one_process():
         runs.append(protocol.run(n=2, workers=2, executor="ray", progress=False))
     for m, cfg, rows in runs:
         for a, b in zip(rows1, rows):
-            assert (a["case"], a["pass"], a["reason"], a["os"], a["oe"]) == \
-                (b["case"], b["pass"], b["reason"], b["os"], b["oe"]), cfg["executor"]
-        assert m["pass_rate"] == one["pass_rate"] and m["os_mean"] == one["os_mean"]
+            # The same masks, pixel for pixel; the ellipse fit's last digit may differ (Ray's
+            # workers run NumPy on one thread).
+            assert (a["case"], a["pass"], a["reason"], a["mask_px_pre"], a["mask_px_post"]) == \
+                (b["case"], b["pass"], b["reason"], b["mask_px_pre"], b["mask_px_post"]), cfg["executor"]
+            for k in ("os", "oe"):
+                assert (a[k] is None) == (b[k] is None) and (a[k] is None or a[k] == pytest.approx(b[k], rel=1e-12)), k
+        assert m["pass_rate"] == one["pass_rate"] and m["os_mean"] == pytest.approx(one["os_mean"], rel=1e-12)
 
 class _EntryPoint:
     def __init__(self, name, factory):

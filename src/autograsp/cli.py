@@ -16,7 +16,7 @@ from pathlib import Path
 
 from autograsp.errors import AutograspError
 
-BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "pick", "clear", "protocol")
+BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "pick", "clear", "protocol", "protocol-error")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -132,7 +132,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     t = time.perf_counter()
     import importlib
 
-    bench = importlib.import_module(f"autograsp.bench.{args.name}")
+    bench = importlib.import_module(f"autograsp.bench.{args.name.replace('-', '_')}")
     n = args.n if args.n is not None else bench.DEFAULT_N
     import inspect
 
@@ -144,7 +144,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         if value is not None and value is not False:
             if opt not in params:
                 takers = [b for b in BENCHMARKS
-                          if opt in inspect.signature(importlib.import_module(f"autograsp.bench.{b}").run).parameters]
+                          if opt in inspect.signature(importlib.import_module(f"autograsp.bench.{b.replace('-', '_')}").run).parameters]
                 raise AutograspError(f"--{opt.replace('_', '-')}: benchmark {args.name!r} does not take it "
                                      f"({', '.join(takers)} do)")
             extra[opt] = _pick_config(value) if opt == "config" else value

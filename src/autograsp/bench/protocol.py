@@ -1,19 +1,23 @@
-"""``autograsp bench protocol``: seed 003's grasp benchmarking protocol (§4.2) on the table.
+"""``autograsp bench protocol``: seed 003's grasp benchmarking protocol (§4.2) in its cell.
 
-One trial: the object is set down at a random position within ``DROP_RADIUS`` of the
-vision camera's centre (where seed 003's belt stops it), at a random yaw and, for a mesh,
-in one of its stable resting poses; the pre-grasp mask is imaged; the pick behaviour
-perceives it with the robot's own sensors, plans and executes its best grasp, lifts it
-15 cm and holds it 10 s, puts it back down where it grasped it, lets go and backs off
-(``behaviors.put_back``); the robot goes home and the post-grasp mask is imaged.
+One trial, in the benchmarking cell (``world.conveyor``, ``scenes/benchmark_cell.yaml``):
+the object is dropped on the conveyor's far end between the guard rails, at a random spot
+and yaw and, for a mesh, in one of its stable resting poses; the belt carries it through
+the beam at the vision enclosure's entrance and stops it at the image centre (seed 003
+eq. 14, ``sim.conveyor.feed``); the load cells weigh it; the enclosure's top camera images
+the pre-grasp mask; the belt carries it a fixed ``transfer`` on into the robot's space;
+the pick behaviour perceives it with the robot's own sensors, plans and executes its best
+grasp, lifts it 15 cm and holds it 10 s, puts it back down where it grasped it, lets go
+and backs off (``behaviors.put_back``); the robot goes home, the belt carries the object
+back to the vision space and the post-grasp mask is imaged.
 
 Pass: the object never fell and was held by the hand alone for the whole hold, off the
 table (ground truth, sampled through the hold: never lower than ``HELD_ABOVE`` over
 where it stood, never touching anything but the hand), and the hand's own check after
 the hold found it still held. OS and OE (``bench.scores``) from the two
-masks, which the benchmark's own top-down camera (``VISION``: 45 cm above the table,
-looking straight down, its depth noise that of the scene's sensors) measures as the
-pixels higher than ``MASK_HEIGHT`` over the table, averaged over ``MASK_FRAMES`` frames.
+masks, which the enclosure's top camera (40 cm over the belt, looking straight down,
+its depth noise that of the scene's sensors) measures as the pixels higher than
+``MASK_HEIGHT`` over the belt, averaged over ``MASK_FRAMES`` frames.
 A trial that plans no grasp, or whose grasp fails before the hold, fails with its reason;
 its OS and OE still say how much the attempt disturbed the object. OE is None where the
 object's mask has no major axis (a ball, a can standing), and such trials are left out of
@@ -44,27 +48,19 @@ GOALS = {"pass_rate": ">= 0.99", "os_mean": ">= 0.75", "oe_mean": ">= 0.99"}
 HOLD_S = 10.0  # [s] seed 003: held 10 s
 LIFT_M = 0.15  # [m] seed 003: lifted 15 cm
 HELD_ABOVE = 0.05  # [m] held means off the table by at least this, touching the hand only
-VISION_CENTRE = (0.5, 0.05)  # [m] where the belt would stop the object: the image centre
-VISION_HEIGHT = 0.45  # [m] the vision camera above the table (seed 003's enclosure: 420 mm)
-DROP_RADIUS = 0.05  # [m] the object lands this far from the image centre at most
-MASK_HEIGHT = 0.0015  # [m] a pixel this far above the table is the object's
+MASK_HEIGHT = 0.0015  # [m] a pixel this far above the belt is the object's
 MASK_FRAMES = 4
-
-
-def vision_camera():
-    from autograsp.world.scene import CameraSpec, TableSpec
-
-    top = TableSpec().top_z
-    c = VISION_CENTRE
-    return CameraSpec(name="vision", mount="fixed", width=640, height=480, fovy=50.0,
-                      pos=(c[0], c[1], top + VISION_HEIGHT), lookat=(c[0], c[1] + 1e-4, top))
+REST_S = 0.2  # [s] the belt stopped, what lies on it comes to rest before it is imaged
 
 
 def object_mask(sim, table_z: float, noise_std_1m: float, rng: np.random.Generator,
                 frames: int = MASK_FRAMES) -> np.ndarray:
-    """The vision camera's mask of what stands on the table: the pixels whose depth, averaged
-    over ``frames`` noisy frames, puts them ``MASK_HEIGHT`` over the table plane."""
+    """The enclosure's top camera's mask of what lies on the belt: the pixels whose depth,
+    averaged over ``frames`` noisy frames, puts them over the belt by ``MASK_HEIGHT`` (and
+    below the enclosure's opening: not its lintels), within the belt's width (not the
+    enclosure's walls); the biggest blob of them."""
     cam = sim.camera("vision")
+    c = sim.belt().spec
     z = cam.depth(exact=True).astype(float)
     acc = np.zeros_like(z)
     for _ in range(frames):
@@ -75,13 +71,14 @@ def object_mask(sim, table_z: float, noise_std_1m: float, rng: np.random.Generat
     H, W = z.shape
     u, v = np.meshgrid(np.arange(W), np.arange(H))
     ray = np.stack([(u - K.cx) / K.fx, (v - K.cy) / K.fy, np.ones_like(z, dtype=float)], -1)
-    height = (ray @ X.rotation.T)[..., 2] * z + X.pos[2] - table_z
+    p = (ray @ X.rotation.T) * z[..., None] + X.pos
+    height = p[..., 2] - table_z
     from scipy import ndimage
 
-    mask = (z > 0) & (height > MASK_HEIGHT)
+    mask = (z > 0) & (height > MASK_HEIGHT) & (height < c.opening) & (np.abs(p[..., 0] - c.x) < c.width / 2)
     mask = ndimage.binary_opening(mask, iterations=1)
     labels, n = ndimage.label(mask)
-    if n > 1:  # the object: the biggest blob (speckle and the robot's far parts are smaller)
+    if n > 1:  # the object: the biggest blob (speckle is smaller)
         sizes = np.bincount(labels.ravel())
         sizes[0] = 0
         mask = labels == int(np.argmax(sizes))
@@ -89,15 +86,13 @@ def object_mask(sim, table_z: float, noise_std_1m: float, rng: np.random.Generat
 
 
 def _scene(i: int, seed: int, hand: str, specs, sensors: str):
+    """Trial ``i``'s scene: the benchmarking cell with one object dropped on the belt's far
+    end (its spot, yaw and, for a mesh, resting pose drawn from the trial's seed)."""
     from autograsp.bench.pick import BENCH_KINDS
     from autograsp.world.objects import ObjectSpec, PlacementHint
-    from autograsp.world.scene import RobotSpec, SceneSpec, SensorSpec
+    from autograsp.world.scene import SensorSpec, benchmark_cell
 
-    s = seed * 100_003 + i
-    rng = np.random.default_rng([seed, 3, i])
-    r, a = DROP_RADIUS * np.sqrt(rng.uniform()), rng.uniform(0, 2 * np.pi)
-    place = PlacementHint(x=VISION_CENTRE[0] + r * np.cos(a), y=VISION_CENTRE[1] + r * np.sin(a),
-                          yaw=float(rng.uniform(-np.pi, np.pi)))
+    place = PlacementHint(near="belt")
     if specs is None:
         kind = BENCH_KINDS[i % len(BENCH_KINDS)]
         spec, label = ObjectSpec(kind, name=kind), kind
@@ -106,10 +101,8 @@ def _scene(i: int, seed: int, hand: str, specs, sensors: str):
         label = spec.name or (Path(spec.mesh_file).stem if spec.mesh_file else spec.kind)
         if spec.kind == "mesh" and spec.rest is None:
             spec = replace(spec, rest="stable")
-    from autograsp.world.scene import DEFAULT_CAMERAS
-
-    scene = SceneSpec(objects=[replace(spec, place=place)], bin=None, robot=RobotSpec(hand=hand), seed=s,
-                      sensors=SensorSpec.named(sensors), cameras=[*DEFAULT_CAMERAS, vision_camera()])
+    scene = replace(benchmark_cell(hand, seed * 100_003 + i), objects=[replace(spec, place=place)],
+                    sensors=SensorSpec.named(sensors))
     return scene, label
 
 
@@ -145,9 +138,17 @@ class Trial:
                                   on_step=self._on_step,
                                   place_step=lambda p, gp, held: hold_and_put_back(p, gp, held, hold_s=hold_s),
                                   grasp_method=get_method(method), strategy=strategy)
-            settle(sim, self.pick.robot.joint)
-            self.hold["z0"] = sim.object_pose(self.name).pos[2]
+            ctl = self.pick.robot.joint
+            settle(sim, ctl)
+            self.belt = belt = sim.belt()
+            self.feed = belt.feed(ctl)  # to the image centre with the beam
+            sim.run(ctl, REST_S)
+            self.weights = belt.weights(controller=ctl)
+            self.at_vision = sim.object_pose(self.name).pos.copy()  # ground truth: the centring's error
+            self.hold["z0"] = self.at_vision[2]
             self.pre = object_mask(sim, self.table_z, self._noise, self._mrng)
+            belt.move(-belt.spec.transfer, ctl)  # into the robot's space
+            sim.run(ctl, REST_S)
         except BaseException:
             sim.close()
             raise
@@ -201,6 +202,9 @@ class Trial:
             go_home(pp)
         except AutograspError as err:  # a command the behaviour should not have sent
             attempt, crashed = None, f"error: {err}"
+        ctl = pp.robot.joint
+        self.belt.move(self.belt.spec.transfer, ctl)  # back into the vision space
+        self.sim.run(ctl, REST_S)
         post = object_mask(self.sim, self.table_z, self._noise, self._mrng)
         wall = time.perf_counter() - self._w0
         hold, pre = self.hold, self.pre
@@ -222,6 +226,9 @@ class Trial:
             "wall_s": wall, "sim_s": self.sim.t,
             "grasp": attempt.grasp if attempt is not None else None,
             "category": self.world.objects[0].spec.category,
+            "beam_length_m": self.feed.length, "feed_steps": self.feed.n_step, "weight_g": float(self.weights.sum()),
+            "mass_g": float(self.sim.model.body_subtreemass[self.sim.object_body[self.name]] * 1000),
+            "centring_error_m": float(self.at_vision[1] - self.belt.spec.vision_y),
             "edge": bool(pre[0].any() or pre[-1].any() or pre[:, 0].any() or pre[:, -1].any()),
             "_masks": encode_masks(pre, post),
         }
@@ -375,8 +382,9 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
     elapsed = time.perf_counter() - t0
     metrics = summarise(rows)
     metrics["trials_per_hour"] = 3600.0 * ran / elapsed if ran and elapsed > 0 else None
-    settings = {**study, "n": n, "workers": workers, "executor": executor, "hold_s": HOLD_S, "lift_m": LIFT_M, "vision_height_m": VISION_HEIGHT,
-                "mask_height_m": MASK_HEIGHT, "mask_frames": MASK_FRAMES, "drop_radius_m": DROP_RADIUS,
+    settings = {**study, "n": n, "workers": workers, "executor": executor, "hold_s": HOLD_S, "lift_m": LIFT_M,
+                "cell": "benchmark_cell (conveyor 1600 x 210 mm, enclosure 460 x 430 x 420 mm, camera 400 mm over the belt)",
+                "mask_height_m": MASK_HEIGHT, "mask_frames": MASK_FRAMES,
                 "db": str(db) if db else None, "resumed_trials": len(done)}
     if st:
         st.close()

@@ -15,15 +15,19 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
-from autograsp.errors import CommandError, PlacementError
+from autograsp.errors import CommandError, ConfigError, PlacementError
 from autograsp.robots.config import hand_posture_qadr
 from autograsp.sim.camera import Camera
 from autograsp.spatial import Pose, as_slice
 from autograsp.world.build import World, head_aim
+
+if TYPE_CHECKING:
+    from autograsp.sim.conveyor import Conveyor
 
 ArmController = Callable[["Simulator"], np.ndarray]
 
@@ -95,9 +99,24 @@ class Simulator:
         self.scene_option.geomgroup[3] = 0  # collision-only geoms of meshes and the robot stay hidden
         self.scene_option.sitegroup[:] = 0  # sites are frames, not things a camera sees
         self.hand_controller: Callable[[Simulator], None] | None = None  # runs every step
+        self.conveyor: Conveyor | None = None  # the benchmarking cell's belt, beam and load cells (sim.conveyor)
+        if world.scene.conveyor is not None:
+            from autograsp.sim.conveyor import Conveyor
+
+            self.conveyor = Conveyor(self)
         self._mulM_out = np.zeros(m.nv)
         self._acc_buf = np.zeros(m.nv)
         self.reset()
+
+    def belt(self) -> Conveyor:
+        """The benchmarking cell's conveyor.
+
+        Raises:
+            ConfigError: the scene has none (``conveyor:`` in the scene, or
+                ``world.scene.benchmark_cell``)."""
+        if self.conveyor is None:
+            raise ConfigError("this scene has no conveyor (scene key 'conveyor'; the cell: world.scene.benchmark_cell)")
+        return self.conveyor
 
     def _subtree_bodies(self, roots: list[str]) -> set[int]:
         m = self.model
@@ -273,7 +292,8 @@ class Simulator:
         """Advance ``n`` steps; ``controller(sim)`` returns arm torques before each."""
         m, d = self.model, self.data
         hand = self.hand_controller
-        if controller is None and hand is None:
+        belt = self.conveyor
+        if controller is None and hand is None and belt is None:
             mujoco.mj_step(m, d, n)
             return
         act = self.arm_act
@@ -281,16 +301,16 @@ class Simulator:
             mujoco.mj_step1(m, d)
             if hand is not None:
                 hand(self)
-            if controller is None:
-                mujoco.mj_step2(m, d)
-                continue
-            tau = controller(self)
-            if type(tau) is not np.ndarray:
-                tau = np.asarray(tau, dtype=float)
-            if not math.isfinite(tau @ tau):  # one dot product: NaN or inf anywhere
-                raise CommandError(f"arm torque: controller returned a non-finite command {np.asarray(tau).tolist()}")
-            d.ctrl[act] = tau
+            if controller is not None:
+                tau = controller(self)
+                if type(tau) is not np.ndarray:
+                    tau = np.asarray(tau, dtype=float)
+                if not math.isfinite(tau @ tau):  # one dot product: NaN or inf anywhere
+                    raise CommandError(f"arm torque: controller returned a non-finite command {np.asarray(tau).tolist()}")
+                d.ctrl[act] = tau
             mujoco.mj_step2(m, d)
+            if belt is not None:
+                belt.after_step()
 
     def run(self, controller: ArmController | None, duration: float,
             until: Callable[[Simulator], bool] | None = None,

@@ -26,6 +26,7 @@ from autograsp.robots.config import (
 )
 from autograsp.spatial import quat_from_yaw
 from autograsp.world import arms
+from autograsp.world.conveyor import add_conveyor, table_pieces, vision_cameras
 from autograsp.world.objects import PRESETS, ObjectModel, ObjectSpec, build_object
 from autograsp.world.placement import Placement, place_objects
 from autograsp.world.scene import SceneSpec
@@ -108,14 +109,21 @@ def _add_static(spec: mujoco.MjSpec, scene: SceneSpec) -> None:
     spec.add_material(name="grid", textures=["", "grid"], texrepeat=[8, 8])
     wb.add_geom(name="floor", type=G.mjGEOM_PLANE, size=[4, 4, 0.05], material="grid",
                 contype=CONTYPE_STATIC, conaffinity=CONAFFINITY_STATIC)
-    wb.add_light(name="sun", pos=[0.4, 0, 3.0], dir=[0, 0, -1], diffuse=[0.7, 0.7, 0.7],
+    sun = 0.7 if scene.conveyor is None else 0.3  # the vision enclosure keeps most of it out
+    wb.add_light(name="sun", pos=[0.4, 0, 3.0], dir=[0, 0, -1], diffuse=[sun, sun, sun],
                  specular=[0.1, 0.1, 0.1], castshadow=False, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
     t = scene.table
     top = t.top_z
     thick = 0.04
     table = wb.add_body(name="table", pos=[*t.center, top])
-    _add_box(table, "table_top", (t.size[0] / 2, t.size[1] / 2, thick / 2), (0, 0, -thick / 2),
-             (0.78, 0.7, 0.58, 1), friction=t.friction)
+    if scene.conveyor is None:
+        _add_box(table, "table_top", (t.size[0] / 2, t.size[1] / 2, thick / 2), (0, 0, -thick / 2),
+                 (0.78, 0.7, 0.58, 1), friction=t.friction)
+    else:  # cut along the belt, which fills the cut flush with the top
+        for i, (px, py, hx, hy) in enumerate(table_pieces(t.center, t.size, scene.conveyor)):
+            _add_box(table, f"table_top{i}", (hx, hy, thick / 2), (px, py, -thick / 2), (0.78, 0.7, 0.58, 1),
+                     friction=t.friction)
+        add_conveyor(spec, scene.conveyor, top, CONTYPE_STATIC, CONAFFINITY_STATIC)
     for i, (lx, ly) in enumerate([(1, 1), (1, -1), (-1, 1), (-1, -1)]):
         table.add_geom(name=f"table_leg{i}", type=G.mjGEOM_BOX, size=[0.025, 0.025, (top - thick) / 2],
                        pos=[lx * (t.size[0] / 2 - 0.04), ly * (t.size[1] / 2 - 0.04), -thick - (top - thick) / 2],
@@ -208,9 +216,11 @@ def add_robot(spec: mujoco.MjSpec, scene: SceneSpec) -> RobotConfig:
 
 
 def head_aim(scene: SceneSpec) -> tuple[float, float]:
-    """Pan and tilt [rad] that point the head camera at the table's centre."""
+    """Pan and tilt [rad] that point the head camera at the table's centre (in the
+    benchmarking cell: at the robot's grasp spot on the belt)."""
     hx, hy, hz = scene.robot.head_pose
-    tx, ty = scene.table.center
+    c = scene.conveyor
+    tx, ty = scene.table.center if c is None else (c.x, c.robot_y)
     d = np.array([tx - hx, ty - hy])
     return float(np.arctan2(d[1], d[0])), float(np.arctan2(hz + 0.08 - scene.table.top_z, np.linalg.norm(d)))
 
@@ -332,6 +342,10 @@ def _cell_scene(scene: SceneSpec) -> SceneSpec:
 
 
 def _compile(scene: SceneSpec, models: list[ObjectModel], placements: list[Placement]) -> World:
+    if scene.conveyor is not None:  # the cell's own cameras, unless the scene names its own
+        have = {c.name for c in scene.cameras}
+        extra = [c for c in vision_cameras(scene.conveyor, scene.table.top_z) if c.name not in have]
+        scene = replace(scene, cameras=[*scene.cameras, *extra])
     spec = mujoco.MjSpec()
     spec.modelname = "autograsp"
     o = spec.option

@@ -95,7 +95,8 @@ PRESETS: dict[str, Preset] = {
 
 @dataclass(frozen=True)
 class PlacementHint:
-    """Where a randomly placed object should go: anywhere, against a wall, or at an edge."""
+    """Where a randomly placed object should go: anywhere, against a wall, at an edge, or
+    dropped on the conveyor's far end between its guard rails (``belt``)."""
 
     near: str = "none"
     x: float | None = None
@@ -103,8 +104,8 @@ class PlacementHint:
     yaw: float | None = None
 
     def __post_init__(self) -> None:
-        if self.near not in ("none", "wall", "edge"):
-            raise ConfigError(f"near: got {self.near!r}; expected one of 'none', 'wall', 'edge'")
+        if self.near not in ("none", "wall", "edge", "belt"):
+            raise ConfigError(f"near: got {self.near!r}; expected one of 'none', 'wall', 'edge', 'belt'")
 
 
 REST_MODES = ("file", "stable")

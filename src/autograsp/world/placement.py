@@ -137,6 +137,10 @@ def place_objects(scene: SceneSpec, models: list[ObjectModel], rng: np.random.Ge
                 mode = "clutter"
         if mode == "wall" and not table.walls:
             raise PlacementError(f"{label} asks to be near a wall, but the scene has no walls")
+        if mode == "belt":
+            out[idx] = _on_belt(scene, hx, hy, hint.yaw, rng, label)
+            placed.append(_corners(out[idx].x, out[idx].y, out[idx].yaw, hx, hy))  # type: ignore[union-attr]
+            continue
         done = False
         for _ in range(MAX_TRIES):
             yaw = hint.yaw if hint.yaw is not None else float(rng.uniform(-np.pi, np.pi))
@@ -168,6 +172,27 @@ def place_objects(scene: SceneSpec, models: list[ObjectModel], rng: np.random.Ge
                 "use fewer or smaller objects or a larger table"
             )
     return out  # type: ignore[return-value]
+
+
+def _on_belt(scene: SceneSpec, hx: float, hy: float, yaw: float | None, rng: np.random.Generator,
+             label: str) -> Placement:
+    """Dropped haphazardly on the conveyor's far end: a random yaw at which the footprint
+    fits between the guard rails (the rails turn what does not), a random spot there."""
+    c = scene.conveyor
+    if c is None:
+        raise PlacementError(f"{label} asks to be dropped on the belt, but the scene has no conveyor")
+    room = c.rail_gap / 2 - 0.002
+    y0, y1 = c.drop_zone()
+    for k in range(MAX_TRIES):
+        th = yaw if yaw is not None else float(rng.uniform(-np.pi, np.pi))
+        if k == MAX_TRIES - 1 and yaw is None:  # the narrowest way across
+            th = 0.0 if hx < hy else np.pi / 2
+        ex, ey = _extent(hx, hy, th)
+        if ex <= room and y0 + ey <= y1 - ey:
+            return Placement(float(c.x + rng.uniform(-1, 1) * (room - ex)), float(rng.uniform(y0 + ey, y1 - ey)),
+                             th, "belt")
+    raise PlacementError(f"{label} does not fit between the conveyor's guard rails ({c.rail_gap:.3f} m apart) "
+                         f"within its drop zone (y {y0:.3f}..{y1:.3f} m)")
 
 
 def _touching(other: np.ndarray, hx: float, hy: float, yaw: float, rng: np.random.Generator) -> tuple[float, float]:

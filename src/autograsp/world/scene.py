@@ -2,7 +2,7 @@
 part in ``world.robot_spec``).
 
 A scene holds a table (size, height, friction), optional walls at chosen table edges, an
-optional bin, the objects (listed, or drawn at random from the library), the robot, the
+optional bin, an optional conveyor with its vision enclosure (seed 003's cell), the objects (listed, or drawn at random from the library), the robot, the
 cameras and a seed. World frame W: z up, origin on the floor under the robot's base; the
 robot faces +x, the table lies in front of it.
 """
@@ -17,6 +17,7 @@ import numpy as np
 
 from autograsp.config import from_dict, load_yaml, positive
 from autograsp.errors import ConfigError, UnknownNameError
+from autograsp.world.conveyor import ConveyorSpec
 from autograsp.world.objects import PRESETS, ObjectSpec
 from autograsp.world.robot_spec import ARM_KINDS as ARM_KINDS  # re-exported: a scene's robot block
 from autograsp.world.robot_spec import HAND_KINDS as HAND_KINDS
@@ -248,6 +249,7 @@ class SceneSpec:
     walls: list[WallSpec] = field(default_factory=list)
     obstacles: list[ObstacleSpec] = field(default_factory=list)
     bin: BinSpec | None = field(default_factory=BinSpec)
+    conveyor: ConveyorSpec | None = None  # seed 003's cell: a belt through the table (world.conveyor)
     objects: list[ObjectSpec] = field(default_factory=list)
     random_objects: RandomObjects | None = None
     robot: RobotSpec = field(default_factory=RobotSpec)
@@ -308,3 +310,10 @@ def default_scene(seed: int = 0, hand: str = "three_finger", n_objects: int = 3)
         seed=seed,
     )
 
+
+
+def benchmark_cell(hand: str = "parallel", seed: int = 0) -> SceneSpec:
+    """Seed 003's benchmarking cell (``scenes/benchmark_cell.yaml``): the conveyor through a
+    table stretched along it, its vision enclosure, no bin, no objects yet."""
+    return SceneSpec(table=TableSpec(size=(0.61, 1.6), center=(0.45, 0.35)), bin=None, conveyor=ConveyorSpec(),
+                     robot=RobotSpec(hand=hand), seed=seed)
