@@ -113,3 +113,17 @@ def test_the_measurement_error_of_vision_and_belt_is_small_and_an_exact_grasp_pa
     robot = rows["robot"]
     assert robot["pass"], robot["reason"]
     assert 0.5 < robot["scores"][0] <= 1.0
+
+
+def test_the_cell_calibration_fits_vision_to_robot_and_the_load_cells():
+    from autograsp.bench import calibration
+
+    m, cfg, rows = calibration.run(n=4, progress=False)
+    assert m["vision_robot_residual_mm"] < 0.5  # seed 003 Table 8: +-0.24 mm
+    assert abs(m["rotation_offset_deg"]) < 1.0  # the camera's image u runs along the belt
+    assert abs(m["mm_per_px"] - m["mm_per_px_true"]) < 0.03 * m["mm_per_px_true"]
+    assert m["cog_residual_mm"] < 1.5 and m["weight_error_g"] < 0.3  # seed 003 Tables 6-7: 0.6 mm, 0.1 g
+    assert m["bed_height_residual_mm"] < 0.5
+    assert len([r for r in rows if r["case"].startswith("disc")]) == 4
+    with pytest.raises(ConfigError, match="at least 4 discs"):
+        calibration.run(n=3)

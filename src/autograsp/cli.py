@@ -16,7 +16,8 @@ from pathlib import Path
 
 from autograsp.errors import AutograspError
 
-BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "pick", "clear", "protocol", "protocol-error")
+BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "pick", "clear", "protocol", "protocol-error",
+              "calibration")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:

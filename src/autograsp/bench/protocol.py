@@ -54,11 +54,11 @@ REST_S = 0.2  # [s] the belt stopped, what lies on it comes to rest before it is
 
 
 def object_mask(sim, table_z: float, noise_std_1m: float, rng: np.random.Generator,
-                frames: int = MASK_FRAMES) -> np.ndarray:
+                frames: int = MASK_FRAMES, keep_all: bool = False) -> np.ndarray:
     """The enclosure's top camera's mask of what lies on the belt: the pixels whose depth,
     averaged over ``frames`` noisy frames, puts them over the belt by ``MASK_HEIGHT`` (and
     below the enclosure's opening: not its lintels), within the belt's width (not the
-    enclosure's walls); the biggest blob of them."""
+    enclosure's walls); the biggest blob of them (``keep_all``: all of them)."""
     cam = sim.camera("vision")
     c = sim.belt().spec
     z = cam.depth(exact=True).astype(float)
@@ -78,7 +78,7 @@ def object_mask(sim, table_z: float, noise_std_1m: float, rng: np.random.Generat
     mask = (z > 0) & (height > MASK_HEIGHT) & (height < c.opening) & (np.abs(p[..., 0] - c.x) < c.width / 2)
     mask = ndimage.binary_opening(mask, iterations=1)
     labels, n = ndimage.label(mask)
-    if n > 1:  # the object: the biggest blob (speckle is smaller)
+    if n > 1 and not keep_all:  # the object: the biggest blob (speckle is smaller)
         sizes = np.bincount(labels.ravel())
         sizes[0] = 0
         mask = labels == int(np.argmax(sizes))
