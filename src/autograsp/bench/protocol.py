@@ -417,6 +417,8 @@ def summarise(rows: list[dict]) -> dict:
         "crashed_trials": sum(bool(r.get("crashed")) for r in rows),
         "mask_at_image_edge": sum(bool(r.get("edge")) for r in rows),
         "wall_s_per_trial": _mean(r.get("wall_s") for r in rows),
+        "centring_error_mm": _mean(1000 * abs(r["centring_error_m"]) for r in rows if r.get("centring_error_m") is not None),
+        "weight_error_g": _mean(abs(r["weight_g"] - r["mass_g"]) for r in rows if r.get("weight_g") is not None),
         "failure_reasons": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
         "per_object": rates_by(rows, "object", "pass"),
         "per_category": rates_by(rows, "category", "pass") or None,

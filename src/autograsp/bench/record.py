@@ -30,8 +30,9 @@ class Run:
     args: tuple[str, ...] = ()
 
     def argv(self, out: str | Path) -> list[str]:
+        tag = self.file[len(self.name) + 1:] if self.file != self.name else ""
         return ["bench", self.name, "--n", str(self.n), "--seed", "0", "--out", str(out), *self.args,
-                *(("--tag", self.file.split("-", 1)[1]) if "-" in self.file else ())]
+                *(("--tag", tag) if tag else ())]
 
     def command(self) -> str:
         extra = " ".join(a for a in self.args)
@@ -63,6 +64,9 @@ RECORD = (
     Run("protocol", "protocol", 200, ("--series", "known,unknown,misc", "--workers", "2")),
     Run("protocol-three_finger", "protocol", 200, ("--series", "known,unknown,misc", "--workers", "2", "--hand",
                                                    "three_finger")),
+    # The cell's own measurement error (seed 003 Table 9) and its calibration (§5.2).
+    Run("protocol-error", "protocol-error", 20, ("--workers", "2")),
+    Run("calibration", "calibration", 5),
 )
 
 
@@ -108,9 +112,22 @@ TABLES = {
     "protocol": Table((("Panda, parallel gripper", "protocol"), ("Panda, three-finger", "protocol-three_finger")), (
         "pass_rate", "os_mean", "oe_mean", "os_mean_pass", "oe_mean_pass", "os_mean_fail", "oe_mean_fail",
         "oe_undefined", "pass_rate_by_series", "os_mean_by_series", "oe_mean_by_series", "per_category", "failure_reasons", "setup_failure_rate", "crashed_trials",
-        "mask_at_image_edge", "wall_s_per_trial", "trials_per_hour"),
+        "mask_at_image_edge", "centring_error_mm", "weight_error_g", "wall_s_per_trial", "trials_per_hour"),
         {"pass_rate": ">= 0.99 (seed 003: 0.990)", "os_mean": ">= 0.75 (seed 003: 0.63)",
          "oe_mean": ">= 0.99 (seed 003: 0.98)", "trials_per_hour": ">= 1,000 (--workers 2)"}),
+    "protocol_error": Table((("Panda, parallel gripper", "protocol-error"),), (
+        "os_error_vision", "oe_error_vision", "os_error_belt", "oe_error_belt", "os_error_robot", "oe_error_robot",
+        "os_error_vision_max", "os_error_belt_max", "os_error_robot_max", "centring_error_mm", "centring_error_mm_max",
+        "weight_error_g", "robot_pass_rate", "resume_identical", "wall_s_per_measurement"),
+        {"os_error_vision": "<= 0.0012 (seed 003 Table 9)", "oe_error_vision": "<= 0.0001 (seed 003)",
+         "os_error_belt": "reported (seed 003: 0.0204)", "oe_error_belt": "reported (seed 003: 0.0007)",
+         "os_error_robot": "reported (seed 003: 0.0545)", "oe_error_robot": "reported (seed 003: 0.0033)",
+         "resume_identical": "1"}),
+    "calibration": Table((("measured", "calibration"),), (
+        "vision_robot_residual_mm", "vision_robot_rms_mm", "rotation_offset_deg", "mm_per_px", "mm_per_px_true",
+        "mm_per_px_error", "bed_height_residual_mm", "cog_residual_px", "cog_residual_mm", "weight_error_g", "wall_s"),
+        {"vision_robot_residual_mm": "<= 0.5 (seed 003 Table 8: 0.24)", "cog_residual_mm": "<= 0.6 (seed 003 Table 7)",
+         "weight_error_g": "<= 0.1 (seed 003 Table 6)"}),
 }
 
 
@@ -138,7 +155,7 @@ def load_results(results: str | Path) -> dict[str, dict]:
 def _goals(name: str) -> dict[str, str]:
     import importlib
 
-    return dict(getattr(importlib.import_module(f"autograsp.bench.{name}"), "GOALS", {}))
+    return dict(getattr(importlib.import_module(f"autograsp.bench.{name.replace('-', '_')}"), "GOALS", {}))
 
 
 def render_table(key: str, docs: dict[str, dict]) -> str:
