@@ -76,6 +76,10 @@ class HandConfig:
             None: not a limit.
         paired_fingers: two side-by-side fingers oppose the thumb (both must be on the
             object; the antipodal sampler needs a contact under each).
+        ctrl_speed: the fastest the hand's commands move [their unit per s]; None: at
+            once. A gripper's firmware closes at a set speed (the parallel gripper's
+            width: 0.15 m/s, as industrial 2-finger grippers; at once, its pads hit a
+            7 mm wrench handle at 1 m/s, sank 6 mm into its edge and rode over it).
     """
 
     kind: str
@@ -110,6 +114,7 @@ class HandConfig:
     pinch_thumb: float | None = None
     pinch_narrow_ctrl: float = 0.0
     pinch_narrow_width: float = 0.0
+    ctrl_speed: float | None = None
 
 
 @dataclass(frozen=True)
@@ -166,6 +171,7 @@ def parallel_hand(prefix: str = "hand/") -> HandConfig:
         max_opening=0.08,
         camera=f"{prefix}wrist",
         palm_depth=0.036,  # the palm's face 3.8 cm behind the tcp in parallel_gripper.xml
+        ctrl_speed=0.15,
     )
 
 

@@ -77,6 +77,8 @@ class Simulator:
         self.hand_open = np.array(r.hand.open_ctrl)
         self.hand_close = np.array(r.hand.close_ctrl)
         self.hand_release = np.array(r.hand.release_ctrl or r.hand.open_ctrl)
+        self.hand_speed = r.hand.ctrl_speed  # the hand's commands move at most this fast (None: at once)
+        self._hand_goal: np.ndarray | None = None
         sp = r.hand.spread_actuator
         self.spread_act = mujoco.mj_name2id(m, A, sp) if sp else None
         self.head_act = _ids(m, A, r.head_actuators)
@@ -139,6 +141,7 @@ class Simulator:
         d.qpos[:] = self.world.home_qpos
         d.ctrl[:] = 0.0
         d.ctrl[self.hand_act] = self.hand_open
+        self._hand_goal = None
         if len(self.head_act):
             d.ctrl[self.head_act] = head_aim(self.world.scene)
         mujoco.mj_forward(m, d)
@@ -250,26 +253,42 @@ class Simulator:
         self.data.ctrl[self.arm_act] = tau
 
     def set_hand(self, ctrl: np.ndarray) -> None:
-        """Command the hand's actuators directly (see ``HandConfig`` for their meaning)."""
+        """Command the hand's actuators (see ``HandConfig`` for their meaning); with a
+        ``ctrl_speed``, the command moves there at that speed."""
         ctrl = np.asarray(ctrl, dtype=float).reshape(-1)
         if ctrl.shape != (len(self.hand_act),) or not np.all(np.isfinite(ctrl)):
             raise CommandError(f"hand command: got {ctrl.tolist()}; expected {len(self.hand_act)} finite values")
-        self.data.ctrl[self.hand_act] = ctrl
+        self._command_hand(ctrl)
+
+    def _command_hand(self, ctrl: np.ndarray) -> None:
+        if self.hand_speed is None:
+            self.data.ctrl[self.hand_act] = ctrl
+        else:
+            self._hand_goal = np.array(ctrl, dtype=float)
+
+    def _ramp_hand(self) -> None:
+        d, goal = self.data, self._hand_goal
+        assert goal is not None and self.hand_speed is not None
+        now = d.ctrl[self.hand_act]
+        step = self.hand_speed * self.dt
+        d.ctrl[self.hand_act] = now + np.clip(goal - now, -step, step)
+        if np.all(np.abs(goal - d.ctrl[self.hand_act]) < 1e-12):
+            self._hand_goal = None
 
     def open_hand(self) -> None:
-        self.data.ctrl[self.hand_act] = self.hand_open
+        self._command_hand(self.hand_open)
         if self.spread_act is not None:
             self.data.ctrl[self.spread_act] = 0.0
 
     def release_hand(self) -> None:
         """Open wide to let go; a three-finger hand also spreads, freeing an object wedged
         between its two side-by-side fingers."""
-        self.data.ctrl[self.hand_act] = self.hand_release
+        self._command_hand(self.hand_release)
         if self.spread_act is not None:
             self.data.ctrl[self.spread_act] = self.world.robot.hand.release_spread
 
     def close_hand(self) -> None:
-        self.data.ctrl[self.hand_act] = self.hand_close
+        self._command_hand(self.hand_close)
 
     def set_head(self, pan: float, tilt: float) -> None:
         if not len(self.head_act):
@@ -293,12 +312,14 @@ class Simulator:
         m, d = self.model, self.data
         hand = self.hand_controller
         belt = self.conveyor
-        if controller is None and hand is None and belt is None:
+        if controller is None and hand is None and belt is None and self._hand_goal is None:
             mujoco.mj_step(m, d, n)
             return
         act = self.arm_act
         for _ in range(n):
             mujoco.mj_step1(m, d)
+            if self._hand_goal is not None:
+                self._ramp_hand()
             if hand is not None:
                 hand(self)
             if controller is not None:
