@@ -173,3 +173,22 @@ def test_a_light_object_pressed_hard_sinks_no_deeper_than_a_heavy_one():
     sink = {b.name: rest[b.name] - sim.object_pose(b.name).pos[2] for b in bricks}
     assert 0 < sink["b0"] < 0.0015 and 0 < sink["b1"] < 0.0015, sink
     assert sink["b0"] < 2.5 * sink["b1"], sink
+
+
+def test_the_parallel_gripper_moves_at_its_firmware_speed():
+    sim = Simulator(build_world(SceneSpec(bin=None, robot=RobotSpec(hand="parallel"))))
+    ctl = JointPD(sim)
+    ctl.hold(sim.arm_q())
+    speed = sim.world.robot.hand.ctrl_speed
+    assert speed == pytest.approx(0.15)
+    sim.close_hand()
+    sim.step(ctl, 100)  # 0.2 s: the command has moved 3 cm of the 8, the fingers follow it
+    cmd = float(sim.data.ctrl[sim.hand_act][0])
+    assert cmd == pytest.approx(0.08 - speed * 100 * sim.dt, abs=1e-9)
+    width = float(sim.hand_q().sum())
+    assert 0.045 < width < 0.06
+    sim.step(ctl, 500)  # then it reaches the command and stays
+    assert float(sim.data.ctrl[sim.hand_act][0]) == 0.0 and float(sim.hand_q().sum()) < 0.002
+    sim.open_hand()
+    sim.step(ctl, 50)
+    assert float(sim.data.ctrl[sim.hand_act][0]) == pytest.approx(speed * 50 * sim.dt, abs=1e-9)

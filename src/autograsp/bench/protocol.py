@@ -26,7 +26,9 @@ object's mask has no major axis (a ball, a can standing), and such trials are le
 Metrics: ``pass_rate`` (goal >= 0.99; seed 003's best strategy 0.990), ``os_mean``
 (>= 0.75; seed 003: 0.63), ``oe_mean`` (>= 0.99; 0.98), the same over passed and failed
 trials (``os_mean_pass`` ...; seed 003 Figs. 18-19), ``oe_undefined`` (trials without a
-major axis), ``failure_reasons``, ``per_object``, ``per_category``, ``trials_per_hour``
+major axis), ``failure_reasons``, ``per_object``, ``per_category``, ``centring_error_mm``
+(the beam's: the object's centre from the image centre along the belt, ground truth),
+``weight_error_g`` (the load cells' against the object's mass), ``trials_per_hour``
 (wall clock, this process). Results go to an SQLite study (``--db``, ``bench.store``) that
 an interrupted run resumes (``--resume``).
 """
