@@ -127,3 +127,21 @@ def test_the_cell_calibration_fits_vision_to_robot_and_the_load_cells():
     assert len([r for r in rows if r["case"].startswith("disc")]) == 4
     with pytest.raises(ConfigError, match="at least 4 discs"):
         calibration.run(n=3)
+
+
+def test_a_trial_is_filmed_on_request_and_bad_trial_lists_are_named(tmp_path):
+    from autograsp.bench import protocol
+
+    scene, _ = protocol._scene(4, 0, "parallel", None, "realistic")  # a box
+    path = tmp_path / "t.mp4"
+    filmed = protocol.trial(scene, hold_s=0.5, video=path)
+    plain = protocol.trial(scene, hold_s=0.5)
+    assert path.stat().st_size > 10_000
+    # Filming does not change the trial.
+    assert (filmed["pass"], filmed["os"], filmed["mask_px_post"]) == (plain["pass"], plain["os"], plain["mask_px_post"])
+    assert not list(tmp_path.glob(".*part*"))  # no half-written file left
+    with pytest.raises(ConfigError, match="trial indices"):
+        protocol._video_paths("a,b", 4, tmp_path)
+    with pytest.raises(ConfigError, match="outside the study"):
+        protocol._video_paths("0,9", 4, tmp_path)
+    assert protocol._video_paths("2", 4, tmp_path) == {2: str(tmp_path / "protocol-videos" / "trial-0002.mp4")}

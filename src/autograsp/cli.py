@@ -140,7 +140,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     extra = {}
     params = inspect.signature(bench.run).parameters
     for opt in ("hand", "objects", "series", "sensors", "config", "robot", "method", "strategy", "trials_per_object",
-                "db", "resume", "executor", "address"):
+                "db", "resume", "executor", "address", "video_trials"):
         value = getattr(args, opt)
         if value is not None and value is not False:
             if opt not in params:
@@ -149,6 +149,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                 raise AutograspError(f"--{opt.replace('_', '-')}: benchmark {args.name!r} does not take it "
                                      f"({', '.join(takers)} do)")
             extra[opt] = _pick_config(value) if opt == "config" else value
+    if "video_trials" in extra:
+        extra["out_dir"] = args.out  # the videos go beside the result
     if "sensors" in extra:
         from autograsp.world.scene import SensorSpec
 
@@ -332,6 +334,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--trials-per-object", type=int, default=None, help="protocol: trials per object (sets --n)")
     b.add_argument("--db", default=None, help="protocol: the study's SQLite file (one row per trial)")
     b.add_argument("--resume", action="store_true", help="protocol: go on with the study in --db")
+    b.add_argument("--video-trials", default=None, help="protocol: film these trials (e.g. 0,7) to "
+                   "OUT/protocol-videos/trial-NNNN.mp4 (the cell's front camera)")
     b.add_argument("--executor", default=None, help="protocol: pool (local processes, the default) | ray")
     b.add_argument("--address", default=None, help="protocol: the Ray cluster's address (default: a local Ray "
                    "instance of --workers CPUs)")

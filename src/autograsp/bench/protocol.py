@@ -118,7 +118,7 @@ class Trial:
     mask is imaged and the row returned. ``close()`` frees the simulator."""
 
     def __init__(self, scene, hold_s: float = HOLD_S, method: str = "parametric", strategy: str = "ranked",
-                 during_hold=None) -> None:
+                 during_hold=None, video: str | Path | None = None) -> None:
         from autograsp.behaviors.pick_place import PickConfig, PickPlace
         from autograsp.behaviors.put_back import hold_and_put_back
         from autograsp.grasping.methods import get_method
@@ -129,6 +129,12 @@ class Trial:
         self.scene, self.during_hold = scene, during_hold
         self.world = build_world(scene)
         self.sim = sim = Simulator(self.world)
+        self.video = None
+        if video is not None:  # the whole trial, belt and robot, from the front of the cell
+            from autograsp.sim.video import VideoRecorder
+
+            self.video = VideoRecorder(sim, video, camera="cell")
+            sim.observers.append(self.video.on_step)
         self.name = sim.object_names[0]
         self.table_z = scene.table.top_z
         self._noise = 0.0 if scene.sensors.exact else scene.sensors.depth_std_1m
@@ -152,7 +158,7 @@ class Trial:
             belt.move(-belt.spec.transfer, ctl)  # into the robot's space
             sim.run(ctl, REST_S)
         except BaseException:
-            sim.close()
+            self.close()
             raise
         self.objs: list = []
         self.view: Any = None  # the ParseResult of ``look``
@@ -236,16 +242,18 @@ class Trial:
         }
 
     def close(self) -> None:
+        if self.video is not None:
+            self.video.close()
         self.sim.close()
 
 
 def trial(scene, hold_s: float = HOLD_S, during_hold=None, method: str = "parametric",
-          strategy: str = "ranked") -> dict:
+          strategy: str = "ranked", video: str | Path | None = None) -> dict:
     """One protocol trial; its row (``pass``, ``os``, ``oe``, ``reason``, timings, the grasp).
     ``method``, ``strategy``: where the candidates come from and how one is chosen
     (``grasping.methods``). ``during_hold(pick)``: called as the hold starts (a test's
-    scripted drop)."""
-    t = Trial(scene, hold_s, method, strategy, during_hold)
+    scripted drop). ``video``: an MP4 of the whole trial (the cell's front camera)."""
+    t = Trial(scene, hold_s, method, strategy, during_hold, video)
     try:
         t.look()
         return t.grasp()
@@ -288,17 +296,19 @@ def _run_ray(todo: list[int], job: dict, workers: int, address: str | None, fini
 
 
 def _case(i: int, seed: int, hand: str, specs, sensors: str, method: str, strategy: str,
-          of_series: list, commit: str = "") -> dict:
+          of_series: list, commit: str = "", videos: dict | None = None) -> dict:
     """Trial ``i`` of a study, as a row: a scene that cannot be built or settled is a setup
     failure, any other exception a crash, recorded with its reason (the study goes on)."""
     scene, label = _scene(i, seed, hand, specs, sensors)
     try:
-        row = trial(scene, method=method, strategy=strategy)
+        row = trial(scene, method=method, strategy=strategy, video=(videos or {}).get(i))
     except Exception as err:  # noqa: BLE001 - a study records a crashed trial and goes on
         setup = isinstance(err, AutograspError)
         why = f"setup: {err}" if setup else f"crash: {type(err).__name__}: {err}"
         row = {"pass": False, "reason": why, "os": None, "oe": None, "setup_failed": setup, "crashed": not setup,
                "category": specs[i % len(specs)].category if specs else None}
+    if videos and i in videos and Path(videos[i]).exists():
+        row["video"] = videos[i]
     return dict(row, case=i, object=label, scene_seed=scene.seed, method=method, strategy=strategy,
                 series=of_series[i % len(of_series)] if of_series else None, git_commit=commit)
 
@@ -307,7 +317,8 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
         series: str | None = None, objects: str | None = None, sensors: str = "realistic",
         method: str | None = None, strategy: str | None = None, trials_per_object: int | None = None,
         db: str | None = None, resume: bool = False, progress: bool = True, executor: str | None = None,
-        address: str | None = None) -> tuple[dict, dict, list[dict]]:
+        address: str | None = None, video_trials: str | None = None,
+        out_dir: str | Path = "runs/bench") -> tuple[dict, dict, list[dict]]:
     from autograsp.bench import store
     from autograsp.bench.pick import BENCH_KINDS, load_objects, series_objects
     from autograsp.grasping.methods import STRATEGIES, get_method
@@ -352,8 +363,9 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
     todo = [i for i in range(n) if i not in done]
     from autograsp.bench.report import git_commit
 
+    videos = _video_paths(video_trials, n, out_dir)
     job: dict[str, Any] = dict(seed=seed, hand=hand, specs=specs, sensors=sensors, method=method,
-                               strategy=strategy, of_series=of_series, commit=git_commit())
+                               strategy=strategy, of_series=of_series, commit=git_commit(), videos=videos)
     out: dict[int, dict] = {}
     t0 = time.perf_counter()
     bar = tqdm(total=len(todo), desc=f"protocol ({hand}, {executor})", disable=not progress)
@@ -391,6 +403,22 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
     if st:
         st.close()
     return metrics, settings, rows
+
+
+def _video_paths(trials: str | None, n: int, out: str | Path) -> dict[int, str]:
+    """``--video-trials 0,7``: trial index -> the MP4 it is filmed to (``OUT/protocol-videos``)."""
+    if not trials:
+        return {}
+    try:
+        idx = sorted({int(x) for x in trials.split(",") if x.strip()})
+    except ValueError:
+        raise ConfigError(f"--video-trials: got {trials!r}; expected trial indices like 0,7,12") from None
+    bad = [i for i in idx if not 0 <= i < n]
+    if bad:
+        raise ConfigError(f"--video-trials: trial(s) {bad} outside the study's 0-{n - 1}")
+    d = Path(out) / "protocol-videos"
+    d.mkdir(parents=True, exist_ok=True)
+    return {i: str(d / f"trial-{i:04d}.mp4") for i in idx}
 
 
 def _mean(xs) -> float | None:

@@ -101,6 +101,7 @@ class Simulator:
         self.scene_option.geomgroup[3] = 0  # collision-only geoms of meshes and the robot stay hidden
         self.scene_option.sitegroup[:] = 0  # sites are frames, not things a camera sees
         self.hand_controller: Callable[[Simulator], None] | None = None  # runs every step
+        self.observers: list[Callable[[Simulator], None]] = []  # called after every step (a video)
         self.conveyor: Conveyor | None = None  # the benchmarking cell's belt, beam and load cells (sim.conveyor)
         if world.scene.conveyor is not None:
             from autograsp.sim.conveyor import Conveyor
@@ -312,7 +313,8 @@ class Simulator:
         m, d = self.model, self.data
         hand = self.hand_controller
         belt = self.conveyor
-        if controller is None and hand is None and belt is None and self._hand_goal is None:
+        seen = self.observers
+        if controller is None and hand is None and belt is None and self._hand_goal is None and not seen:
             mujoco.mj_step(m, d, n)
             return
         act = self.arm_act
@@ -332,6 +334,8 @@ class Simulator:
             mujoco.mj_step2(m, d)
             if belt is not None:
                 belt.after_step()
+            for f in seen:
+                f(self)
 
     def run(self, controller: ArmController | None, duration: float,
             until: Callable[[Simulator], bool] | None = None,

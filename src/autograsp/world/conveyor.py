@@ -180,7 +180,8 @@ def add_conveyor(spec: mujoco.MjSpec, c: ConveyorSpec, top: float, contype: int,
 
 def vision_cameras(c: ConveyorSpec, top: float) -> list:
     """The enclosure's cameras: ``vision`` (top-down, its image x along the belt) and
-    ``vision_side`` (level with the belt, across it)."""
+    ``vision_side`` (level with the belt, across it); and ``cell``, the whole cell seen
+    from the front (trial videos)."""
     from autograsp.world.scene import CameraSpec
 
     z = top + c.camera_height
@@ -188,4 +189,7 @@ def vision_cameras(c: ConveyorSpec, top: float) -> list:
                        pos=(c.x, c.vision_y, z), lookat=(c.x - 1e-4, c.vision_y, top)),
             CameraSpec(name="vision_side", mount="fixed", width=640, height=480, fovy=40.0,
                        pos=(c.x - c.enclosure[1] / 2 + 0.02, c.vision_y, top + 0.06),
-                       lookat=(c.x, c.vision_y, top + 0.03))]
+                       lookat=(c.x, c.vision_y, top + 0.03)),
+            CameraSpec(name="cell", mount="fixed", width=640, height=480, fovy=55.0,
+                       pos=(c.x + 1.25, c.robot_y - 0.45, top + 0.85),
+                       lookat=(c.x - 0.05, (c.y_range[0] + c.y_range[1]) / 2 + 0.1, top))]
