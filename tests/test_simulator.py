@@ -192,3 +192,16 @@ def test_the_parallel_gripper_moves_at_its_firmware_speed():
     sim.open_hand()
     sim.step(ctl, 50)
     assert float(sim.data.ctrl[sim.hand_act][0]) == pytest.approx(speed * 50 * sim.dt, abs=1e-9)
+
+
+def test_a_tendon_hand_names_the_largest_force_its_tendons_give():
+    from autograsp.primitives.robot import Robot
+
+    sim = Simulator(build_world(SceneSpec(bin=None, robot=RobotSpec(hand="three_finger"))))
+    hand = Robot(SimRobot(sim)).hand
+    lim = hand.force_limit()
+    assert 5 < lim < 40
+    hand.close_with_force(0.99 * lim)  # within: accepted
+    with pytest.raises(CommandError, match="tendon gives at most"):
+        hand.close_with_force(1.02 * lim)
+    assert hand.force_limit(pinch=True) >= lim  # the thumb, pressing hardest, left out

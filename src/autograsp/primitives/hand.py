@@ -108,6 +108,21 @@ class Hand:
             self.fingers.kp = np.full(3, float(stiffness))
             self.fingers.set_position(self.fingers.position())
 
+    def force_limit(self, pinch: bool = False) -> float:
+        """The largest force [N] a finger can be asked for in the fingers' posture now:
+        each tendon's torque limit over its fingertip lever, the thumb pressing
+        ``thumb_ratio`` times as hard (``pinch``: the thumb held curled, left out); a
+        gripper's force limit."""
+        if self.gripper is not None:
+            return self.gripper.max_force
+        f = self._tendons()
+        idx = np.arange(3)
+        ratio = np.where(idx == self.config.thumb, self.config.thumb_ratio, 1.0)
+        per = f.torque_limit / (np.maximum(f.fingertip_lever(), 1e-6) * ratio)
+        if pinch:
+            per = per[idx != self.config.thumb]
+        return float(np.min(per))
+
     # --- sensing -------------------------------------------------------------------------
     def position(self) -> np.ndarray:
         if self.gripper is not None:
