@@ -45,7 +45,8 @@ def test_the_beam_measures_a_box_and_the_belt_stops_it_at_the_image_centre():
     assert sim.object_pose("b").pos[1] == pytest.approx(y - c.spec.transfer, abs=0.001)
     c.move(c.spec.transfer)
     assert sim.object_pose("b").pos[1] == pytest.approx(y, abs=0.0005)
-    assert c.steps == round(-c.travel / -c.spec.step)
+    # The belt stopped where the beam said, in whole motor steps: N_s + N_step past the start.
+    assert c.steps == -(feed.n_s + feed.n_step)
 
 
 def test_a_ball_rides_with_the_belt_instead_of_rolling_back_on_it():
