@@ -257,7 +257,7 @@ def _cmd_objects_check(args: argparse.Namespace) -> int:
 def _cmd_robot_check(args: argparse.Namespace) -> int:
     from autograsp.bench.robot_check import main as check
 
-    return check(args.file)
+    return check(args.file, search=args.place)
 
 
 def _cmd_reach_build(args: argparse.Namespace) -> int:
@@ -371,6 +371,8 @@ def build_parser() -> argparse.ArgumentParser:
     rc = rsub.add_parser("check", help="load a robot YAML (a scene's robot: block); report its joints, limits, "
                          "wrist sensor, reach over the table and the bin, and what to change")
     rc.add_argument("file", help="robot YAML")
+    rc.add_argument("--place", action="store_true", help="search for a mount (the base moved along x, up or down) "
+                    "that reaches most of the table, and print the best ones")
     rc.set_defaults(func=_cmd_robot_check)
 
     ob = sub.add_parser("objects", help="object sets: generate a series, check a YAML list of objects")

@@ -15,7 +15,15 @@ import numpy as np
 from autograsp.spatial import Pose
 
 DOWN = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]])
-MIN_REACH = 0.9  # share of the table below which the cell is called too small for the arm
+MIN_REACH = 0.98  # share of the table below which the cell is called too small for the arm
+# The tool's tilts from straight down tried at each point, in the vertical plane through
+# the arm's base, the hand on either side: the pick's grasps tilt up to 35 deg
+# (``PickConfig.max_tilt``; a box's and a cylinder's top grasps are pitched 20 and 35 deg).
+TILTS = np.radians([0.0, 20.0, -20.0, 35.0, -35.0])
+# The mounts ``place`` tries: the arm's base moved along x (towards the table) and up or
+# down from the table's height [m].
+PLACE_DX = (-0.1, -0.05, 0.0, 0.05)
+PLACE_DZ = (-0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4)
 MAX_HIDDEN = 0.05  # share of the table the arm at home may hide from the head camera
 
 
@@ -63,26 +71,21 @@ def check(robot_file: str) -> Report:
     if not found:
         rep.problems.append("no configuration points the tool down 25 cm over the table: give robot.external_arm.ready")
     rng = np.random.default_rng(0)
-    t = world.scene.table
-    top = t.top_z + 0.08
-    xs = np.arange(t.center[0] - t.size[0] / 2 + 0.03, t.center[0] + t.size[0] / 2 - 0.03 + 1e-9, 0.05)
-    ys = np.arange(t.center[1] - t.size[1] / 2 + 0.03, t.center[1] + t.size[1] / 2 - 0.03 + 1e-9, 0.05)
-    ok = np.array([[ik.solve(Pose.from_pos_mat(np.array([x, y, top]), DOWN), ready, rng, restarts=4).success
-                    for y in ys] for x in xs])
-    share = float(ok.mean())
-    rep.numbers["table_reach"] = share
-    near = [float(x) for x, row in zip(xs, ok) if not row.any()]
-    rep.lines.append(f"reach: {100 * share:.0f} % of the table with the tool pointing down 8 cm over it "
-                     f"({ok.size} points, 5 cm apart)" + (f"; none at x = {', '.join(f'{x:.2f}' for x in near)} m"
-                                                          if near else ""))
-    far = float(np.mean(ok[-1]))
-    rep.lines.append(f"far edge (x = {xs[-1]:.2f} m): {100 * far:.0f} % reached")
-    if share < MIN_REACH:
-        rep.problems.append(f"the arm reaches {100 * share:.0f} % of the table from above (picks there fail "
-                            "'unreachable'): move it (robot.base_pose, robot.mount_height) or use a mobile base")
+    reach = table_reach(world, ik, furniture, ready, rng)
+    rep.numbers["table_reach_down"] = reach.down_share
+    rep.numbers["table_reach"] = reach.share
+    rep.lines.append(f"reach: {100 * reach.share:.0f} % of the table with the tool within "
+                     f"{np.degrees(np.abs(TILTS).max()):.0f} deg of straight down 8 cm over it, "
+                     f"{100 * reach.down_share:.0f} % straight down ({reach.ok.size} points, 5 cm apart)"
+                     + (f"; none at x = {', '.join(f'{x:.2f}' for x in reach.empty_rows)} m" if reach.empty_rows else ""))
+    rep.lines.append(f"far edge (x = {reach.xs[-1]:.2f} m): {100 * reach.far_share:.0f} % reached")
+    if reach.share < MIN_REACH:
+        rep.problems.append(f"the arm reaches {100 * reach.share:.0f} % of the table from above (picks there fail "
+                            "'unreachable'): move it (robot.base_pose, robot.mount_height; `autograsp robot check "
+                            "FILE --place` searches for a mount) or use a mobile base")
     b = world.scene.bin
     if b is not None:
-        over = Pose.from_pos_mat(np.array([*b.center, t.top_z + b.size[2] + 0.15]), DOWN)
+        over = Pose.from_pos_mat(np.array([*b.center, world.scene.table.top_z + b.size[2] + 0.15]), DOWN)
         r = ik.solve(over, ready, rng, restarts=8)
         rep.lines.append(f"bin: {'reached' if r.success else 'not reached'} 15 cm over its middle")
         if not r.success:
@@ -97,6 +100,121 @@ def check(robot_file: str) -> Report:
     else:
         rep.problems.append("no head camera (robot.head: false): the autonomous pick needs one")
     return rep
+
+
+@dataclass
+class TableReach:
+    xs: np.ndarray
+    ys: np.ndarray
+    ok: np.ndarray  # (nx, ny): reached with some tilt of ``TILTS``
+    down: np.ndarray  # (nx, ny): reached straight down
+
+    @property
+    def share(self) -> float:
+        return float(self.ok.mean())
+
+    @property
+    def down_share(self) -> float:
+        return float(self.down.mean())
+
+    @property
+    def far_share(self) -> float:
+        return float(self.ok[-1].mean())
+
+    @property
+    def empty_rows(self) -> list[float]:
+        return [float(x) for x, row in zip(self.xs, self.ok) if not row.any()]
+
+
+def table_reach(world, ik, furniture, ready: np.ndarray, rng: np.random.Generator, step: float = 0.05,
+                height: float = 0.08) -> TableReach:
+    """IK at points ``step`` apart over the table, ``height`` over its top, with the tool
+    straight down and then tilted by each of ``TILTS`` in the vertical plane through the
+    arm's base; a solution counts when the arm is clear of the cell there (``furniture``,
+    a ``CollisionChecker``: an arm mounted low must not reach through the table)."""
+    t = world.scene.table
+    base = ik.chain.base_p
+    xs = np.arange(t.center[0] - t.size[0] / 2 + 0.03, t.center[0] + t.size[0] / 2 - 0.03 + 1e-9, step)
+    ys = np.arange(t.center[1] - t.size[1] / 2 + 0.03, t.center[1] + t.size[1] / 2 - 0.03 + 1e-9, step)
+    ok = np.zeros((len(xs), len(ys)), dtype=bool)
+    down = np.zeros_like(ok)
+    for i, x in enumerate(xs):
+        for j, y in enumerate(ys):
+            p = np.array([x, y, t.top_z + height])
+            az = np.arctan2(y - base[1], x - base[0])
+            for tilt in TILTS:
+                # Turned about the horizontal axis across the line from the base.
+                axis = np.array([-np.sin(az), np.cos(az), 0.0])
+                R = _rotation(axis, tilt) @ DOWN
+                r = ik.solve(Pose.from_pos_mat(p, R), ready, rng, restarts=4)
+                if r.success and not _arm_hits(furniture, r.q):
+                    ok[i, j], down[i, j] = True, tilt == 0.0
+                    break
+    return TableReach(xs, ys, ok, down)
+
+
+def _arm_hits(furniture, q: np.ndarray) -> bool:
+    """Whether a link of the arm (not the hand: its opening, here, is not a grasp's) is in
+    collision at ``q``."""
+    if furniture.collision(q) is None:
+        return False
+    m, d = furniture.model, furniture.data
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if c.dist < furniture.margin:
+            names = (m.body(int(m.geom_bodyid[c.geom1])).name, m.body(int(m.geom_bodyid[c.geom2])).name)
+            if any(n.startswith("arm/") for n in names):
+                return True
+    return False
+
+
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+@dataclass
+class Mount:
+    base_pose: tuple[float, float, float]
+    mount_height: float
+    reach: float
+    down: float
+    far: float
+    bin: bool
+
+
+def place(robot_file: str) -> list[Mount]:
+    """Mounts of the arm (its base moved by ``PLACE_DX`` along x and by ``PLACE_DZ`` up or
+    down from where the file puts it), best first: most of the table reached within the
+    pick's tilts, then straight down, then at the far edge; the bin reached; the home
+    pose clear of the cell."""
+    from dataclasses import replace
+
+    from autograsp.kinematics.ik import IKSolver
+    from autograsp.planning.collision import CollisionChecker
+    from autograsp.world.build import build_world
+    from autograsp.world.scene import SceneSpec, load_robot
+
+    spec = load_robot(robot_file)
+    z0 = spec.mount_height if spec.mount_height is not None else SceneSpec(objects=[]).table.height
+    bx, by, byaw = spec.base_pose
+    out = []
+    for dx in PLACE_DX:
+        for dz in PLACE_DZ:
+            s = replace(spec, base_pose=(round(bx + dx, 3), by, byaw), mount_height=round(z0 + dz, 3))
+            world = build_world(SceneSpec(objects=[], robot=s))
+            ik, furniture = IKSolver(world), CollisionChecker(world)
+            if furniture.collision(np.array(world.robot.home)):
+                continue
+            ready = ik.ready_q()
+            rng = np.random.default_rng(0)
+            r = table_reach(world, ik, furniture, ready, rng)
+            b = world.scene.bin
+            reached_bin = b is None or ik.solve(Pose.from_pos_mat(
+                np.array([*b.center, world.scene.table.top_z + b.size[2] + 0.15]), DOWN), ready, rng, restarts=8).success
+            out.append(Mount(s.base_pose, float(s.mount_height), r.share, r.down_share, r.far_share, reached_bin))
+    return sorted(out, key=lambda m: (-m.bin, -round(m.reach, 2), -round(m.down, 2), -m.far,
+                                      abs(m.base_pose[0] - bx) + abs(m.mount_height - z0)))
 
 
 def _hidden_share(world) -> float:
@@ -131,7 +249,20 @@ def _hidden_share(world) -> float:
     return float(covered.sum() / max(1, (on_table | covered).sum()))
 
 
-def main(robot_file: str) -> int:
+def main(robot_file: str, search: bool = False) -> int:
+    if search:
+        mounts = place(robot_file)
+        if not mounts:
+            print("no mount tried keeps the arm's home pose clear of the cell: change robot.external_arm.home")
+            return 1
+        print(f"{'base_pose':>22} {'mount_height':>12} {'reach':>6} {'down':>6} {'far edge':>8} {'bin':>4}")
+        for m in mounts[:5]:
+            print(f"{str(list(m.base_pose)):>22} {m.mount_height:>12.2f} {100 * m.reach:>5.0f}% {100 * m.down:>5.0f}% "
+                  f"{100 * m.far:>7.0f}% {'yes' if m.bin else 'no':>4}")
+        best = mounts[0]
+        print(f"best: set robot.base_pose: {list(best.base_pose)} and robot.mount_height: {best.mount_height:g} "
+              f"(the table {100 * best.reach:.0f} % in reach)")
+        return 0
     rep = check(robot_file)
     for line in rep.lines:
         print(line)

@@ -91,10 +91,12 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
         shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
     grasps = planner.plan(shape, params, obj.pose) if parametric else []
     grasps = grasps + [flip(g) for g in grasps] + list(extra or [])
-    if shape == "box" and float(obj.extents[2]) >= flat_height:
-        # A box's top is grasped from straight above only; tilted about the closing axis
-        # too, the fingers stay on the same faces and a box near the robot's base, where
-        # the straight-down pre-grasps have no IK, is in reach.
+    if shape != "sphere" and float(obj.extents[2]) >= flat_height:
+        # A box's or a cylinder's top is grasped from straight above only; tilted about the
+        # closing axis too, the fingers stay on the same faces and an object near the
+        # robot's base, where the straight-down pre-grasps have no IK, is in reach (an
+        # iiwa's joint 4 turns 120 deg: straight down, nothing within 35 cm of its base).
+        # A sphere's grasps come at latitudes of their own.
         grasps = grasps + [p for g in grasps if g.approach[2] < -0.99 for a in PITCHES for p in (pitch(g, a), pitch(g, -a))]
     height = float(obj.pose.pos[2] + obj.extents[2] / 2 - table_z)
     top = obj.pose.pos[2] + obj.extents[2] / 2
