@@ -185,6 +185,45 @@ def test_robot_check_reports_limits_sensor_reach_and_problems(tmp_path):
     assert any("hides" in p or "collision" in p for p in bad.problems), bad.problems
 
 
+def test_robot_check_flags_a_mount_out_of_reach_and_place_finds_a_better_one(tmp_path, monkeypatch):
+    import yaml
+
+    from autograsp.bench import robot_check
+
+    path = _robot_yaml(tmp_path, "arm6")
+    d = yaml.safe_load(open(path))
+    d["robot"]["mount_height"] = 1.65  # 90 cm over the table's top: much of it out of reach
+    high = tmp_path / "high.yaml"
+    high.write_text(yaml.safe_dump(d))
+    rep = robot_check.check(str(high))
+    assert rep.numbers["table_reach"] < robot_check.MIN_REACH, rep.lines
+    assert any("--place" in p for p in rep.problems), rep.problems
+    monkeypatch.setattr(robot_check, "PLACE_DX", (0.0,))
+    monkeypatch.setattr(robot_check, "PLACE_DZ", (-0.9, 0.0))
+    mounts = robot_check.place(str(high))
+    assert [m.mount_height for m in mounts] == [0.75, 1.65]  # back at the table's height: best
+    assert mounts[0].reach > rep.numbers["table_reach"] + 0.1 and mounts[0].bin
+    assert mounts[1].reach == pytest.approx(rep.numbers["table_reach"])  # the same measure as check's
+
+
+def test_bench_reach_builds_the_arms_map_and_checks_it_against_ik(tmp_path, monkeypatch):
+    from autograsp.bench import reach
+
+    monkeypatch.setenv("AUTOGRASP_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(reach, "SAMPLES", 400_000)
+    m, config, rows = reach.run(n=30, progress=False, robot=_robot_yaml(tmp_path, "arm6"))
+    assert config["arm_joints"] == 6 and m["build_s"] > 0
+    assert len(list((tmp_path / "cache" / "reach").glob("*.npz"))) == 1  # cached where the planners look
+    poses = [r for r in rows if "pose" in r and "table_point" not in r]
+    assert len(poses) == 30 and m["reach_map_agreement"] == pytest.approx(np.mean([r["map"] == r["ik"] for r in poses]))
+    table = [r for r in rows if "table_point" in r]
+    assert m["table_agreement"] == pytest.approx(np.mean([r["map"] == r["ik"] for r in table]))
+    # Over the table the arm reaches nearly everywhere by IK; a map of so few samples is
+    # sparse, and its eroded verdicts err on the side of "unreachable", never the other.
+    assert m["table_reach_ik"] > 0.8 and m["table_reach_map"] < m["table_reach_ik"], m
+    assert m["map_says_reachable_ik_fails"] <= 0.05 and not any(r["map"] and not r["ik"] for r in table), m
+
+
 def test_bench_takes_a_robot_file_and_bad_ones_are_one_line(tmp_path):
     import subprocess
     import sys

@@ -1,12 +1,13 @@
 # KUKA LBR iiwa 14 R820 (7-DOF), robosuite's MJCF: run ./get_robosuite_arms.sh first.
 # Joint speed limits from KUKA's datasheet (85, 85, 100, 75, 130, 135, 135 deg/s).
-# Mounted on a pedestal 30 cm below the table's top: at the table's height its joint 4
-# (120 deg) keeps the tool from pointing down within about 35 cm of the base (71 % of the
-# table straight down); `autograsp robot check iiwa.yaml --place` found this mount
-# (100 % within the grasps' 35 deg tilt, 86 % straight down).
+# Mounted 10 cm further from the table and 10 cm higher than the Panda: at the Panda's
+# mount its joint 4 (120 deg) keeps the tool from pointing down within about 35 cm of the
+# base; `autograsp robot check iiwa.yaml --place` found this mount (the whole table in
+# reach within the grasps' 35 deg tilt, at the grasp and 15 cm over it).
 robot:
   hand: three_finger
-  mount_height: 0.45
+  base_pose: [-0.1, 0.0, 0.0]
+  mount_height: 0.85
   external_arm:
     mjcf: robosuite/iiwa/robot.xml
     joints: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6, joint_7]

@@ -16,8 +16,8 @@ from pathlib import Path
 
 from autograsp.errors import AutograspError
 
-BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "pick", "clear", "protocol", "protocol-error",
-              "calibration")
+BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "reach", "pick", "clear", "protocol",
+              "protocol-error", "calibration")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -312,13 +312,13 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default benchmarks/results)")
     b.add_argument("--readme", default="README.md", help="readme: the file to render (default README.md)")
     b.add_argument("--check", action="store_true", help="readme: only check that the tables match; exit 1 if not")
-    b.add_argument("--n", type=int, default=None, help="number of cases (default per benchmark: sim 100, control 20, ik 10000, plan 200, perception 100, grasps 1000, pick 100, clear 50)")
+    b.add_argument("--n", type=int, default=None, help="number of cases (default per benchmark: sim 100, control 20, ik 10000, plan 200, perception 100, grasps 1000, reach 500, pick 100, clear 50)")
     b.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     b.add_argument("--out", default="runs/bench", help="output folder (default runs/bench)")
     b.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     b.add_argument("--hand", default=None, help="pick, clear, protocol: parallel | three_finger (default three_finger, "
                    "or the robot file's; protocol: parallel)")
-    b.add_argument("--robot", default=None, help="pick, clear: robot YAML (a scene's robot: block, e.g. your own "
+    b.add_argument("--robot", default=None, help="pick, clear, reach: robot YAML (a scene's robot: block, e.g. your own "
                    "MJCF arm as external_arm; default the built-in Panda)")
     b.add_argument("--objects", default=None, help="pick, clear, protocol: YAML list of object specs to use instead of "
                    "the library")

@@ -34,7 +34,7 @@ from autograsp.behaviors.transfer import Transfer
 from autograsp.errors import ConfigError
 from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps
 from autograsp.grasping.collision import HandSpheres, collision_free, lands_on
-from autograsp.grasping.feasibility import first_executable
+from autograsp.grasping.feasibility import Executable, first_executable
 from autograsp.grasping.methods import GraspMethod, MethodError, Observation, order, validate
 from autograsp.grasping.parametric import Grasp, GraspKind, HandSpec, ParametricPlanner
 from autograsp.grasping.ranking import rank
@@ -57,6 +57,11 @@ def _describe(obj: ObjectEstimate) -> dict:
 
 SCAN_PAN = 0.3  # [rad] the head turns to either side to look again before the table is called clear
 
+
+
+def _key(g: Grasp) -> tuple:
+    """A grasp's pose, rounded: the same grasp planned twice has the same key."""
+    return tuple(np.round(g.X_WG.pos, 4)) + tuple(np.round(g.X_WG.rotation.ravel(), 4))
 
 class PickPlace:
     """The autonomous pick-and-place behaviour of one robot.
@@ -162,10 +167,11 @@ class PickPlace:
         return self._spheres_by_preshape[key]
 
     def candidates(self, obj: ObjectEstimate, view: ParseResult, parametric: bool = True,
-                   cloud: bool | None = None) -> tuple[list[Grasp], bool]:
+                   cloud: bool | None = None, pitched: bool = False) -> tuple[list[Grasp], bool]:
         """The built-in candidates on ``obj`` and whether it is flat: parametric ones on its
         primitive (``parametric``), with cross sections and antipodal pairs on its cloud
-        where the primitive explains it poorly (``cloud`` None), always (True) or never."""
+        where the primitive explains it poorly (``cloud`` None), always (True) or never;
+        ``pitched``: straight-down ones tilted too (``grasping.tabletop.candidates``)."""
         c = self.cfg
         k = next(i for i, o in enumerate(view.objects) if o is obj)
         extra = []
@@ -174,7 +180,7 @@ class PickPlace:
             if parametric:
                 extra = section_grasps(self.grasp_planner, obj) + extra
         grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
-                                  crown=view.crown(k), extra=extra, parametric=parametric)
+                                  crown=view.crown(k), extra=extra, parametric=parametric, pitched=pitched)
         # A pinch's fingertips go down to the table: where the target goes on beside the
         # part pinched, they would land on it (ranked last).
         grasps = [replace(g, fallback=True) if g.kind is GraspKind.PINCH and not g.fallback
@@ -196,7 +202,6 @@ class PickPlace:
         there is none, and the planning time [ms]."""
         t0 = time.perf_counter()
         c = self.cfg
-        k = next(i for i, o in enumerate(view.objects) if o is obj)
         flat = float(obj.pose.pos[2] + obj.extents[2] / 2 - view.table_z) < c.flat_height
         if self.grasp_method is None:
             grasps, flat = self.candidates(obj, view)
@@ -211,6 +216,30 @@ class PickPlace:
         n_cand = len(grasps)
         if not grasps:
             return None, "no_grasp: the object is too big for the hand from above", 1000 * (time.perf_counter() - t0)
+        found, lost, n_free, checked = self._first_executable(obj, view, grasps, skip)
+        if found is None and self.grasp_method is None:
+            # None of them: the straight-down ones pitched too (near the base of an arm that
+            # cannot point its tool down there; a box's are pitched from the start).
+            seen = {_key(g) for g in grasps}
+            more = [g for g in self.candidates(obj, view, pitched=True)[0] if _key(g) not in seen]
+            if more:
+                n_cand += len(more)
+                found, lost2, n_free2, checked2 = self._first_executable(obj, view, more, skip)
+                lost = {k: v + lost2[k] for k, v in lost.items()}
+                n_free, checked = n_free + n_free2, checked + checked2
+        ms = 1000 * (time.perf_counter() - t0)
+        if found is None:
+            why = ", ".join(f"{k} ({v})" for k, v in lost.items() if v)
+            return None, f"unreachable: none of {checked} collision-checked grasps (of {n_cand}) can be executed: {why}", ms
+        return GraspPlan(obj, found.grasp, flat, found.q_pre, found.q_grasp, found.X_pre, n_cand, n_free,
+                         found.checked), "", ms
+
+    def _first_executable(self, obj: ObjectEstimate, view: ParseResult, grasps: list[Grasp],
+                          skip: list[Pose]) -> tuple[Executable | None, dict[str, int], int, int]:
+        """The best of ``grasps`` that is collision-free and executable (or None), the
+        grasps lost to each check, how many were collision-free and how many were checked."""
+        c = self.cfg
+        k = next(i for i, o in enumerate(view.objects) if o is obj)
         # Other objects as obstacles; the table is touched on purpose (force control). At
         # 1 cm round the target: at 2 cm a brick 3 cm from the bin's wall has no
         # collision-free grasp (every finger "in" the wall).
@@ -234,13 +263,7 @@ class PickPlace:
 
         found, lost = first_executable(free, self.robot.ik, self.transfer.furniture, hand_at, self.rng,
                                        c.lift_height, c.ik_checks)
-        ms = 1000 * (time.perf_counter() - t0)
-        if found is None:
-            checked = min(len(free), c.ik_checks)
-            why = ", ".join(f"{k} ({v})" for k, v in lost.items() if v)
-            return None, f"unreachable: none of {checked} collision-checked grasps (of {n_cand}) can be executed: {why}", ms
-        return GraspPlan(obj, found.grasp, flat, found.q_pre, found.q_grasp, found.X_pre, n_cand, n_free,
-                         found.checked), "", ms
+        return found, lost, n_free, min(len(free), c.ik_checks)
 
     # --- the steps of an attempt ---------------------------------------------------------
     def _to_pregrasp(self, gp: GraspPlan, view: ParseResult) -> Outcome:

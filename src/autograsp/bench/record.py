@@ -55,6 +55,11 @@ RECORD = (
     Run("pick-ur5e", "pick", 100, ("--robot", "benchmarks/arms/ur5e.yaml")),
     Run("pick-iiwa", "pick", 100, ("--robot", "benchmarks/arms/iiwa.yaml")),
     Run("clear-ur5e", "clear", 50, ("--robot", "benchmarks/arms/ur5e.yaml")),
+    Run("clear-iiwa", "clear", 50, ("--robot", "benchmarks/arms/iiwa.yaml")),
+    # Each arm's reachability map, built fresh (and cached), against IK.
+    Run("reach", "reach", 500),
+    Run("reach-ur5e", "reach", 500, ("--robot", "benchmarks/arms/ur5e.yaml")),
+    Run("reach-iiwa", "reach", 500, ("--robot", "benchmarks/arms/iiwa.yaml")),
     # Generated objects never seen by any part of autograsp (issue 16): 5 trials per object.
     Run("pick-unknown", "pick", 225, ("--series", "unknown")),
     Run("pick-misc", "pick", 200, ("--series", "misc")),
@@ -96,7 +101,9 @@ TABLES = {
         "setup_failure_rate")),
     "pick_objects": Table((("three-finger", "pick"), ("parallel", "pick-parallel"), ("three-finger, exact sensors", "pick-exact")),
                           ("per_object_success",)),
-    "clear": Table((("Panda, three-finger", "clear"), ("UR5e, three-finger", "clear-ur5e"))),
+    "clear": Table((("Panda, three-finger", "clear"), ("UR5e, three-finger", "clear-ur5e"),
+                    ("iiwa 14, three-finger", "clear-iiwa"))),
+    "reach": Table((("Panda (built in)", "reach"), ("UR5e", "reach-ur5e"), ("iiwa 14", "reach-iiwa"))),
     "arms": Table((("Panda (built in)", "pick"), ("UR5e", "pick-ur5e"), ("iiwa 14", "pick-iiwa")), (
         "success_rate", "first_attempt_success_rate", "mean_cycle_s", "wall_s_per_trial", "false_success_rate",
         "false_failure_rate", "failure_reasons")),

@@ -20,6 +20,7 @@ MIN_REACH = 0.98  # share of the table below which the cell is called too small 
 # the arm's base, the hand on either side: the pick's grasps tilt up to 35 deg
 # (``PickConfig.max_tilt``; a box's and a cylinder's top grasps are pitched 20 and 35 deg).
 TILTS = np.radians([0.0, 20.0, -20.0, 35.0, -35.0])
+HEIGHTS = (0.02, 0.08, 0.23)  # [m] over the table's top: a low and a tall grasp's tcp, a lift's end
 # The mounts ``place`` tries: the arm's base moved along x (towards the table) and up or
 # down from the table's height [m].
 PLACE_DX = (-0.1, -0.05, 0.0, 0.05)
@@ -75,7 +76,8 @@ def check(robot_file: str) -> Report:
     rep.numbers["table_reach_down"] = reach.down_share
     rep.numbers["table_reach"] = reach.share
     rep.lines.append(f"reach: {100 * reach.share:.0f} % of the table with the tool within "
-                     f"{np.degrees(np.abs(TILTS).max()):.0f} deg of straight down 8 cm over it, "
+                     f"{np.degrees(np.abs(TILTS).max()):.0f} deg of straight down "
+                     f"{', '.join(f'{100 * h:.0f}' for h in HEIGHTS)} cm over it, "
                      f"{100 * reach.down_share:.0f} % straight down ({reach.ok.size} points, 5 cm apart)"
                      + (f"; none at x = {', '.join(f'{x:.2f}' for x in reach.empty_rows)} m" if reach.empty_rows else ""))
     rep.lines.append(f"far edge (x = {reach.xs[-1]:.2f} m): {100 * reach.far_share:.0f} % reached")
@@ -127,28 +129,34 @@ class TableReach:
 
 
 def table_reach(world, ik, furniture, ready: np.ndarray, rng: np.random.Generator, step: float = 0.05,
-                height: float = 0.08) -> TableReach:
-    """IK at points ``step`` apart over the table, ``height`` over its top, with the tool
-    straight down and then tilted by each of ``TILTS`` in the vertical plane through the
-    arm's base; a solution counts when the arm is clear of the cell there (``furniture``,
-    a ``CollisionChecker``: an arm mounted low must not reach through the table)."""
+                heights: tuple[float, ...] = HEIGHTS) -> TableReach:
+    """IK at points ``step`` apart over the table, at each of ``heights`` over its top
+    (where a grasp is and where its lift ends), with the tool straight down and then tilted
+    by each of ``TILTS`` in the vertical plane through the arm's base; a point counts when
+    it is reached at every height, and a solution when the arm is clear of the cell there
+    (``furniture``, a ``CollisionChecker``: an arm mounted low must not reach through the
+    table)."""
     t = world.scene.table
     base = ik.chain.base_p
     xs = np.arange(t.center[0] - t.size[0] / 2 + 0.03, t.center[0] + t.size[0] / 2 - 0.03 + 1e-9, step)
     ys = np.arange(t.center[1] - t.size[1] / 2 + 0.03, t.center[1] + t.size[1] / 2 - 0.03 + 1e-9, step)
-    ok = np.zeros((len(xs), len(ys)), dtype=bool)
-    down = np.zeros_like(ok)
+    ok = np.ones((len(xs), len(ys)), dtype=bool)
+    down = np.ones_like(ok)
     for i, x in enumerate(xs):
         for j, y in enumerate(ys):
-            p = np.array([x, y, t.top_z + height])
             az = np.arctan2(y - base[1], x - base[0])
-            for tilt in TILTS:
-                # Turned about the horizontal axis across the line from the base.
-                axis = np.array([-np.sin(az), np.cos(az), 0.0])
-                R = _rotation(axis, tilt) @ DOWN
-                r = ik.solve(Pose.from_pos_mat(p, R), ready, rng, restarts=4)
-                if r.success and not _arm_hits(furniture, r.q):
-                    ok[i, j], down[i, j] = True, tilt == 0.0
+            axis = np.array([-np.sin(az), np.cos(az), 0.0])  # across the line from the base
+            for h in heights:
+                p = np.array([x, y, t.top_z + h])
+                reached = False
+                for tilt in TILTS:
+                    r = ik.solve(Pose.from_pos_mat(p, _rotation(axis, tilt) @ DOWN), ready, rng, restarts=4)
+                    if r.success and not _arm_hits(furniture, r.q):
+                        reached = True
+                        down[i, j] &= tilt == 0.0
+                        break
+                if not reached:
+                    ok[i, j] = down[i, j] = False
                     break
     return TableReach(xs, ys, ok, down)
 
@@ -181,13 +189,15 @@ class Mount:
     down: float
     far: float
     bin: bool
+    hidden: float  # share of the table the arm at home hides from the head camera
 
 
 def place(robot_file: str) -> list[Mount]:
     """Mounts of the arm (its base moved by ``PLACE_DX`` along x and by ``PLACE_DZ`` up or
     down from where the file puts it), best first: most of the table reached within the
-    pick's tilts, then straight down, then at the far edge; the bin reached; the home
-    pose clear of the cell."""
+    pick's tilts, then straight down, then at the far edge; the bin reached and the head
+    camera's view of the table clear of the arm at home first; the home pose clear of the
+    cell (mounts where it is not are left out)."""
     from dataclasses import replace
 
     from autograsp.kinematics.ik import IKSolver
@@ -212,8 +222,10 @@ def place(robot_file: str) -> list[Mount]:
             b = world.scene.bin
             reached_bin = b is None or ik.solve(Pose.from_pos_mat(
                 np.array([*b.center, world.scene.table.top_z + b.size[2] + 0.15]), DOWN), ready, rng, restarts=8).success
-            out.append(Mount(s.base_pose, float(s.mount_height), r.share, r.down_share, r.far_share, reached_bin))
-    return sorted(out, key=lambda m: (-m.bin, -round(m.reach, 2), -round(m.down, 2), -m.far,
+            hidden = _hidden_share(world) if world.robot.head_camera else 0.0
+            out.append(Mount(s.base_pose, float(s.mount_height), r.share, r.down_share, r.far_share, reached_bin,
+                             hidden))
+    return sorted(out, key=lambda m: (-m.bin, m.hidden > MAX_HIDDEN, -round(m.reach, 2), -round(m.down, 2), -m.far,
                                       abs(m.base_pose[0] - bx) + abs(m.mount_height - z0)))
 
 
@@ -255,10 +267,11 @@ def main(robot_file: str, search: bool = False) -> int:
         if not mounts:
             print("no mount tried keeps the arm's home pose clear of the cell: change robot.external_arm.home")
             return 1
-        print(f"{'base_pose':>22} {'mount_height':>12} {'reach':>6} {'down':>6} {'far edge':>8} {'bin':>4}")
+        print(f"{'base_pose':>22} {'mount_height':>12} {'reach':>6} {'down':>6} {'far edge':>8} {'bin':>4} "
+              f"{'hidden':>6}")
         for m in mounts[:5]:
             print(f"{str(list(m.base_pose)):>22} {m.mount_height:>12.2f} {100 * m.reach:>5.0f}% {100 * m.down:>5.0f}% "
-                  f"{100 * m.far:>7.0f}% {'yes' if m.bin else 'no':>4}")
+                  f"{100 * m.far:>7.0f}% {'yes' if m.bin else 'no':>4} {100 * m.hidden:>5.0f}%")
         best = mounts[0]
         print(f"best: set robot.base_pose: {list(best.base_pose)} and robot.mount_height: {best.mount_height:g} "
               f"(the table {100 * best.reach:.0f} % in reach)")

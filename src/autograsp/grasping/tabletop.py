@@ -77,7 +77,7 @@ def pinch(g: Grasp, offset: float) -> Grasp:
 def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float = np.radians(35),
                side_grasp_height: float = 0.12, flat_height: float = 0.03,
                crown: float | None = None, extra: list[Grasp] | None = None,
-               parametric: bool = True) -> tuple[list[Grasp], bool]:
+               parametric: bool = True, pitched: bool = False) -> tuple[list[Grasp], bool]:
     """Candidates on the estimate ``obj`` (``perception.scene.ObjectEstimate``) and whether
     it is flat (lower than ``flat_height``: the flat-tool recipe). A hand with a pinch
     pinches flat objects (at most ``PINCH_MAX_NARROW`` across their narrow side), from
@@ -85,18 +85,21 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     its footprint that the estimate leaves out (a bottle's neck; ``ParseResult.crown``),
     which the palm and the pre-grasp stay above. ``extra``: more raw grasps (tcp where the
     fingers meet, as the parametric planner gives them: antipodal ones on the cloud,
-    ``grasping.cloud``), placed by the same rules; ``parametric`` False: those alone."""
+    ``grasping.cloud``), placed by the same rules; ``parametric`` False: those alone.
+    ``pitched``: every shape's straight-down grasps also tilted 20 and 35 deg about their
+    closing axis (a box's always are)."""
     shape, params = obj.shape, obj.params
     if shape == "unknown":  # no primitive fits: grasp its bounding box
         shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
     grasps = planner.plan(shape, params, obj.pose) if parametric else []
     grasps = grasps + [flip(g) for g in grasps] + list(extra or [])
-    if shape != "sphere" and float(obj.extents[2]) >= flat_height:
-        # A box's or a cylinder's top is grasped from straight above only; tilted about the
-        # closing axis too, the fingers stay on the same faces and an object near the
-        # robot's base, where the straight-down pre-grasps have no IK, is in reach (an
-        # iiwa's joint 4 turns 120 deg: straight down, nothing within 35 cm of its base).
-        # A sphere's grasps come at latitudes of their own.
+    if (shape == "box" or pitched) and shape != "sphere" and float(obj.extents[2]) >= flat_height:
+        # A box's top is grasped from straight above only; tilted about the closing axis
+        # too, the fingers stay on the same faces and a box near the robot's base, where
+        # the straight-down pre-grasps have no IK, is in reach. Other shapes' straight-down
+        # grasps are pitched on request (``pitched``: where none of the others can be
+        # executed; an iiwa's joint 4 turns 120 deg, and straight down it reaches nothing
+        # within 35 cm of its base). A sphere's grasps come at latitudes of their own.
         grasps = grasps + [p for g in grasps if g.approach[2] < -0.99 for a in PITCHES for p in (pitch(g, a), pitch(g, -a))]
     height = float(obj.pose.pos[2] + obj.extents[2] / 2 - table_z)
     top = obj.pose.pos[2] + obj.extents[2] / 2
