@@ -298,3 +298,29 @@ def test_the_palm_stays_above_a_part_the_estimate_leaves_out():
     # A crown under the top changes nothing.
     low = [g for g in candidates(par, body, table, crown=table + 0.1)[0] if g.approach[2] < -0.99]
     assert [g.X_WG.pos[2] for g in low] == [g.X_WG.pos[2] for g in plain]
+
+
+def test_straight_down_grasps_are_pitched_about_their_closing_axis_on_request():
+    from autograsp.grasping.tabletop import PITCHES, candidates
+    from autograsp.perception.scene import ObjectEstimate
+
+    table = 0.75
+    can = ObjectEstimate("cylinder", {"radius": 0.033, "height": 0.1}, Pose(np.array([0.3, 0.1, table + 0.05]), np.array([1.0, 0, 0, 0])),
+                         np.array([0.066, 0.066, 0.1]), np.zeros((0, 3)), np.zeros(0, dtype=int), 0.001)
+    par = ParametricPlanner(HandSpec("parallel", 0.08), clearance=0.004)
+    plain = candidates(par, can, table)[0]
+    pitched = candidates(par, can, table, pitched=True)[0]
+    down = [g for g in plain if g.approach[2] < -0.99]
+    assert down and all(g.approach[2] < -0.99 or abs(g.approach[2]) < 0.1 for g in plain)  # top or side only
+    extra = [g for g in pitched if "/pitch" in g.provenance]
+    assert len(extra) == 2 * len(PITCHES) * len(down) and len(pitched) == len(plain) + len(extra)
+    tilts = sorted({round(float(np.degrees(np.arccos(-g.approach[2])))) for g in extra})
+    assert tilts == [20, 35]
+    for g in extra:  # turned about the closing axis: the fingers close along the same line, as wide
+        assert any(abs(g.X_WG.rotation[:, 1] @ d.X_WG.rotation[:, 1]) > 0.999 and g.width == d.width for d in down)
+    # A box's are pitched anyway; a sphere's never (its grasps come at latitudes).
+    box = _box_estimate((0.05, 0.04, 0.08), (0.3, 0.1, table + 0.04), 0.2)
+    assert any("/pitch" in g.provenance for g in candidates(par, box, table)[0])
+    ball = ObjectEstimate("sphere", {"radius": 0.03}, Pose(np.array([0.3, 0.1, table + 0.03]), np.array([1.0, 0, 0, 0])), np.full(3, 0.06),
+                          np.zeros((0, 3)), np.zeros(0, dtype=int), 0.001)
+    assert not any("/pitch" in g.provenance for g in candidates(par, ball, table, pitched=True)[0])

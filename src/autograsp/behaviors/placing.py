@@ -60,13 +60,37 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
     # Long axis along the bin's longer side first, then the least wrist turn.
     order = sorted(yaws, key=lambda y: (-round(abs((_rz(y) @ R_now @ a_G) @ long_side), 1), abs(y)))
     q0 = pp.robot.q()
+    targets = []
     for yaw in order:
         R = _rz(yaw) @ R_now
         xy = spot - (R @ c_G)[:2]
-        r = pp.robot.ik.solve(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), R), q0, pp.rng, restarts=6)
+        targets.append(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), R))
+    first = None
+    for X in targets:
+        r = pp.robot.ik.solve(X, q0, pp.rng, restarts=6)
         if r.success and not pp.transfer.furniture.in_collision(r.q):
+            first = r.q
+            break
+    if first is None or branch_jump(first, q0) <= BRANCH_JUMP:
+        return first
+    # A random restart's solution on another branch: the arm swung up over itself on the
+    # way (an iiwa's shoulder and elbow turned 2 rad, and the object flew off). From the
+    # current configuration alone, given the iterations to get there, it stays on its branch.
+    for X in targets:
+        r = pp.robot.ik.solve(X, q0, None, max_iter=300)
+        if r.success and branch_jump(r.q, q0) <= BRANCH_JUMP and not pp.transfer.furniture.in_collision(r.q):
             return r.q
-    return None
+    return first
+
+
+BRANCH_JUMP = 1.5  # [rad] the most a joint between the first and the last may turn on the way to the bin
+
+
+def branch_jump(q: np.ndarray, q0: np.ndarray) -> float:
+    """The largest turn of the joints between the first (which turns the arm towards the
+    bin) and the last (the tool's roll) from ``q0`` to ``q``: large when ``q`` is on
+    another branch of the arm's inverse kinematics."""
+    return float(np.max(np.abs(np.asarray(q)[1:-1] - np.asarray(q0)[1:-1])))
 
 
 def lower(pp: PickPlace, gp: GraspPlan) -> Outcome:
