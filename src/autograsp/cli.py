@@ -319,7 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--hand", default=None, help="pick, clear, protocol: parallel | three_finger (default three_finger, "
                    "or the robot file's; protocol: parallel)")
     b.add_argument("--robot", default=None, help="pick, clear, reach: robot YAML (a scene's robot: block, e.g. your own "
-                   "MJCF arm as external_arm; default the built-in Panda)")
+                   "MJCF arm as external_arm; default the built-in Panda); protocol: the cell's built-in arm, panda "
+                   "(default) or desktop (seed 003's 4-DOF desktop arm and its 27.5 mm gripper)")
     b.add_argument("--objects", default=None, help="pick, clear, protocol: YAML list of object specs to use instead of "
                    "the library")
     b.add_argument("--series", default=None, help="pick, protocol: a generated series instead of the library: known | unknown | "

@@ -87,7 +87,7 @@ def object_mask(sim, table_z: float, noise_std_1m: float, rng: np.random.Generat
     return mask
 
 
-def _scene(i: int, seed: int, hand: str, specs, sensors: str):
+def _scene(i: int, seed: int, hand: str, specs, sensors: str, arm: str = "panda"):
     """Trial ``i``'s scene: the benchmarking cell with one object dropped on the belt's far
     end (its spot, yaw and, for a mesh, resting pose drawn from the trial's seed)."""
     from autograsp.bench.pick import BENCH_KINDS
@@ -103,7 +103,7 @@ def _scene(i: int, seed: int, hand: str, specs, sensors: str):
         label = spec.name or (Path(spec.mesh_file).stem if spec.mesh_file else spec.kind)
         if spec.kind == "mesh" and spec.rest is None:
             spec = replace(spec, rest="stable")
-    scene = replace(benchmark_cell(hand, seed * 100_003 + i), objects=[replace(spec, place=place)],
+    scene = replace(benchmark_cell(hand, seed * 100_003 + i, arm), objects=[replace(spec, place=place)],
                     sensors=SensorSpec.named(sensors))
     return scene, label
 
@@ -262,6 +262,7 @@ def trial(scene, hold_s: float = HOLD_S, during_hold=None, method: str = "parame
 
 
 EXECUTORS = ("pool", "ray")
+ARMS = ("panda", "desktop")  # the built-in arms the cell is laid out for
 
 
 def _run_ray(todo: list[int], job: dict, workers: int, address: str | None, finished) -> None:
@@ -296,10 +297,10 @@ def _run_ray(todo: list[int], job: dict, workers: int, address: str | None, fini
 
 
 def _case(i: int, seed: int, hand: str, specs, sensors: str, method: str, strategy: str,
-          of_series: list, commit: str = "", videos: dict | None = None) -> dict:
+          of_series: list, commit: str = "", videos: dict | None = None, arm: str = "panda") -> dict:
     """Trial ``i`` of a study, as a row: a scene that cannot be built or settled is a setup
     failure, any other exception a crash, recorded with its reason (the study goes on)."""
-    scene, label = _scene(i, seed, hand, specs, sensors)
+    scene, label = _scene(i, seed, hand, specs, sensors, arm)
     try:
         row = trial(scene, method=method, strategy=strategy, video=(videos or {}).get(i))
     except Exception as err:  # noqa: BLE001 - a study records a crashed trial and goes on
@@ -318,7 +319,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
         method: str | None = None, strategy: str | None = None, trials_per_object: int | None = None,
         db: str | None = None, resume: bool = False, progress: bool = True, executor: str | None = None,
         address: str | None = None, video_trials: str | None = None,
-        out_dir: str | Path = "runs/bench") -> tuple[dict, dict, list[dict]]:
+        out_dir: str | Path = "runs/bench", robot: str | None = None) -> tuple[dict, dict, list[dict]]:
     from autograsp.bench import store
     from autograsp.bench.pick import BENCH_KINDS, load_objects, series_objects
     from autograsp.grasping.methods import STRATEGIES, get_method
@@ -335,7 +336,10 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
         raise ConfigError(f"--strategy: unknown strategy {strategy!r}; known strategies are {', '.join(STRATEGIES)}")
     if objects and series:
         raise ConfigError("--objects and --series: give one of them (a YAML list, or a generated series)")
-    hand = hand or "parallel"
+    arm = robot or "panda"
+    if arm not in ARMS:
+        raise ConfigError(f"--robot: the protocol's cell has the built-in arms {', '.join(ARMS)}; got {arm!r}")
+    hand = hand or ("desktop_gripper" if arm == "desktop" else "parallel")
     from autograsp.world.scene import HAND_KINDS, SensorSpec
 
     if hand not in HAND_KINDS:
@@ -355,6 +359,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
             raise ConfigError(f"--trials-per-object: got {trials_per_object}; expected >= 1")
         n = trials_per_object * (len(specs) if specs is not None else len(BENCH_KINDS))
     study = {"benchmark": "protocol", "method": method, "strategy": strategy, "seed": seed, "hand": hand,
+             **({"arm": arm} if arm != "panda" else {}),
              "objects": objects or (f"series {series}" if series else "library"), "sensors": sensors}
     st = store.open_study(db, study, resume) if db else None
     from tqdm import tqdm
@@ -365,7 +370,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
 
     videos = _video_paths(video_trials, n, out_dir)
     job: dict[str, Any] = dict(seed=seed, hand=hand, specs=specs, sensors=sensors, method=method,
-                               strategy=strategy, of_series=of_series, commit=git_commit(), videos=videos)
+                               strategy=strategy, of_series=of_series, commit=git_commit(), videos=videos, arm=arm)
     out: dict[int, dict] = {}
     t0 = time.perf_counter()
     bar = tqdm(total=len(todo), desc=f"protocol ({hand}, {executor})", disable=not progress)

@@ -69,6 +69,7 @@ RECORD = (
     Run("protocol", "protocol", 200, ("--series", "known,unknown,misc", "--workers", "2")),
     Run("protocol-three_finger", "protocol", 200, ("--series", "known,unknown,misc", "--workers", "2", "--hand",
                                                    "three_finger")),
+    Run("protocol-desktop", "protocol", 200, ("--series", "known,unknown,misc", "--workers", "2", "--robot", "desktop")),
     # The cell's own measurement error (seed 003 Table 9) and its calibration (§5.2).
     Run("protocol-error", "protocol-error", 20, ("--workers", "2")),
     Run("calibration", "calibration", 5),
@@ -116,7 +117,8 @@ TABLES = {
          "per_category_success.components": ">= 0.95", "per_category_success.household": ">= 0.95",
          "per_category_success.tools": ">= 0.95", "false_success_rate": "<= 0.01", "setup_failure_rate": "<= 0.01",
          "wall_s_per_trial": "<= 2"}),
-    "protocol": Table((("Panda, parallel gripper", "protocol"), ("Panda, three-finger", "protocol-three_finger")), (
+    "protocol": Table((("Panda, parallel gripper", "protocol"), ("Panda, three-finger", "protocol-three_finger"),
+                       ("desktop arm, 27.5 mm gripper", "protocol-desktop")), (
         "pass_rate", "os_mean", "oe_mean", "os_mean_pass", "oe_mean_pass", "os_mean_fail", "oe_mean_fail",
         "oe_undefined", "pass_rate_by_series", "os_mean_by_series", "oe_mean_by_series", "per_category", "failure_reasons", "setup_failure_rate", "crashed_trials",
         "mask_at_image_edge", "centring_error_mm", "weight_error_g", "wall_s_per_trial", "trials_per_hour"),

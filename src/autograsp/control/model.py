@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from autograsp.errors import ConfigError
+from autograsp.robots.coupling import coupling
 from autograsp.spatial import Pose
 from autograsp.world.build import World, add_robot
 
@@ -66,6 +67,10 @@ class RobotModel:
         self.arm_dof = m.jnt_dofadr[jid].copy()
         self.arm_qadr = m.jnt_qposadr[jid].copy()
         self.tcp = m.site(self.config.tcp_site).id
+        # A parallel linkage's passive joints follow the arm's (robots.coupling): the
+        # arm's Jacobian, torques and inertia are over its actuated joints.
+        self.coupling = coupling(m, self.config.arm_joints, int(m.site_bodyid[self.tcp]))
+        self._path_q, self._path_v = self.coupling.qadr(m), self.coupling.dofadr(m)
         self.ft_site = m.site(self.config.ft_site).id if self.config.ft_force and self.config.ft_site else -1
         self.ft_body = m.site_bodyid[self.ft_site] if self.ft_site >= 0 else -1
         self._jp = np.zeros((3, m.nv))
@@ -81,8 +86,12 @@ class RobotModel:
             d.qvel[:] = 0.0
 
     def set_arm(self, q: np.ndarray) -> None:
-        """Overwrite the arm's joints (for kinematics of a reference configuration)."""
-        self.data.qpos[self.arm_qadr] = q
+        """Overwrite the arm's joints, and the passive ones that follow them (for
+        kinematics of a reference configuration)."""
+        if self.coupling.coupled:
+            self.data.qpos[self._path_q] = self.coupling.path_q(q)
+        else:
+            self.data.qpos[self.arm_qadr] = q
 
     def kinematics(self) -> None:
         mujoco.mj_kinematics(self.model, self.data)
@@ -95,6 +104,9 @@ class RobotModel:
     def jacobian(self, point: np.ndarray) -> np.ndarray:
         """(6, n_arm) geometric Jacobian (linear; angular) of a point fixed to the hand [world]."""
         mujoco.mj_jac(self.model, self.data, self._jp, self._jr, point, self.model.site_bodyid[self.tcp])
+        if self.coupling.coupled:
+            C, v = self.coupling.C, self._path_v
+            return np.vstack([self._jp[:, v] @ C, self._jr[:, v] @ C])
         return np.vstack([self._jp[:, self.arm_dof], self._jr[:, self.arm_dof]])
 
     def inverse(self, qdd_arm: np.ndarray) -> np.ndarray:
@@ -105,6 +117,12 @@ class RobotModel:
         """
         d = self.data
         d.qacc[:] = 0.0
+        if self.coupling.coupled:  # the passive joints move with the arm's; their torques go back to its motors
+            C, v = self.coupling.C, self._path_v
+            d.qvel[v] = C @ d.qvel[self.arm_dof]
+            d.qacc[v] = C @ qdd_arm
+            mujoco.mj_inverse(self.model, d)
+            return C.T @ d.qfrc_inverse[v]
         d.qacc[self.arm_dof] = qdd_arm
         mujoco.mj_inverse(self.model, d)
         return d.qfrc_inverse[self.arm_dof].copy()
@@ -115,6 +133,9 @@ class RobotModel:
         mujoco.mj_crb(self.model, self.data)
         M = np.zeros((self.model.nv, self.model.nv))
         mujoco.mj_fullM(self.model, self.data, M)
+        if self.coupling.coupled:
+            C, v = self.coupling.C, self._path_v
+            return C.T @ M[np.ix_(v, v)] @ C
         return M[np.ix_(self.arm_dof, self.arm_dof)]
 
     def arm_inertia(self, q: np.ndarray) -> np.ndarray:

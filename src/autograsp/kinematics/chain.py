@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from autograsp.errors import ConfigError
+from autograsp.robots.coupling import coupling
 from autograsp.spatial import Pose
 
 
@@ -53,7 +54,8 @@ def body_chain(model: mujoco.MjModel, child: int, ancestor: int, joints_at_zero:
 
 @dataclass
 class FK:
-    """Batched kinematics result for B configurations."""
+    """Batched kinematics result for B configurations (the per-joint arrays over the
+    chain's path: a parallel linkage's passive joints included)."""
 
     R: np.ndarray  # (B, 3, 3) tip orientation
     p: np.ndarray  # (B, 3) tip position
@@ -62,39 +64,52 @@ class FK:
     link_points: np.ndarray  # (B, n + 1, 3) joint origins and the tip (for clearance costs)
     frames_R: np.ndarray | None = None  # (B, n, 3, 3) each joint's body frame, after the joint
     frames_p: np.ndarray | None = None  # (B, n, 3)
+    C: np.ndarray | None = None  # (path joints, n): how the path's joints follow the arm's (None: they are the arm's)
     _J: np.ndarray | None = None  # cached Jacobian
 
     def jacobian(self) -> np.ndarray:
-        """(B, 6, n) geometric Jacobian of the tip (linear; angular), world frame."""
+        """(B, 6, n) geometric Jacobian of the tip (linear; angular) over the actuated
+        joints, world frame."""
         if self._J is None:
             a, r = self.axes, self.p[:, None, :] - self.origins
-            self._J = np.concatenate([cross(a, r), a], axis=2).transpose(0, 2, 1)
+            J = np.concatenate([cross(a, r), a], axis=2).transpose(0, 2, 1)
+            self._J = J if self.C is None else J @ self.C
         return self._J
 
 
 class Chain:
     """A serial chain of hinge joints from a base frame to a tool site.
 
+    The chain's configuration is that of the arm's actuated joints (``n`` of them); hinges
+    on the chain that follow them (a parallel linkage's passive joints,
+    ``robots.coupling``) are placed from them, and the Jacobian is the actuated joints'.
+
     Args:
         model: compiled MuJoCo model holding the arm.
-        joints: the arm's hinge joint names, base to tip.
+        joints: the arm's actuated hinge joint names, base to tip.
         site: the tool site (the tcp).
         data: optional data whose current state fixes the base's world pose (mobile base);
             default: the model's reference configuration.
     """
 
     def __init__(self, model: mujoco.MjModel, joints: tuple[str, ...], site: str, data: mujoco.MjData | None = None) -> None:
-        ids = [model.joint(j).id for j in joints]
-        self.bodies = [int(model.jnt_bodyid[j]) for j in ids]
-        for j, name in zip(ids, joints):
-            if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
+        for name in joints:
+            if model.jnt_type[model.joint(name).id] != mujoco.mjtJoint.mjJNT_HINGE:
                 raise ConfigError(f"joint {name!r} is not a hinge; the chain handles revolute arms")
+        sid = model.site(site).id
+        self.coupling = coupling(model, tuple(joints), int(model.site_bodyid[sid]))
+        ids = list(self.coupling.path)
         bodies = [int(model.jnt_bodyid[j]) for j in ids]
-        self.n = len(ids)
+        if len(set(bodies)) < len(bodies):
+            raise ConfigError("two joints of the arm's chain share a body; the chain handles one hinge per body")
+        self.bodies = bodies  # the path's bodies, passive joints' included
+        self.n = len(joints)
         self.names = tuple(joints)
-        self.limits = model.jnt_range[ids].copy()
+        self.limits = model.jnt_range[[model.joint(j).id for j in joints]].copy()
         self.axis = model.jnt_axis[ids].copy()
         self.jpos = model.jnt_pos[ids].copy()
+        self._m = len(ids)
+        self._C = None if not self.coupling.coupled else self.coupling.C
         self.R_fix, self.p_fix = [], []
         self._base_body = int(model.body_parentid[bodies[0]])
         R, p = body_chain(model, bodies[0], self._base_body)
@@ -104,7 +119,6 @@ class Chain:
             R, p = body_chain(model, b, a)
             self.R_fix.append(R)
             self.p_fix.append(p)
-        sid = model.site(site).id
         R, p = body_chain(model, int(model.site_bodyid[sid]), bodies[-1]) if model.site_bodyid[sid] != bodies[-1] else (np.eye(3), np.zeros(3))
         self.R_tip = R @ quat_mat(model.site_quat[sid])
         self.p_tip = p + R @ model.site_pos[sid]
@@ -140,14 +154,16 @@ class Chain:
     def fk(self, q: np.ndarray, frames: bool = False) -> FK:
         """Kinematics of (B, n) or (n,) configurations (``frames``: also every link's frame)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
-        B = q.shape[0]
+        if self._C is not None:  # the passive joints placed from the actuated ones
+            q = self.coupling.path_q(q)
+        B, n = q.shape[0], self._m
         R = np.broadcast_to(self.base_R, (B, 3, 3))
         p = np.broadcast_to(self.base_p, (B, 3))
         s, c = np.sin(q), np.cos(q)
-        axes = np.empty((B, self.n, 3))
-        origins = np.empty((B, self.n, 3))
-        fR = np.empty((B, self.n, 3, 3)) if frames else np.empty((0, self.n, 3, 3))
-        fp = np.empty((B, self.n, 3)) if frames else np.empty((0, self.n, 3))
+        axes = np.empty((B, n, 3))
+        origins = np.empty((B, n, 3))
+        fR = np.empty((B, n, 3, 3)) if frames else np.empty((0, n, 3, 3))
+        fp = np.empty((B, n, 3)) if frames else np.empty((0, n, 3))
         eye = np.eye(3)
         R = np.ascontiguousarray(R)
 
@@ -157,7 +173,7 @@ class Chain:
         def vec(R: np.ndarray, v: np.ndarray) -> np.ndarray:  # R @ v for every b
             return (R.reshape(-1, 3) @ v).reshape(B, 3)
 
-        for i in range(self.n):
+        for i in range(n):
             p = p + vec(R, self.p_fix[i])
             R = rot(R, self.R_fix[i])
             origins[:, i] = p + vec(R, self.jpos[i]) if self.jpos[i].any() else p
@@ -177,7 +193,8 @@ class Chain:
                 fR[:, i], fp[:, i] = R, p
         p_tip = p + vec(R, self.p_tip)
         R_tip = rot(R, self.R_tip)
-        return FK(R_tip, p_tip, axes, origins, np.concatenate([origins, p_tip[:, None]], axis=1), fR, fp)
+        return FK(R_tip, p_tip, axes, origins, np.concatenate([origins, p_tip[:, None]], axis=1), fR, fp,
+                  C=self._C)
 
     def pose(self, q: np.ndarray) -> Pose:
         f = self.fk(q)

@@ -43,6 +43,26 @@ from autograsp.spatial import Pose, as_slice
 
 __all__ = ["IKCosts", "IKResult", "IKSolver"]
 
+TILT_TOL = np.radians(2.0)  # [rad] how far a target may lean from a fixed tool direction
+
+
+def _fixed_tool_axis(chain: Chain) -> np.ndarray | None:
+    """The tool's z in the world when every configuration leaves it the same (an arm that
+    keeps its tool vertical with a parallel linkage), else None."""
+    q = chain.random(np.random.default_rng(0), 16)
+    z = chain.fk(q).R[:, :, 2]
+    return z[0].copy() if float(np.max(np.abs(z - z[0]))) < 1e-6 else None
+
+
+def _turn_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector ``a`` onto unit vector ``b``."""
+    v, c = np.cross(a, b), float(a @ b)
+    if c < -0.999999:
+        raise ValueError("opposite directions")
+    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + K + K @ K / (1.0 + c)
+
+
 class IKSolver:
     """IK of the arm to the tool site, on a robot-only copy of the model.
 
@@ -61,6 +81,8 @@ class IKSolver:
         # Scratch arrays of the fast loop (an IKSolver is not for concurrent use).
         self._work = (np.zeros(4), np.zeros(6), np.zeros(3), np.zeros((6, len(self.qadr))))
         self.site = self.robot.tcp
+        cp = self.robot.coupling  # passive joints placed from the arm's, their Jacobian columns folded in
+        self._coupled = (cp.qadr(self.model), cp.dofadr(self.model), cp.C, cp.c0) if cp.coupled else None
         mujoco.mj_kinematics(self.model, self.data)
         self.chain = Chain(self.model, cfg.arm_joints, cfg.tcp_site, self.data)
         self.limits = self.chain.limits
@@ -71,6 +93,7 @@ class IKSolver:
         self.table_z = world.scene.table.top_z
         self.world = world
         self._ready: np.ndarray | None = None
+        self.tool_axis = _fixed_tool_axis(self.chain)  # None, or the one way a linkage keeps the tool pointing
         self.lm_damping = 0.03  # Levenberg-Marquardt damping per squared error
         self.max_step = 2.5  # largest joint change per iteration [rad]
 
@@ -111,7 +134,7 @@ class IKSolver:
 
     def fk(self, q: np.ndarray) -> Pose:
         d = self.data
-        d.qpos[self.qadr] = q
+        self.robot.set_arm(q)
         mujoco.mj_kinematics(self.model, d)
         return Pose.from_pos_mat(d.site_xpos[self.site], d.site_xmat[self.site].reshape(3, 3))
 
@@ -120,7 +143,26 @@ class IKSolver:
               restarts: int = 20, free: str = "", pos_tol: float = POS_TOL, rot_tol: float = ROT_TOL,
               max_iter: int = 40, base_qpos: np.ndarray | None = None) -> IKResult:
         """First solution: from ``q0`` (default: the joint centres), then from up to
-        ``restarts`` random configurations drawn from ``rng``."""
+        ``restarts`` random configurations drawn from ``rng``.
+
+        An arm whose tool keeps its direction (``tool_axis``: a desktop arm's parallel
+        linkage) goes to the target turned to point that way, when it leans at most
+        ``TILT_TOL`` from it (a perceived table's tilt); a target leaning more is out of
+        its reach."""
+        check_target(target)
+        if self.tool_axis is not None:
+            z = target.rotation[:, 2]
+            lean = float(np.arccos(np.clip(z @ self.tool_axis, -1.0, 1.0)))
+            if lean > TILT_TOL:
+                q = np.asarray(q0 if q0 is not None else self._centre, dtype=float)
+                return IKResult(False, q, np.inf, lean, 0,
+                                f"unreachable: the arm's tool always points {np.round(self.tool_axis, 3).tolist()}; "
+                                f"the target leans {np.degrees(lean):.1f} deg from it")
+            target = Pose.from_pos_mat(target.pos, _turn_onto(z, self.tool_axis) @ target.rotation)
+        return self._solve(target, q0, rng, restarts, free, pos_tol, rot_tol, max_iter, base_qpos)
+
+    def _solve(self, target: Pose, q0: np.ndarray | None, rng: np.random.Generator | None, restarts: int,
+               free: str, pos_tol: float, rot_tol: float, max_iter: int, base_qpos: np.ndarray | None) -> IKResult:
         check_target(target)
         check_tol(pos_tol, rot_tol)
         keep, n_pos, masked, n_rows = mask_info(free)
@@ -144,6 +186,7 @@ class IKSolver:
         rhs = np.zeros(n_rows)
         diag = A.reshape(-1)[:: n_rows + 1]  # a view on A's diagonal
         lm = self.lm_damping
+        coupled = self._coupled
         best: tuple[float, np.ndarray, float, float] | None = None
         n_starts = 1 + (restarts if rng is not None else 0)
         total_it = 0
@@ -152,7 +195,10 @@ class IKSolver:
             prev = np.inf
             for it in range(max_iter):
                 total_it += 1
-                d.qpos[qadr] = q
+                if coupled is None:
+                    d.qpos[qadr] = q
+                else:
+                    d.qpos[coupled[0]] = coupled[2] @ q + coupled[3]
                 mujoco.mj_kinematics(m, d)
                 xmat = d.site_xmat[site]
                 np.subtract(p_t, d.site_xpos[site], out=e[:3])
@@ -175,8 +221,12 @@ class IKSolver:
                     prev = err
                 mujoco.mj_comPos(m, d)  # the Jacobian needs the com-based dof frames
                 mujoco.mj_jacSite(m, d, jp, jr, site)
-                J[:3] = jp[:, dadr]
-                J[3:] = jr[:, dadr]
+                if coupled is None:
+                    J[:3] = jp[:, dadr]
+                    J[3:] = jr[:, dadr]
+                else:
+                    J[:3] = jp[:, coupled[1]] @ coupled[2]
+                    J[3:] = jr[:, coupled[1]] @ coupled[2]
                 J_k = np.vstack([R_t.T @ J[:3], R_t.T @ J[3:]])[keep] if masked else J
                 np.matmul(J_k, J_k.T, out=A)
                 diag += err * lm + 1e-9

@@ -16,6 +16,7 @@ import math
 import mujoco
 import numpy as np
 
+from autograsp.robots.coupling import coupling
 from autograsp.world.build import World
 
 ADJACENT = 2  # links this close along the chain may touch (joint housings overlap)
@@ -34,6 +35,8 @@ class CollisionChecker:
         self.model, self.data = m, mujoco.MjData(m)
         cfg = world.robot
         self.qadr = np.array([m.joint(j).qposadr[0] for j in cfg.arm_joints])
+        cp = coupling(m, cfg.arm_joints, int(m.site_bodyid[m.site(cfg.tcp_site).id]))
+        self._coupled = (cp.qadr(m), cp.C, cp.c0) if cp.coupled else None  # a parallel linkage's joints follow
         self.limits = np.array([m.joint(j).range for j in cfg.arm_joints])
         arm_bodies = [int(m.joint(j).bodyid[0]) for j in cfg.arm_joints]
         root = int(m.body_parentid[arm_bodies[0]])
@@ -94,7 +97,10 @@ class CollisionChecker:
     def collision(self, q: np.ndarray) -> str | None:
         """The first colliding pair at arm configuration ``q`` ("link - thing"), or None."""
         m, d = self.model, self.data
-        d.qpos[self.qadr] = q
+        if self._coupled is None:
+            d.qpos[self.qadr] = q
+        else:
+            d.qpos[self._coupled[0]] = self._coupled[1] @ q + self._coupled[2]
         mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
         self.checks += 1

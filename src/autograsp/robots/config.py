@@ -175,6 +175,27 @@ def parallel_hand(prefix: str = "hand/") -> HandConfig:
     )
 
 
+def desktop_gripper(prefix: str = "hand/") -> HandConfig:
+    """The desktop arm's small gripper (``desktop_gripper.xml``): 0-27.5 mm, 8 N."""
+    return HandConfig(
+        kind="desktop_gripper",
+        actuators=(f"{prefix}gripper",),
+        joints=(f"{prefix}finger_left", f"{prefix}finger_right"),
+        tcp_site=f"{prefix}tcp",
+        open_ctrl=(0.0275,),
+        close_ctrl=(0.0,),
+        max_opening=0.0275,
+        camera=f"{prefix}wrist",
+        grip_force=8.0,
+        clearance=0.003,
+        finger_depth=0.012,
+        depth_below_top=0.012,  # the 24 mm pads centred 12 mm under the top
+        tip_clearance=0.014,
+        palm_depth=0.022,  # the palm's face 2.2 cm behind the tcp
+        ctrl_speed=0.1,
+    )
+
+
 def three_finger_hand(prefix: str = "hand/") -> HandConfig:
     fingers = ("f1", "f2", "f3")
     return HandConfig(
@@ -216,8 +237,18 @@ def three_finger_hand(prefix: str = "hand/") -> HandConfig:
     )
 
 
-HAND_FILES = {"parallel": ASSETS / "parallel_gripper.xml", "three_finger": ASSETS / "three_finger.xml"}
-HAND_CONFIGS = {"parallel": parallel_hand, "three_finger": three_finger_hand}
+HAND_FILES = {"parallel": ASSETS / "parallel_gripper.xml", "three_finger": ASSETS / "three_finger.xml",
+              "desktop_gripper": ASSETS / "desktop_gripper.xml"}
+HAND_CONFIGS = {"parallel": parallel_hand, "three_finger": three_finger_hand, "desktop_gripper": desktop_gripper}
+
+# Seed 003's desktop arm (``desktop_arm.xml``): its motors' speed limits (the Dobot
+# Magician's 320 deg/s base and arm joints, 480 deg/s the roll, kept to half).
+DESKTOP_JOINTS = ("j1", "j2", "j3", "j4")
+DESKTOP_ACTUATORS = ("m1", "m2", "m3", "m4")
+DESKTOP_HOME = (1.2, 0.0, 0.9, 0.0)  # the forearm turned to the robot's left, off the belt
+DESKTOP_READY = (0.0, 0.2, 0.4, 0.0)  # the tool 9 cm over the belt's middle: the IK seed
+DESKTOP_MAX_VEL = (2.8, 2.8, 2.8, 4.2)
+DESKTOP_MAX_ACC = (10.0, 10.0, 10.0, 20.0)
 
 
 def hand_posture_qadr(m: mujoco.MjModel, robot) -> np.ndarray:

@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from autograsp.errors import CommandError, ConfigError, UnknownNameError
+from autograsp.robots.coupling import coupling
 from autograsp.robots.interface import ArmController, HandController, RobotInterface
 from autograsp.sim.camera import MJ_TO_CV, Camera
 from autograsp.sim.sensors import WrenchNoise, WrenchSensor, noisy_depth, wrench_noise
@@ -131,6 +132,8 @@ class SimRobot:
         # The robot's own joints in the cell model's state vectors (objects come after them).
         self._nq, self._nv = self._cell.model.nq, self._cell.model.nv
         self._qpos = self._cell.home_qpos.copy()
+        m = sim.model
+        self._coupling = coupling(m, world.robot.arm_joints, int(m.site_bodyid[m.site(world.robot.tcp_site).id]))
         self._kin = mujoco.MjData(self._cell.model)
         self._kin_t = -1.0
         self._cameras: dict[str, RobotCamera] = {}
@@ -223,7 +226,7 @@ class SimRobot:
     def sensed_qpos(self) -> np.ndarray:
         q = self._qpos
         sim = self._sim
-        q[sim.arm_qadr] = self.arm_q()
+        self._coupling.set_qpos(sim.model, q, self.arm_q())  # a linkage's passive joints from the encoders
         if len(self._head_qadr):
             q[self._head_qadr] = self.head_q()
         q[sim.hand_posture_qadr] = self._d.qpos[sim.hand_posture_qadr]

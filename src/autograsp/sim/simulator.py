@@ -22,6 +22,7 @@ import numpy as np
 
 from autograsp.errors import CommandError, ConfigError, PlacementError
 from autograsp.robots.config import hand_posture_qadr
+from autograsp.robots.coupling import coupling
 from autograsp.sim.camera import Camera
 from autograsp.spatial import Pose, as_slice
 from autograsp.world.build import World, head_aim
@@ -70,6 +71,10 @@ class Simulator:
         self.arm_dadr = as_slice(m.jnt_dofadr[jid])
         self.arm_act = as_slice(_ids(m, A, r.arm_actuators))
         self.arm_limits = m.jnt_range[jid].copy()
+        # A parallel linkage's passive joints (robots.coupling): MuJoCo holds them to the
+        # arm's by their equalities; the arm's torques and inertia fold theirs in.
+        cp = coupling(m, r.arm_joints, int(m.site_bodyid[m.site(r.tcp_site).id]))
+        self._coupled = (cp.dofadr(m), cp.C) if cp.coupled else None
         self.torque_limits = m.actuator_ctrlrange[self.arm_act].copy()
         self.hand_act = _ids(m, A, r.hand.actuators)
         self.hand_qadr = m.jnt_qposadr[_ids(m, J, r.hand.joints)].copy()
@@ -359,12 +364,20 @@ class Simulator:
         return self.data.qvel.copy()
 
     def bias_torques(self) -> np.ndarray:
-        """The arm's gravity and Coriolis torques [N m] (after ``mj_step1``), exact."""
+        """The arm's gravity and Coriolis torques [N m] (after ``mj_step1``), exact (a
+        passive joint's, through the linkage, on the motors that drive it)."""
+        if self._coupled is not None:
+            v, C = self._coupled
+            return C.T @ self.data.qfrc_bias[v]
         return self.data.qfrc_bias[self.arm_dadr].copy()
 
     def inertia_times(self, qdd: np.ndarray) -> np.ndarray:
         """The arm's ``M(q) qdd`` [N m] (after ``mj_step1``), exact."""
         self._acc_buf[:] = 0.0
+        if self._coupled is not None:
+            v, C = self._coupled
+            self._acc_buf[v] = C @ qdd
+            return C.T @ self.mass_matrix_times(self._acc_buf)[v]
         self._acc_buf[self.arm_dadr] = qdd
         return self.mass_matrix_times(self._acc_buf)[self.arm_dadr].copy()
 

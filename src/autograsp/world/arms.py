@@ -23,6 +23,12 @@ from autograsp.robots.config import (
     ASSETS,
     CONAFFINITY_ROBOT,
     CONTYPE_ROBOT,
+    DESKTOP_ACTUATORS,
+    DESKTOP_HOME,
+    DESKTOP_JOINTS,
+    DESKTOP_MAX_ACC,
+    DESKTOP_MAX_VEL,
+    DESKTOP_READY,
     PANDA_HOME,
     PANDA_JOINTS,
     PANDA_MAX_ACC,
@@ -58,6 +64,15 @@ def panda() -> ArmNames:
     j = tuple(n.removeprefix("arm/") for n in PANDA_JOINTS)
     return ArmNames(spec, j, j, PANDA_HOME, "flange", "ft_force", "ft_torque", "ft_site",
                     PANDA_MAX_VEL, PANDA_MAX_ACC, PANDA_READY, builtin=True)
+
+
+def desktop() -> ArmNames:
+    """Seed 003's 4-DOF desktop arm, prepared as a user's arm is (a wrist sensor mounted
+    at its flange)."""
+    ext = ExternalArm(mjcf=str(ASSETS / "desktop_arm.xml"), joints=DESKTOP_JOINTS, actuators=DESKTOP_ACTUATORS,
+                      mount_site="flange", home=DESKTOP_HOME, max_velocity=DESKTOP_MAX_VEL,
+                      max_acceleration=DESKTOP_MAX_ACC, ready=DESKTOP_READY)
+    return external(ext, ASSETS / "desktop_arm.xml")
 
 
 def _per_joint(value: float | tuple[float, ...], n: int, where: str) -> tuple[float, ...]:

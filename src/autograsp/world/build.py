@@ -24,6 +24,7 @@ from autograsp.robots.config import (
     HAND_FILES,
     RobotConfig,
 )
+from autograsp.robots.coupling import coupling
 from autograsp.spatial import quat_from_yaw
 from autograsp.world import arms
 from autograsp.world.conveyor import add_conveyor, table_pieces, vision_cameras
@@ -178,19 +179,23 @@ def add_robot(spec: mujoco.MjSpec, scene: SceneSpec) -> RobotConfig:
             act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
             act.set_to_position(kp=4000.0, kv=800.0)
         base_joints = base_acts = ("base_x", "base_y", "base_yaw")
-    base.add_geom(name="pedestal", type=G.mjGEOM_BOX, size=[0.1, 0.1, mount_z / 2], pos=[-0.02, 0, mount_z / 2],
-                  rgba=[0.25, 0.25, 0.3, 1], contype=0, conaffinity=0)
+    if r.arm != "desktop" or r.external_arm is not None:  # the desktop arm stands on the table
+        base.add_geom(name="pedestal", type=G.mjGEOM_BOX, size=[0.1, 0.1, mount_z / 2], pos=[-0.02, 0, mount_z / 2],
+                      rgba=[0.25, 0.25, 0.3, 1], contype=0, conaffinity=0)
     mount = base.add_site(name="arm_mount", pos=[0, 0, mount_z])
 
-    a = arms.external(r.external_arm, _resolve_path(scene, r.external_arm.mjcf)) if r.external_arm else arms.panda()
+    if r.external_arm:
+        a = arms.external(r.external_arm, _resolve_path(scene, r.external_arm.mjcf))
+    else:
+        a = arms.desktop() if r.arm == "desktop" else arms.panda()
     arm = a.spec
     spec.attach(arm, prefix="arm/", site=mount)
 
     hand_spec = mujoco.MjSpec.from_file(str(HAND_FILES[r.hand]))
     if r.grip_force is not None:
-        for a in hand_spec.actuators:
-            if a.name != "spread":
-                a.forcerange = [-r.grip_force, r.grip_force]
+        for act in hand_spec.actuators:
+            if act.name != "spread":
+                act.forcerange = [-r.grip_force, r.grip_force]
     spec.attach(hand_spec, prefix="hand/", site=spec.site(f"arm/{a.flange}"))
     hand = HAND_CONFIGS[r.hand]("hand/")
 
@@ -381,8 +386,8 @@ def _compile(scene: SceneSpec, models: list[ObjectModel], placements: list[Place
         raise ConfigError(f"scene does not compile: {err}") from err
 
     data = mujoco.MjData(model)
-    for name, q in zip(robot.arm_joints, robot.home):
-        data.joint(name).qpos[0] = q
+    cp = coupling(model, robot.arm_joints, int(model.site_bodyid[model.site(robot.tcp_site).id]))
+    cp.set_qpos(model, data.qpos, np.asarray(robot.home, dtype=float))  # a linkage's passive joints with them
     if robot.head_joints:
         pan, tilt = head_aim(scene)
         data.joint(robot.head_joints[0]).qpos[0] = pan

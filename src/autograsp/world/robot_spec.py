@@ -10,8 +10,8 @@ from typing import Literal
 from autograsp.config import from_dict, load_yaml, positive
 from autograsp.errors import ConfigError, UnknownNameError
 
-HAND_KINDS = ("three_finger", "parallel")
-ARM_KINDS = ("panda",)
+HAND_KINDS = ("three_finger", "parallel", "desktop_gripper")
+ARM_KINDS = ("panda", "desktop")
 
 
 @dataclass(frozen=True)
@@ -75,8 +75,11 @@ class RobotSpec:
     """The robot: arm, hand, base and head.
 
     Attributes:
-        arm: built-in arm ("panda"); ignored when ``external_arm`` is given.
-        hand: "three_finger" or "parallel".
+        arm: built-in arm: "panda", or "desktop" (seed 003's 4-DOF desktop arm, the tool
+            kept vertical by a parallel linkage; 320 mm reach); ignored when
+            ``external_arm`` is given.
+        hand: "three_finger", "parallel" or "desktop_gripper" (the desktop arm's 0-27.5 mm
+            gripper).
         base: "fixed" (pedestal) or "mobile" (planar x, y, yaw base).
         base_pose: (x, y, yaw) of the base in the world [m, m, rad].
         mount_height: height of the arm's base above the floor [m]; default: table height.

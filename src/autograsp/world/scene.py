@@ -312,8 +312,19 @@ def default_scene(seed: int = 0, hand: str = "three_finger", n_objects: int = 3)
 
 
 
-def benchmark_cell(hand: str = "parallel", seed: int = 0) -> SceneSpec:
+DESKTOP_BELT_DISTANCE = 0.2  # [m] the desktop arm's base axis from the belt's middle (its reach: 32 cm)
+
+
+def benchmark_cell(hand: str = "parallel", seed: int = 0, arm: str = "panda") -> SceneSpec:
     """Seed 003's benchmarking cell (``scenes/benchmark_cell.yaml``): the conveyor through a
-    table stretched along it, its vision enclosure, no bin, no objects yet."""
-    return SceneSpec(table=TableSpec(size=(0.61, 1.6), center=(0.45, 0.35)), bin=None, conveyor=ConveyorSpec(),
-                     robot=RobotSpec(hand=hand), seed=seed)
+    table stretched along it, its vision enclosure, no bin, no objects yet. ``arm``: the
+    Panda beside the belt's near end, or the desktop arm on the table beside the belt
+    (``DESKTOP_BELT_DISTANCE`` from its middle)."""
+    belt = ConveyorSpec()
+    robot = RobotSpec(hand=hand)
+    if arm == "desktop":
+        robot = RobotSpec(arm="desktop", hand=hand, base_pose=(belt.x - DESKTOP_BELT_DISTANCE, belt.robot_y, 0.0))
+    elif arm != "panda":
+        raise UnknownNameError(f"arm: unknown arm {arm!r} for the cell; known arms are panda, desktop")
+    return SceneSpec(table=TableSpec(size=(0.61, 1.6), center=(0.45, 0.35)), bin=None, conveyor=belt,
+                     robot=robot, seed=seed)
