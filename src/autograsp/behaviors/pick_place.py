@@ -32,7 +32,7 @@ from autograsp.behaviors.recipes import preshape, recipe_for
 from autograsp.behaviors.recovery import go_home
 from autograsp.behaviors.transfer import Transfer
 from autograsp.errors import ConfigError
-from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps
+from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps, wall_grasps
 from autograsp.grasping.collision import HandSpheres, collision_free, lands_on
 from autograsp.grasping.feasibility import Executable, first_executable
 from autograsp.grasping.methods import GraspMethod, MethodError, Observation, order, validate
@@ -178,7 +178,7 @@ class PickPlace:
         if cloud or (cloud is None and needs_cloud(obj, self.hand_spec.max_opening - self.grasp_planner.clearance)):
             extra = cloud_grasps(self.hand_spec, obj, self.perceiver.camera.X_WC().pos, seed=len(self.attempts))
             if parametric:
-                extra = section_grasps(self.grasp_planner, obj) + extra
+                extra = section_grasps(self.grasp_planner, obj) + wall_grasps(self.grasp_planner, obj) + extra
         grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
                                   crown=view.crown(k), extra=extra, parametric=parametric, pitched=pitched)
         # A pinch's fingertips go down to the table: where the target goes on beside the

@@ -226,6 +226,8 @@ class Trial:
             reason = "dropped: the object was not held by the hand alone for the whole hold (ground truth)"
         else:
             reason = attempt.reason
+        from autograsp.bench.pick import in_stroke
+
         return {
             "pass": ok, "reason": "" if ok else reason, "os": overlap_score(pre, post),
             "oe": orientation_score(pre, post), "theta_pre": major_axis_deg(pre), "theta_post": major_axis_deg(post),
@@ -238,6 +240,7 @@ class Trial:
             "mass_g": float(self.sim.model.body_subtreemass[self.sim.object_body[self.name]] * 1000),
             "centring_error_m": float(self.at_vision[1] - self.belt.spec.vision_y),
             "edge": bool(pre[0].any() or pre[-1].any() or pre[:, 0].any() or pre[:, -1].any()),
+            "in_stroke": in_stroke(self.world),
             "_masks": encode_masks(pre, post),
         }
 
@@ -444,6 +447,10 @@ def summarise(rows: list[dict]) -> dict:
             by_series.setdefault(r["series"], []).append(r)
     return {
         "pass_rate": len(ok) / n,
+        # The objects the hand's opening takes across their narrowest side from above
+        # (ground truth): a 27.5 mm gripper's share of a series drawn for 8 cm hands.
+        "trials_in_stroke": sum(bool(r.get("in_stroke")) for r in rows),
+        "pass_rate_in_stroke": _mean(float(r["pass"]) for r in rows if r.get("in_stroke")),
         "os_mean": _mean(r["os"] for r in rows), "oe_mean": _mean(r["oe"] for r in rows),
         "os_mean_pass": _mean(r["os"] for r in ok), "oe_mean_pass": _mean(r["oe"] for r in ok),
         "os_mean_fail": _mean(r["os"] for r in bad), "oe_mean_fail": _mean(r["oe"] for r in bad),

@@ -119,7 +119,7 @@ TABLES = {
          "wall_s_per_trial": "<= 2"}),
     "protocol": Table((("Panda, parallel gripper", "protocol"), ("Panda, three-finger", "protocol-three_finger"),
                        ("desktop arm, 27.5 mm gripper", "protocol-desktop")), (
-        "pass_rate", "os_mean", "oe_mean", "os_mean_pass", "oe_mean_pass", "os_mean_fail", "oe_mean_fail",
+        "pass_rate", "pass_rate_in_stroke", "trials_in_stroke", "os_mean", "oe_mean", "os_mean_pass", "oe_mean_pass", "os_mean_fail", "oe_mean_fail",
         "oe_undefined", "pass_rate_by_series", "os_mean_by_series", "oe_mean_by_series", "per_category", "failure_reasons", "setup_failure_rate", "crashed_trials",
         "mask_at_image_edge", "centring_error_mm", "weight_error_g", "wall_s_per_trial", "trials_per_hour"),
         {"pass_rate": ">= 0.99 (seed 003: 0.990)", "os_mean": ">= 0.75 (seed 003: 0.63)",

@@ -211,7 +211,8 @@ def place(robot_file: str) -> list[Mount]:
     out = []
     for dx in PLACE_DX:
         for dz in PLACE_DZ:
-            s = replace(spec, base_pose=(round(bx + dx, 3), by, byaw), mount_height=round(z0 + dz, 3))
+            z = round(z0 + dz, 3)
+            s = replace(spec, base_pose=(round(bx + dx, 3), by, byaw), mount_height=z)
             world = build_world(SceneSpec(objects=[], robot=s))
             ik, furniture = IKSolver(world), CollisionChecker(world)
             if furniture.collision(np.array(world.robot.home)):
@@ -223,7 +224,7 @@ def place(robot_file: str) -> list[Mount]:
             reached_bin = b is None or ik.solve(Pose.from_pos_mat(
                 np.array([*b.center, world.scene.table.top_z + b.size[2] + 0.15]), DOWN), ready, rng, restarts=8).success
             hidden = _hidden_share(world) if world.robot.head_camera else 0.0
-            out.append(Mount(s.base_pose, float(s.mount_height), r.share, r.down_share, r.far_share, reached_bin,
+            out.append(Mount(s.base_pose, z, r.share, r.down_share, r.far_share, reached_bin,
                              hidden))
     return sorted(out, key=lambda m: (-m.bin, m.hidden > MAX_HIDDEN, -round(m.reach, 2), -round(m.down, 2), -m.far,
                                       abs(m.base_pose[0] - bx) + abs(m.mount_height - z0)))

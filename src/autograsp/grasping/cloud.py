@@ -6,6 +6,7 @@
   it, and the box grasps across that slab alone. A hammer lying on the table, whose box
   is its 13 cm head, gets grasps on its 3 cm handle, where the ranking's centring on the
   seen mass centre prefers them; a drill on its side, on its body and its grip.
+- walls (``wall_grasps``): a container's wall pinched near its rim, one finger inside.
 - antipodal contact pairs (``grasping.antipodal``) on the seen cloud: where the view
   shows two opposing faces (from one camera, seldom: normals face the camera). They go through the
 same placement (the hand's grasp depth, the pinch of flat objects), collision check,
@@ -67,6 +68,67 @@ def section_grasps(planner: ParametricPlanner, obj: ObjectEstimate) -> list[Gras
 
 
 UPPER = 0.6  # the upper part: above this share of the object's height
+
+# A container's wall (a bowl's, a cup's): in a slab through it, the points within
+# ``WALL_BAND`` of the top fall apart along the slab into pieces with a cavity between
+# them, ``WALL_GAP`` wide at least (room for a finger), the cavity deeper than
+# ``WALL_CAVITY`` somewhere (not a step).
+WALL_BAND = 0.015  # [m]
+WALL_GAP = 0.014  # [m]
+WALL_CAVITY = 0.02  # [m]
+
+
+def wall_grasps(planner: ParametricPlanner, obj: ObjectEstimate) -> list[Grasp]:
+    """Pinches across a container's wall near its rim, one finger inside (see the
+    constants), for a bowl or a cup too wide for the hand across (closed across an
+    off-centre chord instead, the fingers pushed it out sideways). Only for a gripper (``HandSpec.depth_below_top``
+    set: its pads close straight); the pads reach ``WALL_BAND`` under the rim, no deeper
+    (``Grasp.info["depth_below_top"]``: the inner wall slopes in below it)."""
+    hand = planner.hand
+    P = np.asarray(obj.points, dtype=float)
+    if hand.depth_below_top is None or len(P) < 2 * MIN_SLAB_POINTS:
+        return []
+    if float(np.min(obj.extents[:2])) + planner.clearance <= hand.max_opening:
+        return []  # the hand takes it across: held at its middle it stays level (a higher OS)
+    R, c0 = obj.pose.rotation, obj.pose.pos
+    local = (P - c0) @ R
+    depth = WALL_BAND - hand.tip_clearance  # the tcp over the band's bottom as over a table
+    out: list[Grasp] = []
+    for along in (0, 1):
+        across = 1 - along
+        lo, hi = float(local[:, along].min()), float(local[:, along].max())
+        for s in np.arange(lo + SLAB / 2, hi - SLAB / 2 + 1e-9, SLAB_STEP):
+            slab = local[np.abs(local[:, along] - s) <= SLAB / 2]
+            if len(slab) < MIN_SLAB_POINTS:
+                continue
+            top = float(np.percentile(slab[:, 2], 95))
+            band = np.sort(slab[slab[:, 2] > top - WALL_BAND, across])
+            cut = np.flatnonzero(np.diff(band) > WALL_GAP)
+            if len(cut) == 0:
+                continue
+            pieces = np.split(band, cut + 1)
+            for k, piece in ((0, pieces[0]), (len(pieces) - 1, pieces[-1])):  # the outer walls
+                gap = (piece[-1], pieces[1][0]) if k == 0 else (pieces[-2][-1], piece[0])
+                inside = slab[(slab[:, across] > gap[0] + 0.003) & (slab[:, across] < gap[1] - 0.003), 2]
+                if not len(inside) or float(inside.min()) > top - WALL_CAVITY:
+                    continue  # no cavity beside it: a step, not a wall
+                a0, a1 = float(piece[0]), float(piece[-1])
+                width = max(a1 - a0, 0.002)
+                if width + planner.clearance > hand.max_opening or len(piece) < 3:
+                    continue
+                centre = np.zeros(3)
+                centre[along], centre[across], centre[2] = s, 0.5 * (a0 + a1), top - WALL_BAND / 2
+                size = [0.0, 0.0, WALL_BAND]
+                size[along], size[across] = SLAB, width
+                X_WS = Pose.from_pos_mat(c0 + R @ centre, R)
+                for g in planner.plan("box", {"size": tuple(size)}, X_WS):
+                    if abs(g.X_WG.rotation[:, 1] @ R[:, across]) > 0.9 and g.approach[2] < -0.99:
+                        out.append(replace(g, X_OG=obj.pose.inverse() @ g.X_WG,
+                                           provenance=g.provenance.replace("parametric/box",
+                                                                           f"wall/{'xy'[along]}{s:+.3f}"),
+                                           info={**g.info, "depth_below_top": depth,
+                                                 "top_z": float((c0 + R @ np.array([0, 0, top]))[2])}))
+    return out
 
 
 def _sections(planner: ParametricPlanner, obj: ObjectEstimate, local: np.ndarray, base: float, tag: str) -> list[Grasp]:

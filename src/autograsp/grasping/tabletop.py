@@ -133,7 +133,10 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
         # pads under the top, their ends clear of the table; a tendon hand's fingertip pads
         # at the object's middle, the finger ends clear while they sweep closed, the palm
         # above the top. Flat objects: the poke finds the table.
-        z = grasp_height(planner.hand, float(obj.pose.pos[2]), float(top), table_z, float(crown))
+        if "depth_below_top" in g.info:  # a wall's pinch under its rim (``grasping.cloud.wall_grasps``)
+            z = float(g.info["top_z"]) - float(g.info["depth_below_top"])
+        else:
+            z = grasp_height(planner.hand, float(obj.pose.pos[2]), float(top), table_z, float(crown))
         pos = g.X_WG.pos + g.approach * ((z - g.X_WG.pos[2]) / g.approach[2])
         g = replace(g, X_WG=Pose(pos, g.X_WG.quat), pregrasp_offset=0.05 + max(0.0, crown - z))
         if pinching:
