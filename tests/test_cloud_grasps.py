@@ -144,3 +144,54 @@ def test_a_light_profile_left_on_the_table_is_not_taken_for_held(tmp_path):
     row = trial(scene)
     assert row["detector"] and not any(said and not truth for said, truth in row["detector"]), row["detector"]
     assert row["success"], row["reasons"]
+
+
+def _bowl_estimate(radius: float, depth: float, centre=(0.5, 0.0), table: float = 0.75, solid: bool = False):
+    """What the camera sees of a bowl from above: its 4 mm rim, the inner wall sloping in
+    to the floor (or, ``solid``, a flat top: a cylinder)."""
+    from autograsp.perception.scene import ObjectEstimate
+
+    rng = np.random.default_rng(0)
+    height = depth + 0.006
+    pts = []
+    for _ in range(3000):
+        r, a = radius * np.sqrt(rng.uniform()), rng.uniform(0, 2 * np.pi)
+        if solid or r > radius - 0.004:
+            z = height
+        else:  # the inner wall down to a floor of half the radius
+            floor_r = radius / 2
+            z = height - depth * min(1.0, (radius - 0.004 - r) / (radius - 0.004 - floor_r))
+        pts.append((centre[0] + r * np.cos(a), centre[1] + r * np.sin(a), table + z))
+    P = np.array(pts)
+    ext = np.array([2 * radius, 2 * radius, height])
+    pose = Pose(np.array([centre[0], centre[1], table + height / 2]), np.array([1.0, 0, 0, 0]))
+    return ObjectEstimate("unknown", {}, pose, ext, P, np.zeros(len(P), dtype=int), np.nan)
+
+
+def test_a_bowl_too_wide_for_the_gripper_gets_pinches_across_its_wall():
+    from autograsp.grasping.cloud import WALL_BAND, wall_grasps
+    from autograsp.grasping.tabletop import candidates
+    from autograsp.robots.config import parallel_hand
+
+    par = ParametricPlanner(HandSpec.from_config(parallel_hand()), clearance=0.004)
+    bowl = _bowl_estimate(0.05, 0.035)  # 10 cm across: wider than the 8 cm opening
+    walls = wall_grasps(par, bowl)
+    assert walls, "no wall grasp on a 10 cm bowl"
+    top = 0.75 + 0.041
+    for g in walls:
+        assert g.approach[2] < -0.99 and g.width < 0.02  # across the wall, not the bowl
+        c = g.X_WG.pos[:2] - np.array([0.5, 0.0])
+        assert 0.035 < np.linalg.norm(c) < 0.052  # on the rim
+        assert abs(g.X_WG.rotation[:2, 1] @ (c / np.linalg.norm(c))) > 0.95  # closing (nearly) radially
+    placed = [g for g in candidates(par, bowl, 0.75, extra=walls)[0] if g.provenance.startswith("wall/")]
+    assert placed
+    for g in placed:  # the pads' ends WALL_BAND under the rim, no deeper (the inner wall slopes in)
+        pad_end = g.X_WG.pos[2] - par.hand.tip_clearance
+        assert pad_end == pytest.approx(top - WALL_BAND, abs=0.003)
+    # A bowl the hand takes across, a solid top, and a tendon hand get none.
+    assert wall_grasps(par, _bowl_estimate(0.035, 0.03)) == []
+    assert wall_grasps(par, _bowl_estimate(0.05, 0.035, solid=True)) == []
+    from autograsp.robots.config import three_finger_hand
+
+    tf = ParametricPlanner(HandSpec.from_config(three_finger_hand()), clearance=0.01)
+    assert wall_grasps(tf, bowl) == []

@@ -96,8 +96,9 @@ def wall_grasps(planner: ParametricPlanner, obj: ObjectEstimate) -> list[Grasp]:
     out: list[Grasp] = []
     for along in (0, 1):
         across = 1 - along
-        lo, hi = float(local[:, along].min()), float(local[:, along].max())
-        for s in np.arange(lo + SLAB / 2, hi - SLAB / 2 + 1e-9, SLAB_STEP):
+        # Slabs through the middle only: the pinch faces the object's centre (a round
+        # bowl's wall radially), its weight hanging straight below the closing line.
+        for s in (-SLAB_STEP, 0.0, SLAB_STEP):
             slab = local[np.abs(local[:, along] - s) <= SLAB / 2]
             if len(slab) < MIN_SLAB_POINTS:
                 continue
