@@ -11,7 +11,10 @@ Metrics:
 - ``table_agreement``: the same over the table, 5 cm apart and 8 cm over its top, the tool
   straight down (the pick's poses) (goal >= 0.95);
 - ``table_reach_map`` / ``table_reach_ik``: the share of those table points the map and IK
-  each call reachable (report).
+  each call reachable (report);
+- ``poses_ik_reachable``: the share of the random poses IK reaches (the base rate: most
+  are out of reach, and the map agrees on those easily); ``map_recall`` and
+  ``table_map_recall``: the share of IK's reachable poses the map calls reachable.
 """
 
 from __future__ import annotations
@@ -43,6 +46,11 @@ def agreement(rmap, ik, X_WB: Pose, P_B: np.ndarray, A_B: np.ndarray, rng: np.ra
         solved = ik.solve(X_W, rng=rng, restarts=30, free="rz", pos_tol=1e-3, rot_tol=1e-2).success
         rows.append({"pose": i, "map": bool(verdicts[i]), "ik": bool(solved)})
     return rows
+
+
+def _recall(rows: list[dict]) -> float | None:
+    hit = [x["map"] for x in rows if x["ik"]]
+    return float(np.mean(hit)) if hit else None
 
 
 def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = True,
@@ -82,11 +90,17 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, progress: bool = Tr
         "build_s": build_s,
         "wrist_voxels_hit": float(rmap.hits.any(axis=3).mean()),
         "reach_map_agreement": float(np.mean([x["map"] == x["ik"] for x in rows])),
+        # The base rate: most random poses round an arm are out of its reach, and the map
+        # agrees on those easily; its recall is the share of IK's reachable poses it
+        # calls reachable.
+        "poses_ik_reachable": float(np.mean([x["ik"] for x in rows])),
+        "map_recall": _recall(rows),
         "map_says_reachable_ik_fails": float(np.mean([x["map"] and not x["ik"] for x in rows])),
         "map_says_unreachable_ik_solves": float(np.mean([x["ik"] and not x["map"] for x in rows])),
         "table_agreement": float(np.mean([x["map"] == x["ik"] for x in table])),
         "table_reach_map": float(np.mean([x["map"] for x in table])),
         "table_reach_ik": float(np.mean([x["ik"] for x in table])),
+        "table_map_recall": _recall(table),
     }
     config = {**robot_settings(spec, robot), "map": f"{rmap.voxel} m voxels x {len(rmap.dirs)} directions, "
               f"{rmap.samples} forward samples", "workspace_box_m": [[-r, -r, -0.5 * r], [r, r, r]],
