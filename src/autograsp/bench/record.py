@@ -107,7 +107,9 @@ TABLES = {
     "reach": Table((("Panda (built in)", "reach"), ("UR5e", "reach-ur5e"), ("iiwa 14", "reach-iiwa"))),
     "arms": Table((("Panda (built in)", "pick"), ("UR5e", "pick-ur5e"), ("iiwa 14", "pick-iiwa")), (
         "success_rate", "first_attempt_success_rate", "mean_cycle_s", "wall_s_per_trial", "false_success_rate",
-        "false_failure_rate", "failure_reasons")),
+        "false_failure_rate", "failure_reasons"),
+        {"success_rate": ">= 0.97 (each arm)", "mean_cycle_s": "<= 6", "wall_s_per_trial": "<= 2",
+         "false_success_rate": "<= 0.01", "false_failure_rate": "<= 0.02"}),
     "series": Table((("three-finger, unknown", "pick-unknown"), ("three-finger, misc", "pick-misc"),
                      ("parallel, unknown", "pick-unknown_parallel"), ("parallel, misc", "pick-misc_parallel")), (
         "success_rate", "first_attempt_success_rate", "per_category_success", "false_success_rate",
@@ -190,8 +192,9 @@ def render_table(key: str, docs: dict[str, dict]) -> str:
     for m, vals in rows:
         lines.append(f"| `{m}` | " + " | ".join(_fmt(v) for v in vals) + f" | {goals.get(m, '')} |")
     runs = {r.file: r for r in RECORD}
-    src = "; ".join(f"`{runs[f].command() if f in runs else f}` ({d['config'].get('sensors', 'exact')} sensors, "
-                    f"commit {d['git_commit']}, {d['wall_s']:.0f} s)" for (_, f), (_, d) in zip(table.columns, cols))
+    src = "; ".join(f"`{runs[f].command() if f in runs else f}` ("
+                    + (f"{d['config']['sensors']} sensors, " if "sensors" in d["config"] else "")
+                    + f"commit {d['git_commit']}, {d['wall_s']:.0f} s)" for (_, f), (_, d) in zip(table.columns, cols))
     return "\n".join(lines) + f"\n\nFrom `benchmarks/results/`: {src}."
 
 
