@@ -117,23 +117,14 @@ def wall_grasps(planner: ParametricPlanner, obj: ObjectEstimate) -> list[Grasp]:
                 width = max(a1 - a0, 0.002)
                 if width + planner.clearance > hand.max_opening or len(piece) < 3:
                     continue
-                centre = np.zeros(3)
-                centre[along], centre[across], centre[2] = s, 0.5 * (a0 + a1), top - WALL_BAND / 2
-                size = [0.0, 0.0, WALL_BAND]
-                size[along], size[across] = SLAB, width
-                X_WS = Pose.from_pos_mat(c0 + R @ centre, R)
-                for g in planner.plan("box", {"size": tuple(size)}, X_WS):
-                    if abs(g.X_WG.rotation[:, 1] @ R[:, across]) > 0.9 and g.approach[2] < -0.99:
-                        out.append(replace(g, X_OG=obj.pose.inverse() @ g.X_WG,
-                                           provenance=g.provenance.replace("parametric/box",
-                                                                           f"wall/{'xy'[along]}{s:+.3f}"),
-                                           info={**g.info, "depth_below_top": depth,
-                                                 "top_z": float((c0 + R @ np.array([0, 0, top]))[2])}))
+                top_z = float((c0 + R @ np.array([0, 0, top]))[2])
+                out += [replace(g, info={**g.info, "depth_below_top": depth, "top_z": top_z})
+                        for g in _slab_grasps(planner, obj, along, s, 0.5 * (a0 + a1), width, top - WALL_BAND / 2,
+                                              WALL_BAND, 0.99, "wall/")]
     return out
 
 
 def _sections(planner: ParametricPlanner, obj: ObjectEstimate, local: np.ndarray, base: float, tag: str) -> list[Grasp]:
-    R, c0 = obj.pose.rotation, obj.pose.pos
     out: list[Grasp] = []
     for along in (0, 1):
         across = 1 - along
@@ -149,17 +140,27 @@ def _sections(planner: ParametricPlanner, obj: ObjectEstimate, local: np.ndarray
             width, height = float(a1 - a0), top - base
             if width + planner.clearance > planner.hand.max_opening or height < 0.003:
                 continue
-            centre = np.zeros(3)
-            centre[along], centre[across], centre[2] = s, 0.5 * (a0 + a1), base + height / 2
-            size = [0.0, 0.0, height]
-            size[along], size[across] = SLAB, width
-            X_WS = Pose.from_pos_mat(c0 + R @ centre, R)
-            for g in planner.plan("box", {"size": tuple(size)}, X_WS):
-                if abs(g.X_WG.rotation[:, 1] @ R[:, across]) > 0.9 and g.approach[2] < -0.8:
-                    out.append(replace(g, X_OG=obj.pose.inverse() @ g.X_WG,
-                                       provenance=g.provenance.replace("parametric/box",
-                                                                       f"section/{tag}{'xy'[along]}{s:+.3f}")))
+            out += _slab_grasps(planner, obj, along, s, 0.5 * (a0 + a1), width, base + height / 2, height, 0.8,
+                                f"section/{tag}")
     return out
+
+
+def _slab_grasps(planner: ParametricPlanner, obj: ObjectEstimate, along: int, s: float, mid: float, width: float,
+                 z: float, height: float, down: float, tag: str) -> list[Grasp]:
+    """Box grasps closing across a piece of the slab at ``s`` along axis ``along`` of the
+    estimate's frame: ``width`` wide about ``mid`` across it, ``height`` tall about ``z``;
+    their approach at least ``down`` downwards; provenance ``tag`` + the slab."""
+    R, c0 = obj.pose.rotation, obj.pose.pos
+    across = 1 - along
+    centre = np.zeros(3)
+    centre[along], centre[across], centre[2] = s, mid, z
+    size = [0.0, 0.0, height]
+    size[along], size[across] = SLAB, width
+    X_WS = Pose.from_pos_mat(c0 + R @ centre, R)
+    return [replace(g, X_OG=obj.pose.inverse() @ g.X_WG,
+                    provenance=g.provenance.replace("parametric/box", f"{tag}{'xy'[along]}{s:+.3f}"))
+            for g in planner.plan("box", {"size": tuple(size)}, X_WS)
+            if abs(g.X_WG.rotation[:, 1] @ R[:, across]) > 0.9 and g.approach[2] < -down]
 
 
 def cloud_grasps(hand: HandSpec, obj: ObjectEstimate, viewpoint: np.ndarray, count: int = 80,

@@ -163,7 +163,6 @@ class IKSolver:
 
     def _solve(self, target: Pose, q0: np.ndarray | None, rng: np.random.Generator | None, restarts: int,
                free: str, pos_tol: float, rot_tol: float, max_iter: int, base_qpos: np.ndarray | None) -> IKResult:
-        check_target(target)
         check_tol(pos_tol, rot_tol)
         keep, n_pos, masked, n_rows = mask_info(free)
         if base_qpos is not None:

@@ -6,7 +6,7 @@ value, so a user's own MJCF arm or hand works once its names are given here.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import mujoco
@@ -176,24 +176,14 @@ def parallel_hand(prefix: str = "hand/") -> HandConfig:
 
 
 def desktop_gripper(prefix: str = "hand/") -> HandConfig:
-    """The desktop arm's small gripper (``desktop_gripper.xml``): 0-27.5 mm, 8 N."""
-    return HandConfig(
-        kind="desktop_gripper",
-        actuators=(f"{prefix}gripper",),
-        joints=(f"{prefix}finger_left", f"{prefix}finger_right"),
-        tcp_site=f"{prefix}tcp",
-        open_ctrl=(0.0275,),
-        close_ctrl=(0.0,),
-        max_opening=0.0275,
-        camera=f"{prefix}wrist",
-        grip_force=8.0,
-        clearance=0.003,
-        finger_depth=0.012,
-        depth_below_top=0.012,  # the 24 mm pads centred 12 mm under the top
-        tip_clearance=0.014,
-        palm_depth=0.022,  # the palm's face 2.2 cm behind the tcp
-        ctrl_speed=0.1,
-    )
+    """The desktop arm's small gripper (``desktop_gripper.xml``: the parallel gripper's
+    names, 0-27.5 mm, 8 N)."""
+    return replace(parallel_hand(prefix), kind="desktop_gripper", open_ctrl=(0.0275,), max_opening=0.0275,
+                   grip_force=8.0, clearance=0.003, finger_depth=0.012,
+                   depth_below_top=0.012,  # the 24 mm pads centred 12 mm under the top
+                   tip_clearance=0.014,
+                   palm_depth=0.022,  # the palm's face 2.2 cm behind the tcp
+                   ctrl_speed=0.1)
 
 
 def three_finger_hand(prefix: str = "hand/") -> HandConfig:
