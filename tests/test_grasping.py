@@ -222,13 +222,18 @@ def test_small_flat_objects_get_the_two_finger_pinch():
     assert flat and grasps and all(g.kind is GraspKind.PINCH for g in grasps)
     short = brick.pose.rotation[:, 1]  # the brick's 1.6 cm side
     assert any(g.fallback for g in grasps) and not all(g.fallback for g in grasps)
+    yawed = [g for g in grasps if "/yaw" in g.provenance]
+    assert yawed and all(g.fallback for g in yawed)  # small all round: pinched from other sides too
     for g in grasps:
         R = g.X_WG.rotation
         # The pinching fingers close along the tcp's x, across the narrow side (end to end
-        # for the fallbacks), and meet where the grasp centre is: 4.2 cm along the tcp's
-        # y, on the object.
+        # for the fallbacks; 30 deg off either for the turned ones), and meet where the
+        # grasp centre is: 4.2 cm along the tcp's y, on the object.
         along = abs(R[:, 0] @ short)
-        assert (along < 0.01 if g.fallback else along > 0.99) and g.approach[2] < -0.99
+        if "/yaw" in g.provenance:
+            assert min(abs(along - np.cos(np.radians(30))), abs(along - np.sin(np.radians(30)))) < 1e-6
+        else:
+            assert (along < 0.01 if g.fallback else along > 0.99) and g.approach[2] < -0.99
         meet = g.X_WG.pos + 0.042 * R[:, 1]
         np.testing.assert_allclose(meet, g.centre_W, atol=1e-9)
         assert np.linalg.norm(meet[:2] - brick.pose.pos[:2]) < 0.02
@@ -324,3 +329,52 @@ def test_straight_down_grasps_are_pitched_about_their_closing_axis_on_request():
     ball = ObjectEstimate("sphere", {"radius": 0.03}, Pose(np.array([0.3, 0.1, table + 0.03]), np.array([1.0, 0, 0, 0])), np.full(3, 0.06),
                           np.zeros((0, 3)), np.zeros(0, dtype=int), 0.001)
     assert not any("/pitch" in g.provenance for g in candidates(par, ball, table, pitched=True)[0])
+
+
+def test_three_finger_side_fingers_must_both_reach_the_object():
+    from autograsp.grasping.tabletop import candidates
+
+    # Narrower along the tcp's x than the side fingers reach (1.5 cm either side of the
+    # tcp, overlapping by 5 mm), both pass beside the object: those grasps go last.
+    table = 0.75
+    tf = ParametricPlanner(HandSpec("three_finger", 0.12, 0.03, pinch_offset=0.042, paired_fingers=True), clearance=0.01)
+    small = _box_estimate((0.029, 0.016, 0.038), (0.5, 0.1, table + 0.019), 0.3)
+    g = candidates(tf, small, table)[0]
+    regular = [x for x in g if x.kind is GraspKind.REGULAR]
+    pinches = [x for x in g if x.kind is GraspKind.PINCH]
+    assert regular and all(x.fallback for x in regular)
+    assert pinches and any(not x.fallback for x in pinches)
+    # A T profile 1.5 cm across and 8 cm long: closed end to end (the tcp's y along its
+    # length), last; across (its x along the length), first.
+    long_thin = _box_estimate((0.015, 0.08, 0.04), (0.5, 0.1, table + 0.02), 0.3)
+    along = long_thin.pose.rotation[:, 1]
+    down = [x for x in candidates(tf, long_thin, table)[0] if x.kind is GraspKind.REGULAR and x.approach[2] < -0.99]
+    ends = [x for x in down if abs(x.X_WG.rotation[:, 1] @ along) > 0.99]
+    across = [x for x in down if abs(x.X_WG.rotation[:, 0] @ along) > 0.99]
+    assert ends and across and all(x.fallback for x in ends) and not any(x.fallback for x in across)
+    # A hand without paired fingers keeps them all.
+    solo = ParametricPlanner(HandSpec("three_finger", 0.12, 0.03, pinch_offset=0.042), clearance=0.01)
+    assert not any(x.fallback for x in candidates(solo, long_thin, table)[0] if x.kind is GraspKind.REGULAR)
+
+
+def test_the_open_hand_must_not_reach_into_the_object():
+    from types import SimpleNamespace
+
+    from autograsp.grasping.collision import HandSpheres, opens_into
+
+    # A gripper's open pads 4 cm either side of the tcp, 3 cm deep: over a cylinder 6 cm
+    # across they are clear; over an upturned bowl's flared side (10 cm across 2 cm under
+    # the tcp) they reach into it. (The tcp's z points down, along the approach.)
+    table = 0.75
+    pads = HandSpheres(np.array([[0.0, y, z] for y in (-0.045, 0.045) for z in np.arange(0.0, 0.031, 0.0025)]), np.full(26, 0.005))
+    g = SimpleNamespace(X_WG=Pose(np.array([0.5, 0.0, table + 0.04]), np.array([0.0, 1.0, 0.0, 0.0])))
+
+    def ring(r, z):
+        a = np.linspace(0, 2 * np.pi, 90, endpoint=False)
+        return np.c_[0.5 + r * np.cos(a), r * np.sin(a), np.full(a.size, z)]
+
+    can = np.vstack([ring(0.03, z) for z in np.linspace(table + 0.005, table + 0.05, 10)])
+    bowl = np.vstack([ring(0.03 + 0.6 * (table + 0.05 - z), z) for z in np.linspace(table + 0.005, table + 0.05, 10)])
+    assert not opens_into(g, pads, can, table)
+    assert opens_into(g, pads, bowl, table)
+    assert not opens_into(g, pads, np.zeros((0, 3)), table)

@@ -144,3 +144,18 @@ def test_bad_targets_and_options_are_named(ik):
         ik.solve(Pose(np.zeros(3), (1.0, 0, 0, 0)), q0=np.zeros(3))
     with pytest.raises(ConfigError, match="preferred configuration"):
         IKCosts(posture=1.0)
+
+
+def test_many_restarts_reach_the_folded_poses_by_the_base():
+    # The pick's second pass: 20 cm in front of a Panda's base, 6 cm over the table, the
+    # tool straight down, every yaw has a solution with 40 random restarts (the first
+    # pass's 6 miss most of them: the folded solutions lie far from the ready pose).
+    ik = IKSolver(build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(hand="three_finger", head=False), cameras=[])))
+    rng = np.random.default_rng(0)
+    ready = ik.ready_q()
+    for yaw in np.radians(np.arange(0, 360, 30)):
+        c, s = np.cos(yaw), np.sin(yaw)
+        X = Pose.from_pos_mat(np.array([0.188, -0.09, 0.81]), np.array([[c, s, 0], [s, -c, 0], [0, 0, -1.0]]))
+        r = ik.solve(X, ready, rng, restarts=40)
+        assert r.success, (np.degrees(yaw), r.reason)
+        np.testing.assert_allclose(ik.fk(r.q).pos, X.pos, atol=1e-4)

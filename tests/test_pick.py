@@ -398,3 +398,25 @@ def test_a_brick_whose_every_grasp_hits_the_bin_wall_is_slid_away_first():
         assert start[1] < -0.09  # it was placed where the test says
     finally:
         sim.close()
+
+
+def test_parts_of_a_cluster_are_picked_uncovered_and_largest_first():
+    from autograsp.behaviors.pick_place import pick_order
+    from autograsp.perception.scene import ObjectEstimate, ParseResult
+
+    def part(size, pos, group=0):
+        return ObjectEstimate("box", {"size": size}, Pose(np.array(pos, dtype=float), np.array([1.0, 0, 0, 0])),
+                              np.array(size, dtype=float), np.zeros((0, 3)), np.zeros(0, dtype=int), 0.001, group=group)
+
+    t = 0.75
+    # A drill standing on its handle: the body (5 x 5 x 20 cm) rises over the handle's
+    # footprint (8 x 6 cm, 4 cm high): the body first, though the handle's is larger.
+    handle, body = part((0.08, 0.06, 0.04), (0.40, 0.0, t + 0.02)), part((0.05, 0.05, 0.2), (0.41, 0.0, t + 0.1))
+    # A hammer seen as head and handle side by side: the handle's larger footprint first.
+    shaft, head = part((0.2, 0.03, 0.03), (0.5, 0.3, t + 0.015), 1), part((0.03, 0.1, 0.035), (0.62, 0.3, t + 0.0175), 1)
+    # A lone box nearer the base than both clusters comes before them.
+    near = part((0.05, 0.05, 0.05), (0.2, -0.1, t + 0.025), 2)
+    objs = [handle, body, shaft, head, near]
+    view = ParseResult(None, objs, np.zeros((0, 3)))
+    order = pick_order(objs, view, np.array([0.0, 0.0, t]))
+    assert [id(o) for o in order] == [id(o) for o in (near, body, handle, shaft, head)]

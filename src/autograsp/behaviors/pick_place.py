@@ -28,13 +28,13 @@ from autograsp.behaviors import clear_table, placing
 from autograsp.behaviors.detectors import LIGHT_MASS, THIN_MASS, object_in_hand
 from autograsp.behaviors.fsm import Sequence
 from autograsp.behaviors.pick_config import Attempt, GraspPlan, PickConfig
-from autograsp.behaviors.recipes import preshape, recipe_for
+from autograsp.behaviors.recipes import preshape, recipe_for, squeeze
 from autograsp.behaviors.recovery import go_home
 from autograsp.behaviors.transfer import Transfer
 from autograsp.errors import ConfigError
 from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps, wall_grasps
-from autograsp.grasping.collision import HandSpheres, collision_free, lands_on
-from autograsp.grasping.feasibility import Executable, first_executable
+from autograsp.grasping.collision import HandSpheres, collision_free, lands_on, opens_into
+from autograsp.grasping.feasibility import CHECKS, Executable, first_executable
 from autograsp.grasping.methods import GraspMethod, MethodError, Observation, order, validate
 from autograsp.grasping.parametric import Grasp, GraspKind, HandSpec, ParametricPlanner
 from autograsp.grasping.ranking import rank
@@ -55,6 +55,8 @@ def _describe(obj: ObjectEstimate) -> dict:
             "params": {k: np.round(np.asarray(v, dtype=float), 4).tolist() for k, v in obj.params.items()}}
 
 
+IK_RETRY_RESTARTS = 40  # random IK restarts per grasp where none was executable with the first pass's few
+COVERED_BY = 0.03  # [m] a part another rises this much over is picked after the others of its cluster
 SCAN_PAN = 0.3  # [rad] the head turns to either side to look again before the table is called clear
 
 
@@ -62,6 +64,27 @@ SCAN_PAN = 0.3  # [rad] the head turns to either side to look again before the t
 def _key(g: Grasp) -> tuple:
     """A grasp's pose, rounded: the same grasp planned twice has the same key."""
     return tuple(np.round(g.X_WG.pos, 4)) + tuple(np.round(g.X_WG.rotation.ravel(), 4))
+
+
+def pick_order(objs: list[ObjectEstimate], result: ParseResult, base: np.ndarray) -> list[ObjectEstimate]:
+    """``objs`` (of ``result``) in the order to pick them: the cluster of touching parts
+    nearest the arm's ``base`` first; in a cluster, the parts no other part rises
+    ``COVERED_BY`` over (a drill standing on its handle: the hand's palm stays over the
+    body and its fingers close over the handle, on nothing), then the largest footprint
+    first (a hammer seen as head and handle: the handle, across the hammer's middle; the
+    head alone is held 15 cm off its centre of mass and turns out of the grip)."""
+    index = {id(o): i for i, o in enumerate(result.objects)}
+    dist: dict[int, float] = {}
+    for o in objs:
+        d = float(np.linalg.norm(o.pose.pos[:2] - base[:2]))
+        dist[o.group] = min(dist.get(o.group, d), d)
+
+    def covered(o: ObjectEstimate) -> bool:
+        return result.crown(index[id(o)]) > float(o.pose.pos[2] + o.extents[2] / 2) + COVERED_BY
+
+    return sorted(objs, key=lambda o: (float(np.linalg.norm(o.pose.pos[:2] - base[:2])) if o.group < 0 else dist[o.group],
+                                       o.group, covered(o), -float(o.extents[0] * o.extents[1])))
+
 
 class PickPlace:
     """The autonomous pick-and-place behaviour of one robot.
@@ -127,11 +150,8 @@ class PickPlace:
 
     def perceive(self, scan: bool = False) -> tuple[list[ObjectEstimate], ParseResult, float]:
         """Objects on the table (the bin's contents and unexplained fragments left out),
-        the nearest cluster of touching parts first, and in a cluster the part with the
-        largest footprint (a hammer seen as head and handle: the handle, across the
-        hammer's middle; the head alone is held 15 cm off its centre of mass and turns
-        out of the grip). ``scan``: the head turned to either side too, the views fused
-        (what the arm or another object hides from one view)."""
+        in the order to pick them (``pick_order``). ``scan``: the head turned to either
+        side too, the views fused (what the arm or another object hides from one view)."""
         t0 = time.perf_counter()
         if scan and self.io.cell.robot.head_joints:
             pan, tilt = self.io.head_command()
@@ -141,16 +161,9 @@ class PickPlace:
             result, _ = self.perceiver.look()
         ms = 1000 * (time.perf_counter() - t0)
         self.last_view = result
-        base = self.planner.chain.base_p
         objs = [o for o in result.objects if not self._in_bin(o)
                 and (o.shape != "unknown" or o.source == "low" or float(np.max(o.extents)) > 0.02)]
-        dist: dict[int, float] = {}
-        for o in objs:
-            d = float(np.linalg.norm(o.pose.pos[:2] - base[:2]))
-            dist[o.group] = min(dist.get(o.group, d), d)
-        objs.sort(key=lambda o: (float(np.linalg.norm(o.pose.pos[:2] - base[:2])) if o.group < 0 else dist[o.group],
-                                 o.group, -float(o.extents[0] * o.extents[1])))
-        return objs, result, ms
+        return pick_order(objs, result, self.planner.chain.base_p), result, ms
 
     def view(self) -> ParseResult:
         """The last view parsed (an attempt always starts with one)."""
@@ -185,6 +198,10 @@ class PickPlace:
         # part pinched, they would land on it (ranked last).
         grasps = [replace(g, fallback=True) if g.kind is GraspKind.PINCH and not g.fallback
                   and lands_on(g, self.spheres(g), obj.points, view.table_z) else g for g in grasps]
+        # The open hand of any other must not reach into the target where it is wider than
+        # the hand opens (ranked last).
+        grasps = [replace(g, fallback=True) if g.kind in (GraspKind.REGULAR, GraspKind.FLAT) and not g.fallback
+                  and opens_into(g, self.spheres(g), obj.points, view.table_z) else g for g in grasps]
         return grasps, flat
 
     def observation(self, obj: ObjectEstimate, view: ParseResult) -> Observation:
@@ -227,6 +244,14 @@ class PickPlace:
                 found, lost2, n_free2, checked2 = self._first_executable(obj, view, more, skip)
                 lost = {k: v + lost2[k] for k, v in lost.items()}
                 n_free, checked = n_free + n_free2, checked + checked2
+                grasps = grasps + more
+        if found is None and lost[CHECKS[0]]:
+            # Lost to IK from a few starts: near the arm's base the folded solutions lie far
+            # from the ready pose, and six random restarts miss them for most yaws (with 40
+            # every yaw of a pre-grasp 20 cm from a Panda's base is solved). Once more with
+            # many, only when nothing else can be executed.
+            found, lost, n_free, checked = self._first_executable(obj, view, grasps, skip,
+                                                                  restarts=IK_RETRY_RESTARTS)
         ms = 1000 * (time.perf_counter() - t0)
         if found is None:
             why = ", ".join(f"{k} ({v})" for k, v in lost.items() if v)
@@ -234,8 +259,8 @@ class PickPlace:
         return GraspPlan(obj, found.grasp, flat, found.q_pre, found.q_grasp, found.X_pre, n_cand, n_free,
                          found.checked), "", ms
 
-    def _first_executable(self, obj: ObjectEstimate, view: ParseResult, grasps: list[Grasp],
-                          skip: list[Pose]) -> tuple[Executable | None, dict[str, int], int, int]:
+    def _first_executable(self, obj: ObjectEstimate, view: ParseResult, grasps: list[Grasp], skip: list[Pose],
+                          restarts: int = 6) -> tuple[Executable | None, dict[str, int], int, int]:
         """The best of ``grasps`` that is collision-free and executable (or None), the
         grasps lost to each check, how many were collision-free and how many were checked."""
         c = self.cfg
@@ -262,7 +287,7 @@ class PickPlace:
             self.transfer.hand_at(self.spheres(g).open_q)
 
         found, lost = first_executable(free, self.robot.ik, self.transfer.furniture, hand_at, self.rng,
-                                       c.lift_height, c.ik_checks)
+                                       c.lift_height, c.ik_checks, restarts)
         return found, lost, n_free, min(len(free), c.ik_checks)
 
     # --- the steps of an attempt ---------------------------------------------------------
@@ -303,6 +328,7 @@ class PickPlace:
             return Outcome.fail(why, **out.telemetry)
         if not out.success:
             return Outcome.fail(out.reason, **out.telemetry)
+        squeeze(self.robot, gp.grasp)
         return Outcome.ok(**out.telemetry)
 
     def attempt(self, obj: ObjectEstimate, view: ParseResult, perception_ms: float, skip: list[Pose]) -> Attempt:

@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from autograsp.behaviors.detectors import DRIFT_MASS, SlipMonitor, place_success, still_held
-from autograsp.grasping.parametric import GraspKind
 from autograsp.outcome import Outcome
 from autograsp.primitives import place, retreat
 from autograsp.primitives.cartesian_motion import move_straight
@@ -21,27 +20,16 @@ if TYPE_CHECKING:
     from autograsp.behaviors.pick_place import PickPlace
 
 PUT_DOWN_BELOW = 0.01  # [m] lowered towards this far below where it grasped, stopping at the touch
-# A tendon hand squeezes this much harder for the long static hold (within what its
-# tendons give): at its grasp force (8 N a finger) a hammer held off its centre of mass
-# turned out of the thumb within a second of the 10 s hold, seven of eight times.
-HOLD_SQUEEZE = 1.4
 
 
 def hold_and_put_back(pp: PickPlace, gp: GraspPlan, held: dict, hold_s: float = 10.0) -> Outcome:
-    """Squeeze harder (a tendon hand: ``HOLD_SQUEEZE``), hold the lifted object ``hold_s``
+    """Hold the lifted object (squeezed harder since the lift: ``recipes.squeeze``) ``hold_s``
     [s] (events "hold_start", "hold_end" for the benchmark's ground truth), check it is
     still held, lower it back down until it touches the table (set down where it was
     grasped, not dropped: a capsule dropped from 5 mm rolls a centimetre), open, retreat
     10 cm straight up, and check the hand let go."""
     r = pp.robot
     r.hold()
-    if r.hand.gripper is None and r.hand.force > 0:
-        pinch = gp.grasp.kind is GraspKind.PINCH
-        f = min(HOLD_SQUEEZE * r.hand.force, 0.95 * r.hand.force_limit(pinch))
-        if f > r.hand.force:
-            r.hand.close_with_force(f, pinch=pinch)
-            r.hand.hold_grip()
-            r.run(0.2)
     slip = SlipMonitor(r)
     pp.observer("hold_start", {})
     why = [""]

@@ -175,3 +175,25 @@ RECIPES: dict[GraspKind, Recipe] = {r.kind: r for r in (Recipe(), Flat(), Pinch(
 
 def recipe_for(g: Grasp) -> Recipe:
     return RECIPES[g.kind]
+
+
+# A tendon hand squeezes this much harder once the object is off the table (within what
+# its tendons give): at its grasp force (8 N a finger) a hammer held off its centre of
+# mass turned out of the thumb within a second of seed 003's 10 s hold, seven of eight
+# times, and wrenches and spatulas slipped out on the way to the bin.
+HOLD_SQUEEZE = 1.4
+
+
+def squeeze(robot: Robot, grasp: Grasp) -> None:
+    """Squeeze an object lifted by a regular grasp ``HOLD_SQUEEZE`` times harder (a
+    tendon hand; a gripper's force is its own). Not a flat grasp's or a pinch's: their
+    fingertips, under a low object or facing across a small one, curl round it harder and
+    it stays hooked on them when the hand opens over the bin."""
+    hand = robot.hand
+    if hand.gripper is not None or hand.force <= 0 or grasp.kind is not GraspKind.REGULAR:
+        return
+    f = min(HOLD_SQUEEZE * hand.force, 0.95 * hand.force_limit())
+    if f > hand.force:
+        hand.close_with_force(f)
+        hand.hold_grip()
+        robot.run(0.2)

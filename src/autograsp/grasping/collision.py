@@ -65,3 +65,21 @@ def lands_on(g, hand: HandSpheres, points: np.ndarray, table_z: float, tol: floa
     tips = bottom <= bottom.min() + FINGERTIP_BAND
     d = np.linalg.norm(P[:, None, :] - c[None, tips, :], axis=2) - hand.radii[tips][None, :]
     return bool(np.min(d) < margin)
+
+
+def opens_into(g, hand: HandSpheres, points: np.ndarray, table_z: float, depth: float = 0.002,
+               max_points: int = 1500) -> bool:
+    """Whether the open hand at grasp ``g`` reaches ``depth`` or more into the target's
+    own ``points`` (those over the table): the object is wider, somewhere the fingers
+    reach down to, than they open (an upturned bowl taken by its narrow top, its flared
+    rim lower down wedged between a gripper's open pads: still held after opening). The
+    collision check leaves the target out; this is its test for the open hand."""
+    P = np.asarray(points, dtype=float)
+    P = P[P[:, 2] > table_z + 0.004]
+    if len(P) == 0:
+        return False
+    if len(P) > max_points:
+        P = P[:: int(np.ceil(len(P) / max_points))]
+    c = hand.centres @ g.X_WG.rotation.T + g.X_WG.pos
+    d2 = np.min(((P[:, None, :] - c[None, :, :]) ** 2).sum(axis=2), axis=0)
+    return bool(np.any(np.sqrt(d2) - hand.radii < -depth))

@@ -30,10 +30,12 @@ class Executable:
 
 
 def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Grasp], None], rng: np.random.Generator,
-                     lift_height: float, max_checks: int) -> tuple[Executable | None, dict[str, int]]:
+                     lift_height: float, max_checks: int,
+                     restarts: int = 6) -> tuple[Executable | None, dict[str, int]]:
     """The first of ``grasps`` (best first) the arm can execute, or None, and how many
     were lost to each check (``CHECKS``). ``furniture`` is an exact collision checker of
-    the cell; ``hand_at(g)`` puts its hand in ``g``'s preshape."""
+    the cell; ``hand_at(g)`` puts its hand in ``g``'s preshape; ``restarts``: the random
+    restarts of each IK solve (few: most grasps are solved from the ready pose at once)."""
     lost = dict.fromkeys(CHECKS, 0)
     for checked, g in enumerate(grasps[:max_checks], start=1):
         hand_at(g)
@@ -41,7 +43,7 @@ def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Gras
         # (Seed 001's optimal IK here, best manipulability and clearance, put the arm in
         # poses that rang longer after the transfer and light bricks fell below the
         # wrist's resolution: the first solution from a fixed seed, the arm over the table.)
-        r_pre = ik.solve(X_pre, ik.ready_q(), rng, restarts=6)
+        r_pre = ik.solve(X_pre, ik.ready_q(), rng, restarts=restarts)
         if not r_pre.success:
             lost[CHECKS[0]] += 1
             continue
@@ -58,7 +60,7 @@ def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Gras
         else:
             # The pre-grasp's solution may be on a branch the line cannot leave (near the
             # base, a folded arm): solve the grasp itself and draw the line back up from it.
-            r_g = ik.solve(g.X_WG, ik.ready_q(), rng, restarts=6)
+            r_g = ik.solve(g.X_WG, ik.ready_q(), rng, restarts=restarts)
             back = cartesian_path(ik, r_g.q, X_pre, step_m=0.01) if r_g.success else None
             if back is None or not back.success or furniture.in_collision(back.path[-1]):
                 lost[CHECKS[2]] += 1

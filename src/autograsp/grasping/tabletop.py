@@ -45,11 +45,16 @@ PINCH_ENDS_MAX_WIDTH = 0.04  # [m] end to end: bricks only
 # overlap it by ``PAIR_OVERLAP``.
 PAIR_INNER = 0.015
 PAIR_OVERLAP = 0.005
+# Each side finger must reach this far onto the object for the hand's regular grasp to
+# hold it (a 29 mm T profile, both fingers beside it: closed on nothing; a 38 mm U
+# profile, each 4 mm on it: held).
+STRADDLE_OVERLAP = 0.002
 SPAN_MAX_HEIGHT = 0.05  # [m] objects at most this high may be spanned from the table up
 SPAN_MAX_TILT = np.radians(10.0)  # spanned from straight above: every fingertip on the table
 SPAN_CLEARANCE = 0.02  # [m] the span preshape opens this much wider than the object
 
 
+SMALL_YAWS = np.radians([30.0, -30.0])  # [rad] a small object's pinches also turned this much
 PITCHES = np.radians([20.0, 35.0])  # [rad] the tilts of a box grasp's pitched variants
 
 
@@ -143,17 +148,29 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
             # Across the object's narrow side; at its ends only as a fallback (pinched
             # there, a brick pivots up out of the fingertips more often), for a brick whose
             # narrow side faces a wall the fingers cannot reach behind.
+            offset = float(planner.hand.pinch_offset or 0.0)
             if g.width <= min(PINCH_MAX_WIDTH, 1.25 * float(np.min(obj.extents[:2])) + 0.002):
-                out.append(pinch(g, float(planner.hand.pinch_offset or 0.0)))
+                out.append(pinch(g, offset))
             elif g.width <= PINCH_ENDS_MAX_WIDTH:
-                out.append(replace(pinch(g, float(planner.hand.pinch_offset or 0.0)), fallback=True))
+                out.append(replace(pinch(g, offset), fallback=True))
+            if g.approach[2] < -0.99 and float(np.max(obj.extents[:2])) <= PINCH_ENDS_MAX_WIDTH:
+                # Small all round (a nut): pinched from any side, so also turned 30 deg
+                # either way, as fallbacks; near the arm's base, where the pinch's wrist
+                # (4 cm beside the fingers) must be, one of four yaws had no straight lift.
+                out += [replace(pinch(y, offset), fallback=True) for a in SMALL_YAWS for y in (_yawed(g, obj, a),)
+                        if y.width <= PINCH_ENDS_MAX_WIDTH]
             continue
-        out.append(replace(g, kind=GraspKind.FLAT) if flat else g)
+        # Where the object is narrower along the tcp's x than the three-finger hand's side
+        # fingers reach, both pass beside it and the thumb pushes it into the gap between
+        # them (a T profile 15 mm across closed end to end, or one 29 x 16 mm either way:
+        # closed on nothing): that grasp after the others, and its pinch first.
+        straddled = planner.hand.paired_fingers and not flat and _straddled(g, obj)
+        out.append(replace(g, kind=GraspKind.FLAT) if flat else replace(g, fallback=True) if straddled else g)
         if planner.hand.pinch_offset is not None and g.approach[2] < -0.99 and g.width <= PINCH_MAX_WIDTH:
             # The pinch as a fallback for small objects against a wall: its fingers close
             # in one line, the palm on the open side, where the regular grasp puts a
             # finger or the thumb into the wall.
-            out.append(replace(pinch(g, planner.hand.pinch_offset), fallback=True))
+            out.append(replace(pinch(g, planner.hand.pinch_offset), fallback=not straddled))
     if planner.hand.paired_fingers:
         out = [g for g in out if g.kind in (GraspKind.PINCH, GraspKind.SPAN) or _pair_on(g, obj)]
     return out, flat
@@ -176,6 +193,27 @@ def _pair_on(g: Grasp, obj) -> bool:
     half = 0.5 * float(np.abs(obj.pose.rotation.T @ x) @ np.asarray(obj.extents, dtype=float))
     off = abs(float((g.X_WG.pos - obj.pose.pos) @ x))
     return off <= max(PAIR_OVERLAP, half - PAIR_INNER - PAIR_OVERLAP)
+
+
+def _yawed(g: Grasp, obj, angle: float) -> Grasp:
+    """Grasp ``g`` from above turned ``angle`` about the vertical through the object's
+    centre, its width the object's extent across the new closing direction."""
+    c, s = np.cos(angle), np.sin(angle)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    X_WG = Pose.from_pos_mat(obj.pose.pos + Rz @ (g.X_WG.pos - obj.pose.pos), Rz @ g.X_WG.rotation)
+    y = obj.pose.rotation[:, :2].T @ X_WG.rotation[:, 1]
+    X_OG = Pose.from_pos_mat(obj.pose.rotation.T @ (X_WG.pos - obj.pose.pos), obj.pose.rotation.T @ X_WG.rotation)
+    return replace(g, X_WG=X_WG, X_OG=X_OG, width=float(np.abs(y) @ np.asarray(obj.extents[:2], dtype=float)),
+                   provenance=g.provenance + f"/yaw{np.degrees(angle):+.0f}")
+
+
+def _straddled(g: Grasp, obj) -> bool:
+    """The three-finger hand's side fingers pass either side of the object: along the
+    tcp's x, seen from above (a pitched grasp's fingers are as far apart over the table
+    as its x leans), it is too short for each to overlap it by ``STRADDLE_OVERLAP``."""
+    x = obj.pose.rotation[:, :2].T @ g.X_WG.rotation[:, 0]  # along the object's sides
+    ext = float(np.abs(x) @ np.asarray(obj.extents[:2], dtype=float))
+    return bool(ext < 2 * (PAIR_INNER + STRADDLE_OVERLAP) * float(np.linalg.norm(x)))
 
 
 def spans(planner: ParametricPlanner, shape: str, params: dict, pose: Pose, table_z: float, top: float) -> list[Grasp]:
