@@ -328,7 +328,7 @@ class PickPlace:
             return Outcome.fail(why, **out.telemetry)
         if not out.success:
             return Outcome.fail(out.reason, **out.telemetry)
-        squeeze(self.robot, gp.grasp)
+        squeeze(self.robot, gp.grasp, float(np.max(gp.target.extents[:2])))
         return Outcome.ok(**out.telemetry)
 
     def attempt(self, obj: ObjectEstimate, view: ParseResult, perception_ms: float, skip: list[Pose]) -> Attempt:

@@ -184,16 +184,26 @@ def recipe_for(g: Grasp) -> Recipe:
 HOLD_SQUEEZE = 1.4
 
 
-def squeeze(robot: Robot, grasp: Grasp) -> None:
+LONG = 0.10  # [m] a flat grasp's or a pinch's object this long is squeezed too (its weight turns it in the grip;
+# the shortest that slipped unsqueezed, a wrench's handle, was seen 11 cm long; the longest
+# hooked on squeezed fingertips, a T profile, 9 cm)
+
+
+def squeeze(robot: Robot, grasp: Grasp, length: float) -> None:
     """Squeeze an object lifted by a regular grasp ``HOLD_SQUEEZE`` times harder (a
-    tendon hand; a gripper's force is its own). Not a flat grasp's or a pinch's: their
+    tendon hand; a gripper's force is its own), and one ``length`` [m] long or longer
+    than ``LONG`` lifted by a flat grasp or a pinch (a wrench, a spatula, a hammer: held
+    off their centre of mass, they turned out of the grip). Not a shorter one's: the
     fingertips, under a low object or facing across a small one, curl round it harder and
-    it stays hooked on them when the hand opens over the bin."""
+    it stayed hooked on them when the hand opened over the bin."""
     hand = robot.hand
-    if hand.gripper is not None or hand.force <= 0 or grasp.kind is not GraspKind.REGULAR:
+    if hand.gripper is not None or hand.force <= 0:
         return
-    f = min(HOLD_SQUEEZE * hand.force, 0.95 * hand.force_limit())
+    if grasp.kind is not GraspKind.REGULAR and (grasp.kind is GraspKind.SPAN or length < LONG):
+        return
+    pinch = grasp.kind is GraspKind.PINCH
+    f = min(HOLD_SQUEEZE * hand.force, 0.95 * hand.force_limit(pinch))
     if f > hand.force:
-        hand.close_with_force(f)
+        hand.close_with_force(f, pinch=pinch)
         hand.hold_grip()
         robot.run(0.2)
