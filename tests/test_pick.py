@@ -420,3 +420,38 @@ def test_parts_of_a_cluster_are_picked_uncovered_and_largest_first():
     view = ParseResult(None, objs, np.zeros((0, 3)))
     order = pick_order(objs, view, np.array([0.0, 0.0, t]))
     assert [id(o) for o in order] == [id(o) for o in (near, body, handle, shaft, head)]
+
+
+def test_a_tendon_hand_squeezes_regular_grasps_and_long_objects_after_the_lift():
+    from types import SimpleNamespace
+
+    from autograsp.behaviors.recipes import HOLD_SQUEEZE, LONG, squeeze
+    from autograsp.grasping.parametric import GraspKind
+
+    class Hand:
+        gripper = None
+
+        def __init__(self):
+            self.force, self.calls = 8.0, []
+
+        def force_limit(self, pinch=False):
+            return 10.0 if pinch else 30.0
+
+        def close_with_force(self, f, pinch=False):
+            self.calls.append((f, pinch))
+            self.force = f
+
+        def hold_grip(self):
+            pass
+
+    def squeezed(kind, length, gripper=None):
+        hand = Hand()
+        hand.gripper = gripper
+        squeeze(SimpleNamespace(hand=hand, run=lambda s: None), SimpleNamespace(kind=kind), length)
+        return hand.calls
+
+    assert squeezed(GraspKind.REGULAR, 0.05) == [(HOLD_SQUEEZE * 8.0, False)]
+    assert squeezed(GraspKind.FLAT, LONG - 0.01) == [] and squeezed(GraspKind.PINCH, LONG - 0.01) == []
+    assert squeezed(GraspKind.FLAT, LONG + 0.05) == [(HOLD_SQUEEZE * 8.0, False)]
+    assert squeezed(GraspKind.PINCH, LONG + 0.05) == [(0.95 * 10.0, True)]  # within what the tendons give
+    assert squeezed(GraspKind.SPAN, 0.3) == [] and squeezed(GraspKind.REGULAR, 0.05, gripper=object()) == []
