@@ -87,7 +87,9 @@ def test_force_grasp_closes_with_the_set_force_and_detects_a_held_object():
     assert abs(touch[2] - 9.0) < 0.15 * 9.0, touch
     assert abs(touch[0] - touch[1]) < 0.15 * touch[0], touch
     assert abs(touch[0] + touch[1] - touch[2]) < 0.2 * touch[2], touch
-    assert lift(robot, 0.1).success
+    cleared: list[float] = []  # the box's height each time the lift says it is off the table
+    assert lift(robot, 0.1, on_clear=lambda: cleared.append(sim.object_pose("b").pos[2])).success
+    assert len(cleared) == 1 and X.pos[2] + 0.015 < cleared[0] < X.pos[2] + 0.05, (cleared, X.pos[2])
     robot.run(0.2)
     chk = object_in_hand(robot)
     assert chk.held, chk.reason
@@ -447,7 +449,8 @@ def test_a_tendon_hand_squeezes_regular_grasps_and_long_objects_after_the_lift()
     def squeezed(kind, length, gripper=None):
         hand = Hand()
         hand.gripper = gripper
-        squeeze(SimpleNamespace(hand=hand, run=lambda s: None), SimpleNamespace(kind=kind), length)
+        did = squeeze(SimpleNamespace(hand=hand), SimpleNamespace(kind=kind), length)
+        assert did == bool(hand.calls)
         return hand.calls
 
     assert squeezed(GraspKind.REGULAR, 0.05) == [(HOLD_SQUEEZE * 8.0, False)]

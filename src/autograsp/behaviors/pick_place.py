@@ -304,7 +304,17 @@ class PickPlace:
         return out
 
     def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
-        out = lift(self.robot, self.cfg.lift_height, speed=self.cfg.lift_speed)
+        # Squeezed (``recipes.squeeze``) once off the table, held where the fingers settled
+        # by the end of the lift.
+        length = float(np.max(gp.target.extents[:2]))
+        squeezed = [False]
+
+        def clear() -> None:
+            squeezed[0] = squeeze(self.robot, gp.grasp, length)
+
+        out = lift(self.robot, self.cfg.lift_height, speed=self.cfg.lift_speed, on_clear=clear)
+        if squeezed[0]:
+            self.robot.hand.hold_grip()
         if not out.success and out.telemetry.get("moved_m", 0.0) < 0.01:
             # Never left the table: nothing to judge.
             return Outcome.fail(Failure.NO_LIFT, out.reason, **out.telemetry)
@@ -328,7 +338,6 @@ class PickPlace:
             return Outcome.fail(why, **out.telemetry)
         if not out.success:
             return Outcome.fail(out.reason, **out.telemetry)
-        squeeze(self.robot, gp.grasp, float(np.max(gp.target.extents[:2])))
         return Outcome.ok(**out.telemetry)
 
     def attempt(self, obj: ObjectEstimate, view: ParseResult, perception_ms: float, skip: list[Pose]) -> Attempt:

@@ -189,21 +189,23 @@ LONG = 0.10  # [m] a flat grasp's or a pinch's object this long is squeezed too 
 # hooked on squeezed fingertips, a T profile, 9 cm)
 
 
-def squeeze(robot: Robot, grasp: Grasp, length: float) -> None:
-    """Squeeze an object lifted by a regular grasp ``HOLD_SQUEEZE`` times harder (a
-    tendon hand; a gripper's force is its own), and one ``length`` [m] long or longer
+def squeeze(robot: Robot, grasp: Grasp, length: float) -> bool:
+    """Start squeezing an object lifted by a regular grasp ``HOLD_SQUEEZE`` times harder
+    (a tendon hand; a gripper's force is its own), and one ``length`` [m] long or longer
     than ``LONG`` lifted by a flat grasp or a pinch (a wrench, a spatula, a hammer: held
     off their centre of mass, they turned out of the grip). Not a shorter one's: the
     fingertips, under a low object or facing across a small one, curl round it harder and
-    it stayed hooked on them when the hand opened over the bin."""
+    it stayed hooked on them when the hand opened over the bin. Returns whether it
+    squeezed: the caller holds the grip (``hold_grip``) once the fingers have settled,
+    the rest of the lift later (``PickPlace``), not in a wait of its own."""
     hand = robot.hand
     if hand.gripper is not None or hand.force <= 0:
-        return
+        return False
     if grasp.kind is not GraspKind.REGULAR and (grasp.kind is GraspKind.SPAN or length < LONG):
-        return
+        return False
     pinch = grasp.kind is GraspKind.PINCH
     f = min(HOLD_SQUEEZE * hand.force, 0.95 * hand.force_limit(pinch))
-    if f > hand.force:
-        hand.close_with_force(f, pinch=pinch)
-        hand.hold_grip()
-        robot.run(0.2)
+    if f <= hand.force:
+        return False
+    hand.close_with_force(f, pinch=pinch)
+    return True

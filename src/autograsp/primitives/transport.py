@@ -12,16 +12,21 @@ from autograsp.primitives.robot import G
 from autograsp.spatial import Pose
 
 
-def lift(robot, height: float = 0.15, speed: float = 0.3) -> Outcome:
-    """Raise the tcp ``height`` [m] straight up, orientation kept. Telemetry
+def lift(robot, height: float = 0.15, speed: float = 0.3, on_clear=None, clear: float = 0.02) -> Outcome:
+    """Raise the tcp ``height`` [m] straight up, orientation kept; ``on_clear()`` is called
+    once the tcp has risen ``clear`` [m] (the object off the table). Telemetry
     ``peak_mass_kg``: the most the wrist carried on the way, the hand's own inertia taken
     out (a load too heavy for the grip pulls hard and then slips out)."""
     X = robot.tcp()
     peak = [0.0]
     contact = robot.contact_force()  # the hand's own inertia taken out
+    pending = [on_clear]
 
     def watch(sim) -> str:
         peak[0] = max(peak[0], float(contact(sim)[2]) / G)
+        if pending[0] is not None and robot.tcp().pos[2] - X.pos[2] >= clear:
+            pending[0], call = None, pending[0]
+            call()
         return ""
 
     # A load is expected here: no collision stop on the wrist force (its weight would trip it).
