@@ -54,6 +54,22 @@ def _above(robot, sim, xyz):
     assert out.success, out.reason
 
 
+def test_a_straight_move_ends_on_its_target_and_stays_there():
+    from autograsp.primitives.cartesian_motion import move_straight
+
+    sim, robot = _one_box("parallel", x=0.55, y=-0.1)
+    table = sim.world.scene.table.top_z
+    _above(robot, sim, [0.45, 0.15, table + 0.12])
+    X = robot.tcp()
+    goal = Pose(X.pos + [0.0, 0.0, -0.03], X.quat)  # a fast 3 cm approach
+    assert move_straight(robot, goal, speed=0.25).success
+    errs = []
+    for _ in range(4):  # held there: the spline's end acceleration no longer pushes it off
+        robot.run(0.05)
+        errs.append(float(np.linalg.norm(robot.tcp().pos - goal.pos)))
+    assert max(errs) < 0.001, errs
+
+
 def test_poke_stops_on_the_table_within_millimetres():
     sim, robot = _one_box("parallel", x=0.55, y=-0.1)
     table = sim.world.scene.table.top_z

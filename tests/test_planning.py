@@ -117,6 +117,10 @@ def test_timed_trajectory_respects_velocity_and_acceleration_limits(blocked):
     np.testing.assert_allclose(traj.sample(0.0)[0], a, atol=1e-9)
     np.testing.assert_allclose(traj.sample(traj.duration)[0], b, atol=1e-9)
     np.testing.assert_allclose(traj.sample(traj.duration)[1], 0.0, atol=1e-9)
+    # Past its end it is at rest there: no acceleration left for the feedforward to apply.
+    for q_, qd_, qdd_ in (traj.sample(traj.duration + 0.01), traj.sample(traj.duration + 1.0)):
+        np.testing.assert_allclose(q_, b, atol=1e-9)
+        assert not np.any(qd_) and not np.any(qdd_)
     assert planner.check_trajectory(traj) is None
     with pytest.raises(ConfigError, match="speed"):
         planner.timed(path, speed=2.0)

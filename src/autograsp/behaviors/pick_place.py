@@ -304,6 +304,8 @@ class PickPlace:
         return out
 
     def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
+        # Where the hand closed [m] (a guarded approach may end off the plan).
+        held["closed_at"] = [round(float(v), 5) for v in self.robot.tcp().pos]
         # Squeezed (``recipes.squeeze``) once off the table, held where the fingers settled
         # by the end of the lift.
         length = float(np.max(gp.target.extents[:2]))

@@ -25,8 +25,8 @@ PUT_DOWN_BELOW = 0.01  # [m] lowered towards this far below where it grasped, st
 def hold_and_put_back(pp: PickPlace, gp: GraspPlan, held: dict, hold_s: float = 10.0) -> Outcome:
     """Hold the lifted object (squeezed harder since the lift: ``recipes.squeeze``) ``hold_s``
     [s] (events "hold_start", "hold_end" for the benchmark's ground truth), check it is
-    still held, lower it back down until it touches the table (set down where it was
-    grasped, not dropped: a capsule dropped from 5 mm rolls a centimetre), open, retreat
+    still held, lower it back down until it touches the table (set down where the hand
+    closed on it, ``held["closed_at"]``, not dropped: a capsule dropped from 5 mm rolls a centimetre), open, retreat
     10 cm straight up, and check the hand let go."""
     r = pp.robot
     r.hold()
@@ -45,8 +45,10 @@ def hold_and_put_back(pp: PickPlace, gp: GraspPlan, held: dict, hold_s: float = 
     ok, reason, loaded = still_held(r, held["mass_kg"], light=held["light"])
     if not ok:
         return Outcome.fail(reason)
-    X = r.tcp()
-    down = Pose(np.array([*gp.grasp.X_WG.pos[:2], gp.grasp.X_WG.pos[2] - PUT_DOWN_BELOW]), X.quat)
+    # Back to where the hand closed, not the planned grasp: a guarded approach stops where
+    # it touched, and the object lies where the hand was.
+    at = held.get("closed_at", gp.grasp.X_WG.pos)
+    down = Pose(np.array([*at[:2], at[2] - PUT_DOWN_BELOW]), r.tcp().quat)
     w0 = r.wrench()[:3].copy()
 
     def touched(io) -> str:

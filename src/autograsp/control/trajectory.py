@@ -99,8 +99,14 @@ class SplineTrajectory:
         return float(self.times[-1])
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at ``t`` [s]; past the end, the end at rest
+        (the clamped spline's end acceleration is not zero: held on as a feedforward, it
+        pushed a Panda 6 mm off a 3 cm approach's end within 0.15 s)."""
+        if t >= self.duration:
+            n = self.waypoints.shape[1]
+            return self.waypoints[-1].copy(), np.zeros(n), np.zeros(n)
         sp = self._sp
-        t = min(max(t, 0.0), self.duration)
+        t = max(t, 0.0)
         return sp(t), sp(t, 1), sp(t, 2)
 
     @property
