@@ -474,3 +474,32 @@ def test_a_tendon_hand_squeezes_regular_grasps_and_long_objects_after_the_lift()
     assert squeezed(GraspKind.FLAT, LONG + 0.05) == [(HOLD_SQUEEZE * 8.0, False)]
     assert squeezed(GraspKind.PINCH, LONG + 0.05) == [(0.95 * 10.0, True)]  # within what the tendons give
     assert squeezed(GraspKind.SPAN, 0.3) == [] and squeezed(GraspKind.REGULAR, 0.05, gripper=object()) == []
+
+
+def test_transfers_keep_a_clearance_from_the_furniture_that_grasps_do_not_need():
+    from autograsp.behaviors.transfer import CLEARANCE, Transfer
+
+    sim, robot = _one_box("parallel", x=0.55, y=-0.1)
+    tr = Transfer(robot)
+    tr.hand_at(sim.hand_posture())
+    table = sim.world.scene.table.top_z
+    seed = np.array([0.0, -0.3, 0, -2.2, 0, 1.9, 0.785])
+
+    def at(z):
+        res = robot.ik.solve(Pose.from_pos_mat(np.array([0.45, 0.15, z]), DOWN), seed, np.random.default_rng(0), restarts=20)
+        assert res.success
+        return res
+
+    # Lowered 1 mm at a time until the hand touches the table, then raised 3 mm off it.
+    z = table + 0.06
+    while tr.furniture.collision(at(z).q) is None:
+        z -= 0.001
+    res = at(z + 0.001 + 0.6 * CLEARANCE)
+    assert tr.furniture.collision(res.q) is None  # a grasp there is allowed
+    hit = tr.planner.world_checker.collision(res.q)  # a transfer does not pass there
+    assert hit is not None and "table" in hit, hit
+    # The planner goes there all the same when asked to (an end within the clearance).
+    q0 = robot.q()
+    tr.around(tr.planner.sdf)
+    assert tr.goto(res.q).success
+    assert np.max(np.abs(robot.q() - res.q)) < 0.02 and np.max(np.abs(q0 - res.q)) > 0.1

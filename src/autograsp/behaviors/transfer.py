@@ -8,11 +8,16 @@ import numpy as np
 
 from autograsp.outcome import Failure, Outcome
 from autograsp.perception.scene import ParseResult, obstacle_field
-from autograsp.planning.collision import FieldChecker
+from autograsp.planning.collision import CollisionChecker, FieldChecker
 from autograsp.planning.planner import MotionPlanner
 from autograsp.planning.sdf import SignedDistanceField
 from autograsp.primitives import Robot, follow
 from autograsp.robots.config import hand_posture_qadr
+
+# [m] a transfer's clearance from the furniture: planned at none, a transfer grazed the
+# protocol cell's enclosure between two checked configurations (0.2 mm into it) and the
+# finger struck it at 2 rad/s (38 N).
+CLEARANCE = 0.005
 
 
 def densify(path: np.ndarray, step_rad: float) -> np.ndarray:
@@ -33,14 +38,17 @@ class Transfer:
     def __init__(self, robot: Robot, speed: float = 1.0) -> None:
         cell = robot.io.cell
         self.robot, self.speed = robot, speed
-        self.planner = MotionPlanner(cell)  # the cell holds no objects: its furniture
-        self.furniture = self.planner.world_checker
+        # Transfers keep CLEARANCE off the furniture (the cell holds no objects); the
+        # furniture's exact checker (no clearance) judges poses that touch it: grasps, ends.
+        self.planner = MotionPlanner(cell, margin=CLEARANCE)
+        self.furniture = CollisionChecker(cell)
         self.posture_qadr = hand_posture_qadr(cell.model, cell.robot)
 
     def hand_at(self, posture: np.ndarray) -> None:
-        """Put the exact checker's hand in ``posture`` (its model's reference is closed, and
+        """Put the exact checkers' hand in ``posture`` (its model's reference is closed, and
         an open gripper pad clipped the table unseen)."""
         self.furniture.data.qpos[self.posture_qadr] = posture
+        self.planner.world_checker.data.qpos[self.posture_qadr] = posture
 
     def field(self, view: ParseResult, exclude: tuple[int, ...] = (), table: bool = True,
               around: np.ndarray | None = None) -> SignedDistanceField:
@@ -60,18 +68,18 @@ class Transfer:
     def around(self, sdf: SignedDistanceField) -> None:
         """Plan the next transfers against the furniture (exact) and ``sdf`` (what was seen)."""
         p = self.planner
-        p.with_obstacles(sdf, FieldChecker(self.furniture, p.chain, p.spheres, sdf, margin=0.0))
+        p.with_obstacles(sdf, FieldChecker(p.world_checker, p.chain, p.spheres, sdf, margin=0.0))
 
     def goto(self, q_goal: np.ndarray, guard=None, hand_q: np.ndarray | None = None) -> Outcome:
         """Plan, time, check and follow a transfer to ``q_goal`` (the hand's posture now,
         or ``hand_q`` as it will be there)."""
         self.hand_at(self.robot.io.hand_posture() if hand_q is None else hand_q)
         plan = self.planner.plan(self.robot.q(), q_goal, method="auto", timeout=1.5)
-        if not plan.success and plan.reason.startswith(("start in collision", "goal in collision")) \
-                and "seen obstacle" in plan.reason:
+        if not plan.success and plan.reason.startswith(("start in collision", "goal in collision")):
             # An end inside a voxel of what the hand touches there (the target it leaves, the
-            # bin's rim it reaches over at 2 cm resolution): against the furniture alone,
-            # whose exact geometry the checker knows.
+            # bin's rim it reaches over at 2 cm resolution), or nearer the furniture than
+            # the clearance: against the furniture alone, whose exact geometry the checker
+            # knows, without the clearance.
             self.planner.with_checker(self.furniture)
             plan = self.planner.plan(self.robot.q(), q_goal, method="auto", timeout=1.5)
         if not plan.success:

@@ -22,6 +22,12 @@ from autograsp.world.build import World
 ADJACENT = 2  # links this close along the chain may touch (joint housings overlap)
 
 
+# Geom types grown by a checker's margin, and which of their sizes grow.
+GROWN = {int(mujoco.mjtGeom.mjGEOM_SPHERE): [0], int(mujoco.mjtGeom.mjGEOM_CAPSULE): [0],
+         int(mujoco.mjtGeom.mjGEOM_CYLINDER): [0], int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): [0, 1, 2],
+         int(mujoco.mjtGeom.mjGEOM_BOX): [0, 1, 2]}
+
+
 class CollisionChecker:
     """Args:
         world: the built world.
@@ -53,6 +59,10 @@ class CollisionChecker:
         for b in self.hand_bodies:  # the hand counts as one more link past the wrist
             self._chain[b] = len(arm_bodies) + 1
         self.margin = float(margin)
+        # Robot primitives are grown by the margin and count as colliding at contact
+        # (MuJoCo's box-box collider does not report boxes within a margin: a finger box
+        # 4 mm over the table box went unseen); meshes keep the geom margin.
+        self._grown = np.zeros(m.ngeom, dtype=bool)
         self.allowed = {int(m.body(n).id) for n in allow}
         # Collision bits of the copy: the environment is bit 0 and collides with the robot
         # only; robot link i is bit 8 + i and collides with the environment and with the
@@ -70,11 +80,19 @@ class CollisionChecker:
                 c = self._chain[b]
                 m.geom_contype[g] = 1 << (8 + c)
                 m.geom_conaffinity[g] = env_bit | sum(1 << (8 + k) for k in range(len(arm_bodies) + 2) if abs(k - c) > ADJACENT)
-                m.geom_margin[g] = max(m.geom_margin[g], self.margin)
+                if self.margin > 0 and m.geom_type[g] in GROWN:
+                    m.geom_size[g, GROWN[int(m.geom_type[g])]] += self.margin
+                    m.geom_rbound[g] += self.margin
+                    m.geom_aabb[g, 3:] += self.margin  # the broad phase's box
+                    self._grown[g] = True
+                else:
+                    m.geom_margin[g] = max(m.geom_margin[g], self.margin)
             else:
                 m.geom_contype[g], m.geom_conaffinity[g] = env_bit, 0
             m.body_contype[b] |= m.geom_contype[g]
             m.body_conaffinity[b] |= m.geom_conaffinity[g]
+        if self._grown.any():  # the mid phase's compiled bounding boxes do not grow
+            m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE)
         if hand_q is not None:
             self.data.qpos[[m.joint(j).qposadr[0] for j in cfg.hand.joints]] = hand_q
         self.checks = 0
@@ -106,9 +124,11 @@ class CollisionChecker:
         self.checks += 1
         for i in range(d.ncon):
             c = d.contact[i]
-            if c.dist < self.margin:
+            grown = self._grown[c.geom1] or self._grown[c.geom2]
+            if c.dist < (0.0 if grown else self.margin):
                 b1, b2 = int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])
-                return f"{m.body(b1).name} - {m.body(b2).name} ({1000 * c.dist:.1f} mm)"
+                dist = c.dist + self.margin if grown else c.dist  # between the true surfaces
+                return f"{m.body(b1).name} - {m.body(b2).name} ({1000 * dist:.1f} mm)"
         return None
 
     def in_collision(self, q: np.ndarray) -> bool:
