@@ -159,3 +159,26 @@ def test_many_restarts_reach_the_folded_poses_by_the_base():
         r = ik.solve(X, ready, rng, restarts=40)
         assert r.success, (np.degrees(yaw), r.reason)
         np.testing.assert_allclose(ik.fk(r.q).pos, X.pos, atol=1e-4)
+
+
+def test_a_grasp_whose_lift_passes_through_the_furniture_is_not_executable():
+    from autograsp.grasping.feasibility import CHECKS, first_executable
+    from autograsp.grasping.parametric import Grasp
+
+    ik = IKSolver(build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(hand="parallel", head=False), cameras=[])))
+    X = Pose.from_pos_mat(np.array([0.5, 0.0, 0.8]), np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]]))
+    g = Grasp(X_OG=X, X_WG=X, approach=np.array([0.0, 0.0, -1.0]), width=0.03, hand="parallel", pregrasp_offset=0.05)
+
+    class Furniture:  # something 8 cm over the grasp: clear of the pre-grasp (5 cm), across the lift (15 cm)
+        def __init__(self, above):
+            self.above = above
+
+        def in_collision(self, q, hand=True):
+            z = ik.fk(q).pos[2]
+            return z > X.pos[2] + self.above
+
+    blocked = Furniture(0.08)
+    found, lost = first_executable([g], ik, blocked, lambda _g: None, np.random.default_rng(0), 0.15, 5)
+    assert found is None and lost[CHECKS[4]] == 1, lost
+    found, lost = first_executable([g], ik, Furniture(1.0), lambda _g: None, np.random.default_rng(0), 0.15, 5)
+    assert found is not None and found.grasp is g and not any(lost.values())

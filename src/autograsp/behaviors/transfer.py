@@ -1,6 +1,7 @@
-"""Transfers: joint-space motions planned around the cell's furniture (exact) and what the
-camera saw (a distance field of the view), timed within the joint limits, checked again
-where the spline strays from the checked path, and followed."""
+"""Transfers: joint-space motions planned around the cell's furniture (exact, kept
+``CLEARANCE`` off) and what the camera saw (a distance field of the view), timed within
+the joint limits, checked again where the spline strays from the checked path, and
+followed."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Which grasp can the arm execute: the first of a ranked list with an IK solution for
 the pre-grasp clear of the furniture, a continuous straight approach in joint space and a
-straight lift. Why each checked grasp was given up is counted, so an empty answer says
+straight lift, the arm's links clear of the furniture along both. Why each checked grasp was given up is counted, so an empty answer says
 which check every grasp failed."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from autograsp.planning.cartesian import cartesian_path
 from autograsp.spatial import Pose
 
 CHECKS = ("no IK solution for the pre-grasp", "the arm in the furniture at the pre-grasp",
-          "no straight approach in joint space", "no straight lift")
+          "no straight approach in joint space", "no straight lift", "the arm's links in the furniture on the way in or up")
 
 
 @dataclass(frozen=True)
@@ -57,6 +57,7 @@ def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Gras
         q_pre = r_pre.q
         if line.success:
             q_g = line.path[-1]
+            way_in = line.path[:-1]
         else:
             # The pre-grasp's solution may be on a branch the line cannot leave (near the
             # base, a folded arm): solve the grasp itself and draw the line back up from it.
@@ -66,11 +67,19 @@ def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Gras
                 lost[CHECKS[2]] += 1
                 continue
             q_pre, q_g = back.path[-1], r_g.q
+            way_in = back.path[1:]
         # The lift is a straight line too (from a folded arm near the robot, one yaw's
         # jumps branches 4 cm up and another's does not).
         up = cartesian_path(ik, q_g, Pose(g.X_WG.pos + [0, 0, lift_height], g.X_WG.quat), step_m=0.01)
         if not up.success:
             lost[CHECKS[3]] += 1
+            continue
+        # The arm's links clear of the furniture on the way in and up (lifting a spatula
+        # from the protocol's belt, one branch's elbow rose into the vision enclosure's
+        # lintel); the hand's own contacts near the target are the collision filter's.
+        on_way = [*way_in, *up.path[1:]]
+        if any(furniture.in_collision(q, hand=False) for q in on_way):
+            lost[CHECKS[4]] += 1
             continue
         return Executable(g, q_pre, q_g, X_pre, checked), lost
     return None, lost

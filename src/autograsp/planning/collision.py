@@ -112,8 +112,9 @@ class CollisionChecker:
         """Take the rest of the world (base, fingers, objects) from a simulation state."""
         self.data.qpos[:] = sim_qpos
 
-    def collision(self, q: np.ndarray) -> str | None:
-        """The first colliding pair at arm configuration ``q`` ("link - thing"), or None."""
+    def collision(self, q: np.ndarray, hand: bool = True) -> str | None:
+        """The first colliding pair at arm configuration ``q`` ("link - thing"), or None;
+        ``hand`` False: the arm's links only."""
         m, d = self.model, self.data
         if self._coupled is None:
             d.qpos[self.qadr] = q
@@ -127,12 +128,14 @@ class CollisionChecker:
             grown = self._grown[c.geom1] or self._grown[c.geom2]
             if c.dist < (0.0 if grown else self.margin):
                 b1, b2 = int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])
+                if not hand and (b1 in self.hand_bodies or b2 in self.hand_bodies):
+                    continue
                 dist = c.dist + self.margin if grown else c.dist  # between the true surfaces
                 return f"{m.body(b1).name} - {m.body(b2).name} ({1000 * dist:.1f} mm)"
         return None
 
-    def in_collision(self, q: np.ndarray) -> bool:
-        return self.collision(q) is not None
+    def in_collision(self, q: np.ndarray, hand: bool = True) -> bool:
+        return self.collision(q, hand) is not None
 
     def segment(self, qa: np.ndarray, qb: np.ndarray, step_rad: float = math.radians(1.0)) -> str | None:
         """Dense check of the straight joint-space segment: every joint moves at most
@@ -172,7 +175,7 @@ class FieldChecker(CollisionChecker):
         self.__dict__.update(checker.__dict__)
         self.exact, self.chain, self.spheres, self.sdf, self.field_margin = checker, chain, spheres, sdf, margin
 
-    def collision(self, q: np.ndarray) -> str | None:
+    def collision(self, q: np.ndarray, hand: bool = True) -> str | None:
         c = self.spheres.centres(self.chain.fk(np.asarray(q)[None], frames=True))[0]
         d, _ = self.sdf.query(c, gradient=False)
         gap = d - self.spheres.radius
@@ -180,4 +183,4 @@ class FieldChecker(CollisionChecker):
         if gap[i] < self.field_margin:
             self.checks += 1
             return f"robot sphere {i} - seen obstacle ({1000 * gap[i]:.0f} mm)"
-        return CollisionChecker.collision(self, q)
+        return CollisionChecker.collision(self, q, hand)
