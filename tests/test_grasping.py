@@ -378,3 +378,33 @@ def test_the_open_hand_must_not_reach_into_the_object():
     assert not opens_into(g, pads, can, table)
     assert opens_into(g, pads, bowl, table)
     assert not opens_into(g, pads, np.zeros((0, 3)), table)
+
+
+def test_a_box_whose_seen_mass_is_off_its_centre_is_also_grasped_over_the_mass():
+    from autograsp.grasping.tabletop import MASS_OFFSET, at_mass_centre
+    from autograsp.perception.scene import ObjectEstimate
+
+    # A spatula-like box 23 x 5 x 2 cm: its blade (y < 0) lies flat, its handle half as
+    # high; seen from above, each point stands for a column of its height.
+    size = np.array([0.05, 0.23, 0.02])
+    pose = Pose.from_pos_mat(np.array([0.5, 0.0, 0.76]), np.eye(3))
+    xs, ys = np.meshgrid(np.linspace(-0.024, 0.024, 10), np.linspace(-0.114, 0.114, 40))
+    top = np.where(ys < 0, 0.01, 0.0)  # the blade's top over the box's middle; the handle's 1 cm lower
+    P = np.column_stack([0.5 + xs.ravel(), ys.ravel(), 0.76 + top.ravel()])
+    obj = ObjectEstimate("box", {"size": size}, pose, size, P, np.zeros(len(P), dtype=int), float("nan"))
+    grasps = _planner().plan("box", {"size": size}, pose)
+    moved = at_mass_centre(grasps, obj)
+    down = [g for g in grasps if g.approach[2] < -0.99]
+    assert moved and len(moved) == len(down)
+    shift = {tuple(np.round(g.X_WG.pos - d.X_WG.pos, 9)) for g, d in zip(moved, down)}
+    assert len(shift) == 1  # every one moved the same way: towards the blade, along the box
+    (dx, dy, dz), = shift
+    assert dy < -MASS_OFFSET and abs(dx) < 1e-6 and dz == 0.0
+    for g, d in zip(moved, down):
+        np.testing.assert_allclose(g.X_WG.quat, d.X_WG.quat)
+        np.testing.assert_allclose((pose @ g.X_OG).pos, g.X_WG.pos, atol=1e-9)
+        assert g.provenance.endswith("/at_mass")
+    # Uniform heights: the mass over the centre, nothing added.
+    flat = ObjectEstimate("box", {"size": size}, pose, size, P * [1, 1, 0] + [0, 0, 0.77], np.zeros(len(P), dtype=int),
+                          float("nan"))
+    assert at_mass_centre(grasps, flat) == []

@@ -66,6 +66,9 @@ def _key(g: Grasp) -> tuple:
     return tuple(np.round(g.X_WG.pos, 4)) + tuple(np.round(g.X_WG.rotation.ravel(), 4))
 
 
+SQUEEZE_SETTLE_S = 0.2  # [s] a squeeze after the lift settles this long before the grip is held
+
+
 def pick_order(objs: list[ObjectEstimate], result: ParseResult, base: np.ndarray) -> list[ObjectEstimate]:
     """``objs`` (of ``result``) in the order to pick them: the cluster of touching parts
     nearest the arm's ``base`` first; in a cluster, the parts no other part rises
@@ -306,13 +309,16 @@ class PickPlace:
     def _lift_and_check(self, gp: GraspPlan, held: dict) -> Outcome:
         # Where the hand closed [m] (a guarded approach may end off the plan).
         held["closed_at"] = [round(float(v), 5) for v in self.robot.tcp().pos]
-        # Squeezed (``recipes.squeeze``) once off the table, held where the fingers settled
-        # by the end of the lift.
+        # Squeezed (``recipes.squeeze``): a regular grasp once off the table, held where
+        # the fingers settled by the end of the lift; a flat grasp or a pinch after the
+        # lift, the arm still (squeezed while lifting, by force alone, the two fingers of a
+        # pinch drifted with the arm and long spatulas slipped out).
         length = float(np.max(gp.target.extents[:2]))
+        during = gp.grasp.kind is GraspKind.REGULAR
         squeezed = [False]
 
         def clear() -> None:
-            squeezed[0] = squeeze(self.robot, gp.grasp, length)
+            squeezed[0] = during and squeeze(self.robot, gp.grasp, length)
 
         out = lift(self.robot, self.cfg.lift_height, speed=self.cfg.lift_speed, on_clear=clear)
         if squeezed[0]:
@@ -340,6 +346,9 @@ class PickPlace:
             return Outcome.fail(why, **out.telemetry)
         if not out.success:
             return Outcome.fail(out.reason, **out.telemetry)
+        if not during and squeeze(self.robot, gp.grasp, length):
+            self.robot.run(SQUEEZE_SETTLE_S)
+            self.robot.hand.hold_grip()
         return Outcome.ok(**out.telemetry)
 
     def attempt(self, obj: ObjectEstimate, view: ParseResult, perception_ms: float, skip: list[Pose]) -> Attempt:

@@ -196,8 +196,8 @@ def squeeze(robot: Robot, grasp: Grasp, length: float) -> bool:
     off their centre of mass, they turned out of the grip). Not a shorter one's: the
     fingertips, under a low object or facing across a small one, curl round it harder and
     it stayed hooked on them when the hand opened over the bin. Returns whether it
-    squeezed: the caller holds the grip (``hold_grip``) once the fingers have settled,
-    the rest of the lift later (``PickPlace``), not in a wait of its own."""
+    squeezed: the caller holds the grip (``hold_grip``) once the fingers have settled
+    (``PickPlace``: a regular grasp's by the end of the lift it started in)."""
     hand = robot.hand
     if hand.gripper is not None or hand.force <= 0:
         return False

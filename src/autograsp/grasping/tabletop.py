@@ -22,6 +22,7 @@ from dataclasses import replace
 import numpy as np
 
 from autograsp.grasping.parametric import Grasp, GraspKind, ParametricPlanner
+from autograsp.grasping.ranking import mass_centre
 from autograsp.spatial import Pose
 
 
@@ -97,7 +98,10 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     if shape == "unknown":  # no primitive fits: grasp its bounding box
         shape, params = "box", {"size": np.asarray(obj.extents, dtype=float)}
     grasps = planner.plan(shape, params, obj.pose) if parametric else []
-    grasps = grasps + [flip(g) for g in grasps] + list(extra or [])
+    grasps = grasps + [flip(g) for g in grasps]
+    if shape == "box":
+        grasps = grasps + at_mass_centre(grasps, obj)
+    grasps = grasps + list(extra or [])
     if (shape == "box" or pitched) and shape != "sphere" and float(obj.extents[2]) >= flat_height:
         # A box's top is grasped from straight above only; tilted about the closing axis
         # too, the fingers stay on the same faces and a box near the robot's base, where
@@ -174,6 +178,26 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     if planner.hand.paired_fingers:
         out = [g for g in out if g.kind in (GraspKind.PINCH, GraspKind.SPAN) or _pair_on(g, obj)]
     return out, flat
+
+
+MASS_OFFSET = 0.01  # [m] a box whose seen mass lies this far from its centre is also grasped over it
+
+
+def at_mass_centre(grasps: list[Grasp], obj) -> list[Grasp]:
+    """The straight-down ones of a box's ``grasps`` moved over the object's seen mass
+    centre (``ranking.mass_centre``) where it lies ``MASS_OFFSET`` or more from the box's
+    centre: a spatula's, 4-5 cm towards its blade; grasped flat at the box's centre, it
+    turned out of the grip on the way to the bin."""
+    off = mass_centre(obj)[:2] - obj.pose.pos[:2]
+    if float(np.linalg.norm(off)) < MASS_OFFSET:
+        return []
+    d = np.array([off[0], off[1], 0.0])
+    out = []
+    for g in grasps:
+        if g.approach[2] < -0.99:
+            X = Pose(g.X_WG.pos + d, g.X_WG.quat)
+            out.append(replace(g, X_WG=X, X_OG=obj.pose.inverse() @ X, provenance=g.provenance + "/at_mass"))
+    return out
 
 
 def grasp_height(hand, middle: float, top: float, table_z: float, crown: float | None = None) -> float:
