@@ -444,6 +444,7 @@ def test_a_tendon_hand_squeezes_regular_grasps_and_long_objects_after_the_lift()
     from types import SimpleNamespace
 
     from autograsp.behaviors.recipes import HOLD_SQUEEZE, LONG, squeeze
+    from autograsp.errors import CommandError
     from autograsp.grasping.parametric import GraspKind
 
     class Hand:
@@ -474,6 +475,23 @@ def test_a_tendon_hand_squeezes_regular_grasps_and_long_objects_after_the_lift()
     assert squeezed(GraspKind.FLAT, LONG + 0.05) == [(HOLD_SQUEEZE * 8.0, False)]
     assert squeezed(GraspKind.PINCH, LONG + 0.05) == [(0.95 * 10.0, True)]  # within what the tendons give
     assert squeezed(GraspKind.SPAN, 0.3) == [] and squeezed(GraspKind.REGULAR, 0.05, gripper=object()) == []
+
+    class Noisy(Hand):  # the tendons' check finds the force over their limit (its lever's noise)
+        def close_with_force(self, f, pinch=False):
+            self.calls.append((f, pinch))
+            self.force = f
+            if f > self.ok:
+                raise CommandError(f"finger force: {f} N over the tendons' limit")
+
+    hand = Noisy()
+    hand.ok = 26.0  # 0.95 x 30 N is refused, 0.85 x 30 N goes through
+    hand.force = 20.0
+    assert squeeze(SimpleNamespace(hand=hand), SimpleNamespace(kind=GraspKind.REGULAR), 0.05)
+    assert hand.calls == [(min(HOLD_SQUEEZE * 20.0, 0.95 * 30.0), False), (0.85 * 30.0, False)] and hand.force == 0.85 * 30.0
+    hand = Noisy()
+    hand.ok, hand.force = 20.0, 20.0  # refused both times: back at the grasp force, not squeezed
+    assert not squeeze(SimpleNamespace(hand=hand), SimpleNamespace(kind=GraspKind.REGULAR), 0.05)
+    assert hand.calls[-1] == (20.0, False) and hand.force == 20.0
 
 
 def test_transfers_keep_a_clearance_from_the_furniture_that_grasps_do_not_need():

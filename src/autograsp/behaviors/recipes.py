@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from autograsp.errors import CommandError
 from autograsp.grasping.parametric import Grasp, GraspKind
 from autograsp.grasping.tabletop import THIN_HEIGHT
 from autograsp.outcome import Failure, Outcome
@@ -204,8 +205,15 @@ def squeeze(robot: Robot, grasp: Grasp, length: float) -> bool:
     if grasp.kind is not GraspKind.REGULAR and (grasp.kind is GraspKind.SPAN or length < LONG):
         return False
     pinch = grasp.kind is GraspKind.PINCH
-    f = min(HOLD_SQUEEZE * hand.force, 0.95 * hand.force_limit(pinch))
-    if f <= hand.force:
-        return False
-    hand.close_with_force(f, pinch=pinch)
-    return True
+    base = hand.force
+    for margin in (0.95, 0.85):  # the limit's lever moves with the tactile reading's noise
+        f = min(HOLD_SQUEEZE * base, margin * hand.force_limit(pinch))
+        if f <= base:
+            return False
+        try:
+            hand.close_with_force(f, pinch=pinch)
+            return True
+        except CommandError:
+            continue
+    hand.close_with_force(base, pinch=pinch)
+    return False
