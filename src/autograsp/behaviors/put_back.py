@@ -26,8 +26,8 @@ def hold_and_put_back(pp: PickPlace, gp: GraspPlan, held: dict, hold_s: float = 
     """Hold the lifted object (squeezed harder since the lift: ``recipes.squeeze``) ``hold_s``
     [s] (events "hold_start", "hold_end" for the benchmark's ground truth), check it is
     still held, lower it back down until it touches the table (set down where the hand
-    closed on it, ``held["closed_at"]``, not dropped: a capsule dropped from 5 mm rolls a centimetre), open, retreat
-    10 cm straight up, and check the hand let go."""
+    closed on it, ``held["closed_at"]``, not dropped: a capsule dropped from 5 mm rolls a
+    centimetre), open, retreat 10 cm straight up, and check the hand let go."""
     r = pp.robot
     r.hold()
     slip = SlipMonitor(r)

@@ -1,7 +1,7 @@
 """Which grasp can the arm execute: the first of a ranked list with an IK solution for
 the pre-grasp clear of the furniture, a continuous straight approach in joint space and a
-straight lift, the arm's links clear of the furniture along both. Why each checked grasp was given up is counted, so an empty answer says
-which check every grasp failed."""
+straight lift, the arm's links clear of the furniture along both. Why each checked grasp
+was given up is counted, so an empty answer says which check every grasp failed."""
 
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ from autograsp.planning.cartesian import cartesian_path
 from autograsp.spatial import Pose
 
 CHECKS = ("no IK solution for the pre-grasp", "the arm in the furniture at the pre-grasp",
-          "no straight approach in joint space", "no straight lift", "the arm's links in the furniture on the way in or up")
+          "no straight approach in joint space", "no straight lift",
+          "the arm's links in the furniture on the way in or up")
 
 
 @dataclass(frozen=True)
