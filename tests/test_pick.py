@@ -521,3 +521,32 @@ def test_transfers_keep_a_clearance_from_the_furniture_that_grasps_do_not_need()
     tr.around(tr.planner.sdf)
     assert tr.goto(res.q).success
     assert np.max(np.abs(robot.q() - res.q)) < 0.02 and np.max(np.abs(q0 - res.q)) > 0.1
+
+
+def test_a_plate_wider_than_the_gripper_is_slid_over_the_table_edge_and_grasped_there():
+    # A 22 cm plate: no grasp fits across it, so it is pressed onto the table and slid over
+    # its nearest free edge the arm can work at (skills.slide_to_edge), then grasped on
+    # the overhang from the side and carried to the bin.
+    from autograsp.behaviors.oracle_pick import object_in_bin
+    from autograsp.behaviors.pick_place import PickConfig, PickPlace
+    from autograsp.bench.pick import BENCH_BIN
+    from autograsp.world.scene import RandomObjects
+
+    scene = SceneSpec(random_objects=RandomObjects(count=(1, 1), kinds=("plate",)), bin=BENCH_BIN,
+                      robot=RobotSpec(hand="parallel"), seed=5)
+    sim = Simulator(build_world(scene))
+    try:
+        name = sim.object_names[0]
+        pp = PickPlace(SimRobot(sim), PickConfig(slide_to_edge=True), rng=np.random.default_rng(5))
+        settle(sim, pp.robot.joint)
+        start = sim.object_pose(name).pos.copy()
+        with no_ground_truth(sim):
+            attempts = pp.clear(max_objects=1)
+        log = [a.to_json() for a in attempts]
+        assert attempts[0].grasp["recipe"] == "slide_to_edge" and attempts[0].reason.startswith("blocked"), log
+        assert attempts[0].detector["slid_m"] > 0.2, log
+        assert attempts[-1].success and attempts[-1].grasp["provenance"].startswith("skill/slide_to_edge/overhang"), log
+        assert object_in_bin(sim, name), log
+        assert start[0] > 0.5  # placed mid-table, 37 cm from the edge it went to
+    finally:
+        sim.close()

@@ -43,3 +43,46 @@ def test_no_slide_with_nothing_near_or_no_table_to_slide_onto():
     # A wall on one side and the table's edge 3 cm away on every other: nowhere to go.
     brick, view, sdf = _scene(wall_x=0.43, table=((0.37, -0.03), (0.45, 0.03)))
     assert plan_slide(brick, view, sdf) is None
+
+
+def _plate(xy, radius=0.11, thick=0.015):
+    """A plate seen as a cylinder, its rim's points round it."""
+    a = np.linspace(0, 2 * np.pi, 72, endpoint=False)
+    rim = np.column_stack([xy[0] + radius * np.cos(a), xy[1] + radius * np.sin(a), np.full(72, TABLE + thick)])
+    return ObjectEstimate("cylinder", {"radius": radius, "height": thick}, Pose(np.array([*xy, TABLE + thick / 2]), np.array([1.0, 0, 0, 0])),
+                          np.array([2 * radius, 2 * radius, thick]), rim, np.zeros(0, dtype=int), 0.001, {})
+
+
+def test_the_free_edges_are_the_table_sides_without_a_wall():
+    from autograsp.skills.slide_to_edge import free_edges
+    from autograsp.world.scene import SceneSpec, WallSpec
+
+    edges = {e.name: e for e in free_edges(SceneSpec(objects=[], walls=[WallSpec(edge="+y")]))}
+    assert set(edges) == {"+x", "-x", "-y"}
+    # The default table: x 0.145-0.755, y -0.45-0.45.
+    assert abs(edges["+x"].offset - 0.755) < 1e-9 and abs(edges["-x"].offset + 0.145) < 1e-9
+    assert abs(edges["-y"].offset - 0.45) < 1e-9 and edges["-y"].axis == 0
+
+
+def test_overhang_grasps_take_only_an_overhanging_rim_from_outside_the_table():
+    from autograsp.grasping.parametric import HandSpec
+    from autograsp.skills.slide_to_edge import MIN_OVERHANG, TIP_GAP, overhang_grasps
+    from autograsp.world.scene import SceneSpec
+
+    hand = HandSpec("parallel", max_opening=0.08, finger_depth=0.03, tip_clearance=0.022)
+    scene = SceneSpec(objects=[])
+    assert overhang_grasps(hand, _plate((0.40, 0.10)), TABLE, scene) == []  # in the open
+    assert overhang_grasps(hand, _plate((0.40, 0.45 - 0.11 + MIN_OVERHANG - 0.01)), TABLE, scene) == []
+    over = _plate((0.40, 0.45 - 0.11 + 0.05))  # 5 cm over the +y edge
+    gs = overhang_grasps(hand, over, TABLE, scene)
+    assert gs and all(g.info["edge"] == "+y" for g in gs)
+    for g in gs:
+        z, y = g.X_WG.rotation[:, 2], g.X_WG.rotation[:, 1]
+        assert z[1] < -0.5 and z[2] <= 1e-9  # in towards the table, level or down
+        assert abs(y @ z) < 1e-9 and abs(y[0]) < 0.6  # closing across the plate's thickness
+        assert 0.45 + TIP_GAP <= g.X_WG.pos[1] < 0.45 + 0.05  # the tcp over the overhang, outside the edge
+        assert abs(g.X_WG.pos[2] - (TABLE + 0.0075)) < 1e-9 and abs(g.width - 0.015) < 1e-9
+    level = [g for g in gs if abs(g.approach[2]) < 1e-9]
+    assert max(gs, key=lambda g: g.score) in level
+    # Too tall to slide and grasp this way.
+    assert overhang_grasps(hand, _plate((0.40, 0.45 - 0.11 + 0.05), thick=0.06), TABLE, scene) == []

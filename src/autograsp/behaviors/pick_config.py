@@ -47,6 +47,9 @@ class PickConfig:
         max_tilt: largest angle of a grasp's approach from straight down [rad].
         side_grasp_height: objects taller than this [m] may also be grasped from the side.
         ik_checks: candidates checked with IK per attempt, at most.
+        slide_to_edge: slide a flat object wider than the hand opens over the table's
+            edge and grasp the overhang (``skills.slide_to_edge``); off by default until it
+            is reliable (3 of 8 library plates so far).
     """
 
     grip_force: float | None = None
@@ -68,6 +71,7 @@ class PickConfig:
     max_tilt: float = float(np.radians(35.0))
     side_grasp_height: float = 0.12
     ik_checks: int = 40
+    slide_to_edge: bool = False
 
     def __post_init__(self) -> None:
         for name in ("approach_speed", "poke_speed", "lift_height", "lift_speed", "lower_speed", "contact_threshold",

@@ -43,6 +43,7 @@ from autograsp.outcome import Failure, Outcome
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate, ParseResult
 from autograsp.primitives import Robot, lift
+from autograsp.skills import slide_to_edge
 from autograsp.skills.slide_away import plan_slide, slide_away
 from autograsp.spatial import Pose
 
@@ -197,6 +198,10 @@ class PickPlace:
                 extra = section_grasps(self.grasp_planner, obj) + wall_grasps(self.grasp_planner, obj) + extra
         grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
                                   crown=view.crown(k), extra=extra, parametric=parametric, pitched=pitched)
+        over = slide_to_edge.overhang_grasps(self.hand_spec, obj, view.table_z, self.scene) \
+            if parametric and c.slide_to_edge else []
+        if over:  # a flat object over the table's edge (slid there): grasped there, not fitted as a part of itself
+            grasps = over
         # A pinch's fingertips go down to the table: where the target goes on beside the
         # part pinched, they would land on it (ranked last).
         grasps = [replace(g, fallback=True) if g.kind is GraspKind.PINCH and not g.fallback
@@ -359,6 +364,11 @@ class PickPlace:
         gp, why, ms = self.plan_grasp(obj, view, skip)
         rec.timings["grasp_planning_ms"] = ms
         if gp is None:
+            if self.cfg.slide_to_edge and self.grasp_method is None and self.scene.conveyor is None and \
+                    slide_to_edge.applies(obj, view, self.hand_spec, self.grasp_planner.clearance):
+                # Wider than the hand opens every way: to the table's edge, to grasp the overhang.
+                self._slide_to_edge(rec, obj, view, why)
+                return rec
             rec.reason, rec.t_end = why, self.io.t
             self.report(rec)
             return rec
@@ -408,21 +418,44 @@ class PickPlace:
             return False
         rec.grasp = {"provenance": "skill/slide_away", "recipe": "slide_away",
                      "direction": np.round(plan.direction, 3).tolist(), "distance": round(plan.distance, 3)}
-        self.label = f"attempt {rec.index + 1}: slide"
-        t_exec, wall = self.io.t, time.perf_counter()
-        out = slide_away(self, obj, view, plan)
-        rec.timings["execution_sim_s"] = self.io.t - t_exec
-        rec.timings["execution_wall_s"] = time.perf_counter() - wall
-        rec.detector = dict(out.telemetry)
+        out = self._run_skill(rec, "slide", lambda: slide_away(self, obj, view, plan))
         if out.success:
             rec.reason = (f"blocked: every grasp collides with what stands {100 * plan.clearance:.1f} cm from it; "
                           f"slid it {100 * out.telemetry['slid_m']:.1f} cm away")
-        else:
-            rec.reason = out.reason
-        rec.t_end = self.io.t
-        self.label = ""
         self.report(rec)
         return True
+
+    def _slide_to_edge(self, rec: Attempt, obj: ObjectEstimate, view: ParseResult, why: str) -> None:
+        """No grasp fits across ``obj`` (``why``): slide it over the table's nearest free
+        edge (``skills.slide_to_edge``); the next look grasps the overhang."""
+        k = next(i for i, o in enumerate(view.objects) if o is obj)
+        sdf = self.transfer.field(view, exclude=(k,), table=False)
+        plan, no = slide_to_edge.plan_edge_slide(self, obj, view, sdf)
+        if plan is None:
+            rec.reason, rec.t_end = f"{why}; {no}", self.io.t
+            self.report(rec)
+            return
+        rec.grasp = {"provenance": "skill/slide_to_edge", "recipe": "slide_to_edge", "edge": plan.edge.name,
+                     "distance": round(plan.distance, 3)}
+        out = self._run_skill(rec, "slide to edge", lambda: slide_to_edge.slide_to_edge(self, obj, view, plan))
+        if out.success:
+            rec.reason = (f"blocked: {why}; slid it {100 * out.telemetry['slid_m']:.1f} cm over the table's "
+                          f"{plan.edge.name} edge")
+        self.report(rec)
+
+    def _run_skill(self, rec: Attempt, label: str, run) -> Outcome:
+        """Run a skill that moves the object for the next look; its timings, telemetry and
+        failure go on ``rec``."""
+        self.label = f"attempt {rec.index + 1}: {label}"
+        t_exec, wall = self.io.t, time.perf_counter()
+        out = run()
+        rec.timings["execution_sim_s"] = self.io.t - t_exec
+        rec.timings["execution_wall_s"] = time.perf_counter() - wall
+        rec.detector = dict(out.telemetry)
+        rec.reason = out.reason
+        rec.t_end = self.io.t
+        self.label = ""
+        return out
 
     def report(self, rec: Attempt) -> None:
         if self.on_attempt is not None:

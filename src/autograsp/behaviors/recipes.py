@@ -63,8 +63,9 @@ class Recipe:
         return Outcome.ok()
 
     def pokes(self, gp: GraspPlan) -> bool:
-        """Whether the approach ends with a poke down to the table (flat objects)."""
-        return gp.flat
+        """Whether the approach ends with a poke down to the table (flat objects, from above:
+        a side grasp on a flat object's overhang goes straight in)."""
+        return gp.flat and float(gp.grasp.approach[2]) < -0.5
 
     def approach(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> Outcome:
         # The hand is free at the pre-grasp. After the transfer the free approach reads at

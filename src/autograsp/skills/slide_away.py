@@ -111,7 +111,7 @@ def slide_away(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: Slid
     out = poke(r, np.array([0.0, 0.0, -1.0]), 0.08, speed=pp.cfg.poke_speed, threshold=pp.cfg.contact_threshold)
     if not out.success:
         return out
-    X0, drag = _press_and_slide(r, x, plan.distance, press, speed)
+    X0, drag = press_and_slide(r, x, plan.distance, press, speed)
     moved = float((r.tcp().pos - X0.pos)[:2] @ x[:2])
     r.hold()
     retreat(r, 0.05, direction=np.array([0.0, 0.0, 1.0]))
@@ -122,7 +122,7 @@ def slide_away(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: Slid
     return Outcome.ok(**tel)
 
 
-def _press_and_slide(robot, direction: np.ndarray, distance: float, press: float, speed: float):
+def press_and_slide(robot, direction: np.ndarray, distance: float, press: float, speed: float):
     """Servo ``press`` [N] down the task frame's z while the target slides ``distance``
     [m] along ``direction`` (world) on a minimum-jerk profile; the start pose and the
     horizontal force felt at each step."""
