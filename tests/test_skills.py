@@ -86,3 +86,30 @@ def test_overhang_grasps_take_only_an_overhanging_rim_from_outside_the_table():
     assert max(gs, key=lambda g: g.score) in level
     # Too tall to slide and grasp this way.
     assert overhang_grasps(hand, _plate((0.40, 0.45 - 0.11 + 0.05), thick=0.06), TABLE, scene) == []
+
+
+def test_a_plate_slid_past_the_cameras_view_keeps_its_footprint_from_before_the_slide():
+    from dataclasses import replace
+
+    from autograsp.grasping.parametric import HandSpec
+    from autograsp.skills.slide_to_edge import Slid, footprint, free_edges, overhang_grasps
+    from autograsp.world.scene import SceneSpec
+
+    hand = HandSpec("parallel", max_opening=0.08, finger_depth=0.03, tip_clearance=0.022)
+    scene = SceneSpec(objects=[])
+    edge = next(e for e in free_edges(scene) if e.name == "+y")
+    before, after = _plate((0.40, 0.20)), _plate((0.40, 0.39))  # slid 19 cm: 5 cm over the edge
+    seen = replace(after, points=after.points[after.points[:, 1] <= 0.45])  # the head sees the table only
+    assert overhang_grasps(hand, seen, TABLE, scene) == []
+    slid = [Slid(np.asarray(before.points), edge, 0.19)]
+    assert abs(footprint(seen, None, slid)[:, 1].max() - 0.50) < 0.005
+    gs = overhang_grasps(hand, seen, TABLE, scene, slid=slid)
+    assert gs and all(abs(g.info["overhang_m"] - 0.05) < 0.005 for g in gs)
+    np.testing.assert_allclose(gs[0].info["object_centre"][:2], [0.40, 0.39], atol=0.005)
+    # Another object, whose near side is not where the hand took the plate: its own points.
+    other = _plate((0.40, 0.30))
+    assert len(footprint(other, None, slid)) == len(other.points)
+    # Points seen beyond the table's contour that join the object count too.
+    beyond = after.points[after.points[:, 1] > 0.45]
+    assert abs(footprint(seen, beyond)[:, 1].max() - 0.50) < 0.005
+    assert len(footprint(seen, beyond + [0.0, 0.05, 0.0])) == len(seen.points)  # 5 cm off: not joined

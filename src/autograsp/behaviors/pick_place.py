@@ -137,6 +137,7 @@ class PickPlace:
         self.label = ""
         self.last_view: ParseResult | None = None
         self.on_attempt = None
+        self.slid: list[slide_to_edge.Slid] = []  # what was slid to an edge (``skills.slide_to_edge``)
 
     # --- perception ----------------------------------------------------------------------
     def _in_bin(self, obj: ObjectEstimate) -> bool:
@@ -198,7 +199,7 @@ class PickPlace:
                 extra = section_grasps(self.grasp_planner, obj) + wall_grasps(self.grasp_planner, obj) + extra
         grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
                                   crown=view.crown(k), extra=extra, parametric=parametric, pitched=pitched)
-        over = slide_to_edge.overhang_grasps(self.hand_spec, obj, view.table_z, self.scene) \
+        over = slide_to_edge.overhang_grasps(self.hand_spec, obj, view.table_z, self.scene, view.beyond, self.slid) \
             if parametric and c.slide_to_edge else []
         if over:  # a flat object over the table's edge (slid there): grasped there, not fitted as a part of itself
             grasps = over
@@ -430,7 +431,7 @@ class PickPlace:
         edge (``skills.slide_to_edge``); the next look grasps the overhang."""
         k = next(i for i, o in enumerate(view.objects) if o is obj)
         sdf = self.transfer.field(view, exclude=(k,), table=False)
-        plan, no = slide_to_edge.plan_edge_slide(self, obj, view, sdf)
+        plan, no = slide_to_edge.plan_edge_slide(self, obj, view, sdf, slid=self.slid)
         if plan is None:
             rec.reason, rec.t_end = f"{why}; {no}", self.io.t
             self.report(rec)
@@ -439,6 +440,8 @@ class PickPlace:
                      "distance": round(plan.distance, 3)}
         out = self._run_skill(rec, "slide to edge", lambda: slide_to_edge.slide_to_edge(self, obj, view, plan))
         if out.success:
+            self.slid.append(slide_to_edge.Slid(slide_to_edge.footprint(obj, view.beyond, self.slid), plan.edge,
+                                                out.telemetry["slid_m"]))
             rec.reason = (f"blocked: {why}; slid it {100 * out.telemetry['slid_m']:.1f} cm over the table's "
                           f"{plan.edge.name} edge")
         self.report(rec)

@@ -40,8 +40,10 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
     top = pp.scene.table.top_z + b.size[2]
     obj, X_WG = gp.target, gp.grasp.X_WG
     R_now = pp.robot.tcp().rotation
-    # Where the object is in the hand (from the estimate and the grasp it was taken by).
-    c_G = X_WG.rotation.T @ (obj.pose.pos - X_WG.pos)
+    # Where the object is in the hand (from the estimate and the grasp it was taken by;
+    # the grasp's own where it knows better, as one on a part over the table's edge).
+    centre = np.asarray(gp.grasp.info.get("object_centre", obj.pose.pos), dtype=float)
+    c_G = X_WG.rotation.T @ (centre - X_WG.pos)
     ext = np.asarray(obj.extents, dtype=float)
     a_G = X_WG.rotation.T @ obj.pose.rotation[:, int(np.argmax(ext[:2]))]
     size = np.array(b.size[:2]) - 2 * b.wall

@@ -17,6 +17,8 @@ from autograsp.perception.fitting import estimate, fit_shapes, unknown_estimate,
 from autograsp.perception.plane import find_plane, find_walls, plane_frame, refine_plane
 from autograsp.perception.types import ParseResult, Plane, SceneDescription
 
+BEYOND = 0.15  # [m] points over the plane this far outside its contour are kept apart (``ParseResult.beyond``)
+
 
 def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None = None) -> ParseResult:
     """Plane, objects and obstacles from world points (N, 3) with their pixel indices (N,)."""
@@ -50,8 +52,10 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
         return ParseResult(None, [], np.zeros((0, 3)), "the plane has no area (too few inliers)")
     eq = hull.equations
     above = (height > desc.min_height) & (height < desc.max_height)
-    inside = np.all(uv[above] @ eq[:, :2].T + eq[:, 2] <= 0.0, 1)
+    out = np.max(uv[above] @ eq[:, :2].T + eq[:, 2], 1)  # how far outside the contour (a lower bound)
+    inside = out <= 0.0
     idx = np.flatnonzero(above)[inside]
+    beyond = pts[np.flatnonzero(above)[(out > 0.0) & (out <= BEYOND)]]
     plane = Plane(n, d, int(inlier.sum()), hull.points[hull.vertices])
     # Walls standing on the table are obstacles, not objects: take them out before the
     # objects that lean on them are clustered with them.
@@ -106,7 +110,7 @@ def parse(points: np.ndarray, pixels: np.ndarray, desc: SceneDescription | None 
     t_end = time.perf_counter()
     return ParseResult(plane, objects, np.concatenate(obstacles) if obstacles else np.zeros((0, 3)), "",
                        {"plane": 1000 * (t_plane - t0), "total": 1000 * (t_end - t0)},
-                       rejected)
+                       rejected, beyond=beyond)
 
 
 def split_touching(P: np.ndarray, desc: SceneDescription) -> list[np.ndarray]:

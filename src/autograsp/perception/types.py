@@ -148,6 +148,9 @@ class ParseResult:
     timings_ms: dict = field(default_factory=dict)
     rejected: list[str] = field(default_factory=list)  # clusters too small to fit, and why
     views: list = field(default_factory=list)  # the ``clouds.View``s parsed, with their pixel offsets
+    # Points as high over the plane as objects are, up to ``BEYOND`` outside its seen
+    # contour [m]: an object's part over the table's edge (``skills.slide_to_edge``).
+    beyond: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def table_z(self) -> float:

@@ -81,9 +81,60 @@ def free_edges(scene: SceneSpec) -> list[Edge]:
     return out
 
 
-def radius_along(obj: ObjectEstimate, n: np.ndarray) -> float:
-    """How far ``obj``'s footprint reaches from its centre along horizontal ``n`` [m]."""
+def with_overhang(obj: ObjectEstimate, beyond: np.ndarray | None) -> np.ndarray:
+    """``obj``'s points and those of ``beyond`` (``ParseResult.beyond``: seen over the
+    table's edge, left out of every object) that join them within 2 cm across."""
+    from scipy.spatial import cKDTree
+
     P = np.asarray(obj.points, dtype=float)
+    if beyond is None or not len(beyond) or not len(P):
+        return P
+    B = np.asarray(beyond, dtype=float)
+    tree = cKDTree(B[:, :2])
+    taken = np.zeros(len(B), dtype=bool)
+    front = P[:, :2]
+    while len(front):
+        near = {j for js in tree.query_ball_point(front, 0.02) for j in js}
+        new = [j for j in near if not taken[j]]
+        if not new:
+            break
+        taken[new] = True
+        front = B[new, :2]
+    return np.vstack([P, B[taken]])
+
+
+@dataclass(frozen=True)
+class Slid:
+    """What a slide left: the object's footprint before it [m], the edge it went to and
+    how far the hand went along [m]."""
+
+    points: np.ndarray
+    edge: Edge
+    slid_m: float
+
+
+def footprint(obj: ObjectEstimate, beyond: np.ndarray | None = None, slid: list[Slid] | None = None) -> np.ndarray:
+    """``obj``'s points, with those seen over the table's edge that join them
+    (``with_overhang``) and, where ``obj`` is an object slid to an edge before (its side
+    away from the edge within 5 cm of where the hand took it), its footprint from before
+    the slide moved on by as much as that side moved: the head camera does not see past
+    the table's edge."""
+    P = with_overhang(obj, beyond)
+    if not slid or not len(P):
+        return P
+    for m in slid:
+        n = m.edge.normal
+        inner, before = float(np.min(P[:, :2] @ n)), float(np.min(m.points[:, :2] @ n))
+        if abs(inner - before - m.slid_m) < 0.05:
+            shift = np.append((inner - before) * n, 0.0)
+            return np.vstack([P, m.points + shift])
+    return P
+
+
+def radius_along(obj: ObjectEstimate, n: np.ndarray, points: np.ndarray | None = None) -> float:
+    """How far ``obj``'s footprint (``points``, default its own) reaches from its centre
+    along horizontal ``n`` [m]."""
+    P = np.asarray(obj.points if points is None else points, dtype=float)
     if len(P):
         return float(np.max((P[:, :2] - obj.pose.pos[:2]) @ n))
     return float(np.max(obj.extents[:2]) / 2)
@@ -99,28 +150,36 @@ PITCHES = np.radians([0.0, 25.0, 45.0])  # the approach tilted down from horizon
 YAWS = np.radians([0.0, 30.0, -30.0])  # and turned from square to the edge
 
 
-def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: SceneSpec) -> list[Grasp]:
+def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: SceneSpec,
+                    beyond: np.ndarray | None = None, slid: list[Slid] | None = None) -> list[Grasp]:
     """Grasps on the part of a low ``obj`` that overhangs a side of the table by
     ``MIN_OVERHANG`` or more: the approach towards the table, level or tilted down
     (``PITCHES``), square to the edge or turned (``YAWS``), the fingers closing across the
     object's thickness, the fingertips ``TIP_GAP`` outside the edge; at the overhang's
     middle and 2 cm to either side of it, with the hand either way up. The level, square,
-    middle ones score highest."""
+    middle ones score highest. ``beyond``, ``slid``: as ``footprint``'s."""
     top = float(obj.pose.pos[2] + obj.extents[2] / 2)
     if top - table_z > FLAT_MAX:
         return []
     c = np.asarray(obj.pose.pos[:2], dtype=float)
+    P = footprint(obj, beyond, slid)
     thick = max(top - table_z, 0.004)
     half_open = 0.5 * min(hand.max_opening, thick + 0.03)
     up = np.array([0.0, 0.0, 1.0])
     out: list[Grasp] = []
     for e in free_edges(scene):
-        rim = float(c @ e.normal) + radius_along(obj, e.normal)
+        rim = float(c @ e.normal) + radius_along(obj, e.normal, P)
         over = rim - e.offset
         if over < MIN_OVERHANG:
             continue
         n = np.append(e.normal, 0.0)
-        t0 = float(c @ e.tangent)
+        # The footprint's middle: where the object's centre is (the estimate's is that of
+        # the part seen on the table).
+        un, ut = P[:, :2] @ e.normal, P[:, :2] @ e.tangent
+        mid = 0.5 * (un.min() + un.max()) * e.normal + 0.5 * (ut.min() + ut.max()) * e.tangent
+        centre = [round(float(v), 4) for v in (*mid, obj.pose.pos[2])]
+        out_of = P[P[:, :2] @ e.normal > e.offset + 0.005, :2] if len(P) else np.zeros((0, 2))
+        t0 = float(np.median(out_of @ e.tangent)) if len(out_of) else float(c @ e.tangent)
         for pitch in PITCHES:
             for yaw in YAWS:
                 # The approach: inwards (-n) turned by yaw about the vertical, then down by pitch.
@@ -145,19 +204,20 @@ def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: 
                         out.append(Grasp(X_OG=obj.pose.inverse() @ X_WG, X_WG=X_WG, approach=z, width=thick,
                                          hand=hand.kind, pregrasp_offset=0.08, score=score, kind=GraspKind.REGULAR,
                                          provenance=f"skill/slide_to_edge/overhang{e.name}",
-                                         info={"overhang_m": round(over, 4), "edge": e.name}))
+                                         info={"overhang_m": round(over, 4), "edge": e.name, "object_centre": centre}))
     return out
 
 
 def plan_edge_slide(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, sdf: SignedDistanceField,
-                    overhang: float = OVERHANG) -> tuple[EdgePlan | None, str]:
+                    overhang: float = OVERHANG, slid: list[Slid] | None = None) -> tuple[EdgePlan | None, str]:
     """The nearest free edge ``obj`` can be slid to and grasped at (module docstring), or
     None and why not."""
     c = np.asarray(obj.pose.pos, dtype=float)
+    P = footprint(obj, view.beyond, slid)
     tried: list[str] = []
     edges = sorted(free_edges(pp.scene), key=lambda e: e.offset - float(c[:2] @ e.normal))
     for e in edges:
-        r = radius_along(obj, e.normal)
+        r = radius_along(obj, e.normal, P)
         if r - (e.offset - float(c[:2] @ e.normal)) >= MIN_OVERHANG:
             # Already over this edge (slid there before): the grasp on it is what failed.
             tried.append(f"{e.name}: it overhangs this edge already")
@@ -240,7 +300,9 @@ def _down(yaw: float) -> np.ndarray:
 
 def _press_R(pp: PickPlace, obj: ObjectEstimate, start: np.ndarray, end: np.ndarray) -> np.ndarray | None:
     """A hand orientation, pointing down, that the arm reaches 4 cm above the closed
-    fingertips' touch on the object's top both where the slide starts and where it ends."""
+    fingertips' touch on the object's top both where the slide starts and where it ends.
+    (Also asking for a continuous straight line between the two chose longer slides to
+    edges the grasp then failed at: 1 of 8 plates instead of 3.)"""
     r = pp.robot
     top = float(obj.pose.pos[2] + obj.extents[2] / 2)
     reach = float(pp.hand.finger_depth + (pp.hand.depth_below_top or 0.0))
