@@ -113,3 +113,20 @@ def test_a_plate_slid_past_the_cameras_view_keeps_its_footprint_from_before_the_
     beyond = after.points[after.points[:, 1] > 0.45]
     assert abs(footprint(seen, beyond)[:, 1].max() - 0.50) < 0.005
     assert len(footprint(seen, beyond + [0.0, 0.05, 0.0])) == len(seen.points)  # 5 cm off: not joined
+
+
+def test_the_skills_bench_alternates_its_skills_and_grades_each_apart():
+    from autograsp.bench.skills import SKILLS, case, summarise
+
+    cases = [case(i, 0) for i in range(8)]
+    assert [c[0] for c in cases[:4]] == ["slide_to_edge", "simple_pick"] * 2
+    assert [c[1] for c in cases if c[0] == "slide_to_edge"] == ["plate", "book"] * 2
+    assert "book" not in SKILLS["simple_pick"] and len({c[2] for c in cases}) == 8  # a scene seed each
+    slid = "blocked: no_grasp: too big; slid it 12.0 cm over the table's +y edge"
+    rows = [dict(skill="slide_to_edge", object="plate", success=True, attempts=2, reasons=[slid], detector=[(True, True)], wall_s=3.0),
+            dict(skill="slide_to_edge", object="book", success=False, attempts=1, reasons=["unreachable: no IK"], detector=[], wall_s=1.0),
+            dict(skill="simple_pick", object="can", success=True, attempts=1, reasons=[], detector=[(True, False)], wall_s=2.0)]
+    m = summarise(rows)
+    assert m["success_slide_to_edge"] == 0.5 and m["success_simple_pick"] == 1.0
+    assert m["failures_slide_to_edge"] == {"unreachable": 1} and m["slid_fraction"] == 0.5
+    assert m["false_success_rate"] == 0.5 and m["attempts_slide_to_edge"] == 1.5 and m["wall_s_per_trial"] == 2.0

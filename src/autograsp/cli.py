@@ -16,7 +16,7 @@ from pathlib import Path
 
 from autograsp.errors import AutograspError
 
-BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "reach", "pick", "clear", "protocol",
+BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "reach", "pick", "clear", "skills", "protocol",
               "protocol-error", "calibration")
 
 

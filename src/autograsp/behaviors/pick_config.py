@@ -49,7 +49,7 @@ class PickConfig:
         ik_checks: candidates checked with IK per attempt, at most.
         slide_to_edge: slide a flat object wider than the hand opens over the table's
             edge and grasp the overhang (``skills.slide_to_edge``); off by default until it
-            is reliable (3 of 8 library plates so far).
+            meets its goal (``bench skills``, which turns it on).
     """
 
     grip_force: float | None = None

@@ -138,6 +138,7 @@ class PickPlace:
         self.last_view: ParseResult | None = None
         self.on_attempt = None
         self.slid: list[slide_to_edge.Slid] = []  # what was slid to an edge (``skills.slide_to_edge``)
+        self.slide_failed: list[tuple[np.ndarray, str]] = []  # and where a slide to which edge did not go
 
     # --- perception ----------------------------------------------------------------------
     def _in_bin(self, obj: ObjectEstimate) -> bool:
@@ -326,7 +327,9 @@ class PickPlace:
         def clear() -> None:
             squeezed[0] = during and squeeze(self.robot, gp.grasp, length)
 
-        out = lift(self.robot, self.cfg.lift_height, speed=self.cfg.lift_speed, on_clear=clear)
+        # High enough for what the grasp knows hangs below the hand to clear the table.
+        height = max(self.cfg.lift_height, float(gp.grasp.info.get("hang_m", 0.0)) + 0.05)
+        out = lift(self.robot, height, speed=self.cfg.lift_speed, on_clear=clear)
         if squeezed[0]:
             self.robot.hand.hold_grip()
         if not out.success and out.telemetry.get("moved_m", 0.0) < 0.01:
@@ -431,7 +434,7 @@ class PickPlace:
         edge (``skills.slide_to_edge``); the next look grasps the overhang."""
         k = next(i for i, o in enumerate(view.objects) if o is obj)
         sdf = self.transfer.field(view, exclude=(k,), table=False)
-        plan, no = slide_to_edge.plan_edge_slide(self, obj, view, sdf, slid=self.slid)
+        plan, no = slide_to_edge.plan_edge_slide(self, obj, view, sdf, slid=self.slid, failed=self.slide_failed)
         if plan is None:
             rec.reason, rec.t_end = f"{why}; {no}", self.io.t
             self.report(rec)
@@ -444,6 +447,8 @@ class PickPlace:
                                                 out.telemetry["slid_m"]))
             rec.reason = (f"blocked: {why}; slid it {100 * out.telemetry['slid_m']:.1f} cm over the table's "
                           f"{plan.edge.name} edge")
+        else:
+            self.slide_failed.append((plan.start.copy(), plan.edge.name))
         self.report(rec)
 
     def _run_skill(self, rec: Attempt, label: str, run) -> Outcome:

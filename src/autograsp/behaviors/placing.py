@@ -21,8 +21,9 @@ if TYPE_CHECKING:
 
 def hang(pp: PickPlace, gp: GraspPlan) -> float:
     """How far the held object reaches below the tcp [m]: as far as the grasp was above
-    the table it stood on."""
-    return float(gp.grasp.X_WG.pos[2] - pp.view().table_z)
+    the table it stood on, or as the grasp knows (``Grasp.info["hang_m"]``: a flat object
+    taken by its rim with the hand tilted down turns into the pads' plane)."""
+    return float(gp.grasp.info.get("hang_m", gp.grasp.X_WG.pos[2] - pp.view().table_z))
 
 
 def _rz(yaw: float) -> np.ndarray:

@@ -51,6 +51,8 @@ RECORD = (
     Run("pick-exact", "pick", 100, ("--sensors", "exact")),
     Run("pick-parallel", "pick", 100, ("--hand", "parallel")),
     Run("clear", "clear", 50),
+    # Seed 004's skills (issue 19), parallel gripper: 40 cases each of those built so far.
+    Run("skills", "skills", 80),
     # Public arms of other makers (benchmarks/arms/get_robosuite_arms.sh fetches them).
     Run("pick-ur5e", "pick", 100, ("--robot", "benchmarks/arms/ur5e.yaml")),
     Run("pick-iiwa", "pick", 100, ("--robot", "benchmarks/arms/iiwa.yaml")),
@@ -104,6 +106,10 @@ TABLES = {
                           ("per_object_success",)),
     "clear": Table((("Panda, three-finger", "clear"), ("UR5e, three-finger", "clear-ur5e"),
                     ("iiwa 14, three-finger", "clear-iiwa"))),
+    "skills": Table((("Panda, parallel gripper", "skills"),), (
+        "success_slide_to_edge", "failures_slide_to_edge", "success_simple_pick", "failures_simple_pick",
+        "slid_fraction", "attempts_slide_to_edge", "false_success_rate", "wall_s_per_trial"),
+        {"success_slide_to_edge": ">= 0.95 (seed 004: 0.667)", "success_simple_pick": ">= 0.95 (seed 004: 0.925)"}),
     "reach": Table((("Panda (built in)", "reach"), ("UR5e", "reach-ur5e"), ("iiwa 14", "reach-iiwa"))),
     "arms": Table((("Panda (built in)", "pick"), ("UR5e", "pick-ur5e"), ("iiwa 14", "pick-iiwa")), (
         "success_rate", "first_attempt_success_rate", "mean_cycle_s", "wall_s_per_trial", "false_success_rate",

@@ -122,10 +122,13 @@ def slide_away(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: Slid
     return Outcome.ok(**tel)
 
 
-def press_and_slide(robot, direction: np.ndarray, distance: float, press: float, speed: float):
+def press_and_slide(robot, direction: np.ndarray, distance: float, press: float, speed: float,
+                    arrive: float | None = None, wait_s: float = 2.0):
     """Servo ``press`` [N] down the task frame's z while the target slides ``distance``
     [m] along ``direction`` (world) on a minimum-jerk profile; the start pose and the
-    horizontal force felt at each step."""
+    horizontal force felt at each step. ``arrive`` [m]: after the profile, hold its end
+    up to ``wait_s`` more until the hand is that close to it (a hand dragging a heavy
+    object lags its target by centimetres); else 0.2 s."""
     cc = robot.cartesian(force_gains("z"))
     X0 = cc.pose()
     T = distance / speed
@@ -145,4 +148,7 @@ def press_and_slide(robot, direction: np.ndarray, distance: float, press: float,
 
     robot.arm = _Slide()
     robot.run(T + 0.2)
+    if arrive is not None:
+        end = X0.pos + distance * direction
+        robot.run(wait_s, until=lambda io: float(np.linalg.norm((robot.tcp().pos - end)[:2])) < arrive)
     return X0, drag

@@ -41,6 +41,9 @@ MIN_OVERHANG = 0.03  # [m] the least overhang an overhang grasp is planned on
 FLAT_MAX = 0.04  # [m] the tallest object slid (a book lying down, a tray)
 PRESS_N = 40.0  # [N] down through the hand while sliding (a 0.7 kg plate follows pads of friction 1.2 on a table of 0.8 from 14 N)
 TIP_GAP = 0.01  # [m] the fingertips stop this far outside the table's edge
+# [m] back along the approach: clear of the rim, or (ranked after) straddling it already where 8 cm
+# back is out of the arm's reach (at the table's sides)
+PREGRASPS = (0.08, 0.04)
 SPEED = 0.06  # [m/s] slide speed
 EDGES = {"+x": np.array([1.0, 0.0]), "-x": np.array([-1.0, 0.0]), "+y": np.array([0.0, 1.0]), "-y": np.array([0.0, -1.0])}
 
@@ -83,13 +86,19 @@ def free_edges(scene: SceneSpec) -> list[Edge]:
 
 def with_overhang(obj: ObjectEstimate, beyond: np.ndarray | None) -> np.ndarray:
     """``obj``'s points and those of ``beyond`` (``ParseResult.beyond``: seen over the
-    table's edge, left out of every object) that join them within 2 cm across."""
+    table's edge, left out of every object) that join them within 2 cm across, no further
+    than ``BEYOND_JOIN`` beyond the object's own reach from its centre."""
     from scipy.spatial import cKDTree
 
     P = np.asarray(obj.points, dtype=float)
     if beyond is None or not len(beyond) or not len(P):
         return P
     B = np.asarray(beyond, dtype=float)
+    # Within reach of the object: a chain of points along the table's whole contour joins nothing.
+    c = np.asarray(obj.pose.pos[:2], dtype=float)
+    B = B[np.linalg.norm(B[:, :2] - c, axis=1) <= float(np.max(np.linalg.norm(P[:, :2] - c, axis=1))) + BEYOND_JOIN]
+    if not len(B):
+        return P
     tree = cKDTree(B[:, :2])
     taken = np.zeros(len(B), dtype=bool)
     front = P[:, :2]
@@ -117,15 +126,16 @@ def footprint(obj: ObjectEstimate, beyond: np.ndarray | None = None, slid: list[
     """``obj``'s points, with those seen over the table's edge that join them
     (``with_overhang``) and, where ``obj`` is an object slid to an edge before (its side
     away from the edge within 5 cm of where the hand took it), its footprint from before
-    the slide moved on by as much as that side moved: the head camera does not see past
-    the table's edge."""
+    the slide moved on by as much as that side moved (and not sideways, by 5 cm or more):
+    the head camera does not see past the table's edge."""
     P = with_overhang(obj, beyond)
     if not slid or not len(P):
         return P
-    for m in slid:
-        n = m.edge.normal
+    for m in reversed(slid):  # the latest slide first
+        n, t = m.edge.normal, m.edge.tangent
         inner, before = float(np.min(P[:, :2] @ n)), float(np.min(m.points[:, :2] @ n))
-        if abs(inner - before - m.slid_m) < 0.05:
+        side = abs(float(np.median(P[:, :2] @ t)) - float(np.median(m.points[:, :2] @ t)))
+        if abs(inner - before - m.slid_m) < 0.05 and side < 0.05:
             shift = np.append((inner - before) * n, 0.0)
             return np.vstack([P, m.points + shift])
     return P
@@ -146,6 +156,7 @@ def applies(obj: ObjectEstimate, view: ParseResult, hand: HandSpec, clearance: f
     return height < FLAT_MAX and float(np.min(obj.extents[:2])) > hand.max_opening - 2 * clearance
 
 
+BEYOND_JOIN = 0.1  # [m]
 PITCHES = np.radians([0.0, 25.0, 45.0])  # the approach tilted down from horizontal
 YAWS = np.radians([0.0, 30.0, -30.0])  # and turned from square to the edge
 
@@ -194,6 +205,10 @@ def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: 
                     continue
                 for dt in (0.0, 0.02, -0.02):
                     p = np.append(s * e.normal + (t0 + dt) * e.tangent, table_z + thick / 2)
+                    # Closed, the fingers turn the object into the pads' plane: tilted down
+                    # as far as the approach, its far side hangs that much lower.
+                    far = float(np.max((P[:, :2] - p[:2]) @ h[:2])) if len(P) else 0.0
+                    hang_m = round(thick / 2 + max(far, 0.0) * float(np.sin(pitch)), 4)
                     for sign in (1.0, -1.0):
                         y = sign * y0
                         R = np.column_stack([np.cross(y, z), y, z])
@@ -201,22 +216,29 @@ def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: 
                             R = rolls(R[None], np.array([hand.roll]))[0]
                         X_WG = Pose.from_pos_mat(p, R)
                         score = 1.0 - abs(dt) * 5 - 0.3 * float(pitch) - 0.3 * abs(float(yaw))
-                        out.append(Grasp(X_OG=obj.pose.inverse() @ X_WG, X_WG=X_WG, approach=z, width=thick,
-                                         hand=hand.kind, pregrasp_offset=0.08, score=score, kind=GraspKind.REGULAR,
-                                         provenance=f"skill/slide_to_edge/overhang{e.name}",
-                                         info={"overhang_m": round(over, 4), "edge": e.name, "object_centre": centre}))
+                        for back in PREGRASPS:
+                            out.append(Grasp(X_OG=obj.pose.inverse() @ X_WG, X_WG=X_WG, approach=z, width=thick,
+                                             hand=hand.kind, pregrasp_offset=back, score=score - (back < 0.08),
+                                             kind=GraspKind.REGULAR, provenance=f"skill/slide_to_edge/overhang{e.name}",
+                                             info={"overhang_m": round(over, 4), "edge": e.name,
+                                                   "object_centre": centre, "hang_m": hang_m}))
     return out
 
 
 def plan_edge_slide(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, sdf: SignedDistanceField,
-                    overhang: float = OVERHANG, slid: list[Slid] | None = None) -> tuple[EdgePlan | None, str]:
+                    overhang: float = OVERHANG, slid: list[Slid] | None = None,
+                    failed: list[tuple[np.ndarray, str]] | None = None) -> tuple[EdgePlan | None, str]:
     """The nearest free edge ``obj`` can be slid to and grasped at (module docstring), or
-    None and why not."""
+    None and why not. ``slid``: as ``footprint``'s; ``failed``: (centre, edge) of slides
+    that did not go, skipped for an object within 5 cm of that centre."""
     c = np.asarray(obj.pose.pos, dtype=float)
     P = footprint(obj, view.beyond, slid)
     tried: list[str] = []
     edges = sorted(free_edges(pp.scene), key=lambda e: e.offset - float(c[:2] @ e.normal))
     for e in edges:
+        if any(name == e.name and np.linalg.norm(np.asarray(at)[:2] - c[:2]) < 0.05 for at, name in failed or []):
+            tried.append(f"{e.name}: a slide there did not go")
+            continue
         r = radius_along(obj, e.normal, P)
         if r - (e.offset - float(c[:2] @ e.normal)) >= MIN_OVERHANG:
             # Already over this edge (slid there before): the grasp on it is what failed.
@@ -299,22 +321,29 @@ def _down(yaw: float) -> np.ndarray:
 
 
 def _press_R(pp: PickPlace, obj: ObjectEstimate, start: np.ndarray, end: np.ndarray) -> np.ndarray | None:
-    """A hand orientation, pointing down, that the arm reaches 4 cm above the closed
-    fingertips' touch on the object's top both where the slide starts and where it ends.
-    (Also asking for a continuous straight line between the two chose longer slides to
-    edges the grasp then failed at: 1 of 8 plates instead of 3.)"""
+    """A hand orientation, pointing down, from which the arm reaches 4 cm above the closed
+    fingertips' touch on the object's top where the slide starts (with the poke down from
+    there continuous, ``_above``) and where it ends. (Also asking for a continuous straight
+    line between the two chose longer slides to edges the grasp then failed at: 1 of 8
+    plates instead of 3.)"""
     r = pp.robot
-    top = float(obj.pose.pos[2] + obj.extents[2] / 2)
-    reach = float(pp.hand.finger_depth + (pp.hand.depth_below_top or 0.0))
+    z = _press_z(pp, obj)
     for yaw in np.radians([0.0, 90.0, 45.0, -45.0, 180.0, -90.0]):
         R = _down(float(yaw))
-        ok = True
-        for p in (start, end):
-            res = r.ik.solve(Pose.from_pos_mat(np.array([p[0], p[1], top + reach + 0.04]), R), r.q(), pp.rng, restarts=6)
-            ok = ok and res.success and not pp.transfer.furniture.in_collision(res.q)
-        if ok:
+        if _above(pp, Pose.from_pos_mat(np.array([start[0], start[1], z]), R)) is None:
+            continue
+        # (Near the arm's base, where a slide towards it ends, the folded solutions lie far
+        # from the ready pose: many restarts.)
+        res = r.ik.solve(Pose.from_pos_mat(np.array([end[0], end[1], z]), R), r.q(), pp.rng, restarts=24)
+        if res.success and not pp.transfer.furniture.in_collision(res.q):
             return R
     return None
+
+
+def _press_z(pp: PickPlace, obj: ObjectEstimate) -> float:
+    """The tcp's height 4 cm above the closed fingertips' touch on ``obj``'s top [m]."""
+    top = float(obj.pose.pos[2] + obj.extents[2] / 2)
+    return top + float(pp.hand.finger_depth + (pp.hand.depth_below_top or 0.0)) + 0.04
 
 
 def _executable(pp: PickPlace, grasps: list[Grasp]) -> bool:
@@ -351,12 +380,9 @@ def slide_to_edge(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: E
     """Execute ``plan`` (module docstring); telemetry ``slid_m`` (how far the hand went
     along), ``planned_m``, ``drag_n`` (the mean horizontal force it felt) and ``edge``."""
     r = pp.robot
-    top = float(obj.pose.pos[2] + obj.extents[2] / 2)
     r.hand.close_with_force(r.hand.config.grip_force)
     r.run(0.4)
-    # Above the start: the press pose's orientation, moved back over the object's centre.
-    reach = float(pp.hand.finger_depth + (pp.hand.depth_below_top or 0.0))
-    X = Pose.from_pos_mat(np.array([plan.start[0], plan.start[1], top + reach + 0.04]), plan.press_R)
+    X = Pose.from_pos_mat(np.array([plan.start[0], plan.start[1], _press_z(pp, obj)]), plan.press_R)
     q = _above(pp, X)
     if q is None:
         return Outcome.fail(Failure.UNREACHABLE, "no arm configuration above the object to press down on it from")
@@ -368,7 +394,7 @@ def slide_to_edge(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: E
     if not out.success:
         return out
     n = np.append(plan.edge.normal, 0.0)
-    X0, drag = press_and_slide(r, n, plan.distance, press, speed)
+    X0, drag = press_and_slide(r, n, plan.distance, press, speed, arrive=0.01)
     moved = float((r.tcp().pos - X0.pos)[:2] @ n[:2])
     r.hold()
     retreat(r, 0.05, direction=np.array([0.0, 0.0, 1.0]))
