@@ -130,3 +130,21 @@ def test_the_skills_bench_alternates_its_skills_and_grades_each_apart():
     assert m["success_slide_to_edge"] == 0.5 and m["success_simple_pick"] == 1.0
     assert m["failures_slide_to_edge"] == {"unreachable": 1} and m["slid_fraction"] == 0.5
     assert m["false_success_rate"] == 0.5 and m["attempts_slide_to_edge"] == 1.5 and m["wall_s_per_trial"] == 2.0
+
+
+def test_a_tilted_rim_grasp_knows_its_object_hangs_lower_and_lifts_higher_for_it():
+    from autograsp.grasping.feasibility import lift_for
+    from autograsp.grasping.parametric import HandSpec
+    from autograsp.skills.slide_to_edge import overhang_grasps
+    from autograsp.world.scene import SceneSpec
+
+    hand = HandSpec("parallel", max_opening=0.08, finger_depth=0.03, tip_clearance=0.022)
+    gs = overhang_grasps(hand, _plate((0.40, 0.45 - 0.11 + 0.05)), TABLE, SceneSpec(objects=[]))
+    level = [g for g in gs if abs(g.approach[2]) < 1e-9]
+    steep = [g for g in gs if g.approach[2] < -0.7]
+    assert level and steep
+    assert all(abs(g.info["hang_m"] - 0.0075) < 1e-4 and lift_for(g, 0.15) == 0.15 for g in level)
+    # 45 deg down, the far rim ~19 cm along the pads: ~13 cm below the hand.
+    assert all(0.10 < g.info["hang_m"] < 0.16 and abs(lift_for(g, 0.15) - (g.info["hang_m"] + 0.05)) < 1e-9
+               for g in steep)
+    np.testing.assert_allclose(level[0].info["object_centre"][:2], [0.40, 0.39], atol=0.005)

@@ -34,7 +34,7 @@ from autograsp.behaviors.transfer import Transfer
 from autograsp.errors import ConfigError
 from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps, wall_grasps
 from autograsp.grasping.collision import HandSpheres, collision_free, lands_on, opens_into
-from autograsp.grasping.feasibility import CHECKS, Executable, first_executable
+from autograsp.grasping.feasibility import CHECKS, Executable, first_executable, lift_for
 from autograsp.grasping.methods import GraspMethod, MethodError, Observation, order, validate
 from autograsp.grasping.parametric import Grasp, GraspKind, HandSpec, ParametricPlanner
 from autograsp.grasping.ranking import rank
@@ -327,9 +327,7 @@ class PickPlace:
         def clear() -> None:
             squeezed[0] = during and squeeze(self.robot, gp.grasp, length)
 
-        # High enough for what the grasp knows hangs below the hand to clear the table.
-        height = max(self.cfg.lift_height, float(gp.grasp.info.get("hang_m", 0.0)) + 0.05)
-        out = lift(self.robot, height, speed=self.cfg.lift_speed, on_clear=clear)
+        out = lift(self.robot, lift_for(gp.grasp, self.cfg.lift_height), speed=self.cfg.lift_speed, on_clear=clear)
         if squeezed[0]:
             self.robot.hand.hold_grip()
         if not out.success and out.telemetry.get("moved_m", 0.0) < 0.01:

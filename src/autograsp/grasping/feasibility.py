@@ -30,6 +30,13 @@ class Executable:
     checked: int
 
 
+def lift_for(g: Grasp, lift_height: float) -> float:
+    """How far grasp ``g`` lifts [m]: ``lift_height``, or higher where the grasp knows its
+    object hangs lower below the hand (``Grasp.info["hang_m"]``: a flat object taken by its
+    rim with the hand tilted down) so that it clears the table by 5 cm."""
+    return max(lift_height, float(g.info.get("hang_m", 0.0)) + 0.05)
+
+
 def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Grasp], None], rng: np.random.Generator,
                      lift_height: float, max_checks: int,
                      restarts: int = 6) -> tuple[Executable | None, dict[str, int]]:
@@ -71,7 +78,7 @@ def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Gras
             way_in = back.path[1:]
         # The lift is a straight line too (from a folded arm near the robot, one yaw's
         # jumps branches 4 cm up and another's does not).
-        up = cartesian_path(ik, q_g, Pose(g.X_WG.pos + [0, 0, lift_height], g.X_WG.quat), step_m=0.01)
+        up = cartesian_path(ik, q_g, Pose(g.X_WG.pos + [0, 0, lift_for(g, lift_height)], g.X_WG.quat), step_m=0.01)
         if not up.success:
             lost[CHECKS[3]] += 1
             continue
