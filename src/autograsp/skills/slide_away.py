@@ -104,21 +104,33 @@ def slide_away(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: Slid
             break
     if q is None:
         return Outcome.fail(Failure.UNREACHABLE, "no arm configuration above the object to slide it")
+    return press_down_and_slide(pp, view, q, x, plan.distance, press, speed, poke_m=0.08, least=0.5)
+
+
+def press_down_and_slide(pp: PickPlace, view: ParseResult, q: np.ndarray, direction: np.ndarray, distance: float,
+                         press: float, speed: float, poke_m: float, least: float, arrive: float | None = None,
+                         **tel: Any) -> Outcome:
+    """The steps both slides share: transfer (around everything ``view`` saw) to ``q``
+    over the object, the hand already closed; poke down onto it (at most ``poke_m``);
+    ``press_and_slide``; lift off 5 cm; open. Fails ``blocked`` when the hand went less
+    than ``least`` of ``distance``; telemetry ``slid_m``, ``drag_n``, ``planned_m`` and
+    ``tel``."""
+    r = pp.robot
     pp.transfer.around(pp.transfer.field(view))
     out = pp.transfer.goto(q)
     if not out.success:
         return out
-    out = poke(r, np.array([0.0, 0.0, -1.0]), 0.08, speed=pp.cfg.poke_speed, threshold=pp.cfg.contact_threshold)
+    out = poke(r, np.array([0.0, 0.0, -1.0]), poke_m, speed=pp.cfg.poke_speed, threshold=pp.cfg.contact_threshold)
     if not out.success:
         return out
-    X0, drag = press_and_slide(r, x, plan.distance, press, speed)
-    moved = float((r.tcp().pos - X0.pos)[:2] @ x[:2])
+    X0, drag = press_and_slide(r, direction, distance, press, speed, arrive=arrive)
+    moved = float((r.tcp().pos - X0.pos)[:2] @ direction[:2])
     r.hold()
     retreat(r, 0.05, direction=np.array([0.0, 0.0, 1.0]))
     r.hand.open()
-    tel: dict[str, Any] = dict(slid_m=moved, drag_n=float(np.mean(drag)) if drag else 0.0, planned_m=plan.distance)
-    if moved < 0.5 * plan.distance:
-        return Outcome.fail(Failure.BLOCKED, f"the hand slid {moved * 100:.1f} of {plan.distance * 100:.1f} cm", **tel)
+    tel = dict(slid_m=moved, drag_n=float(np.mean(drag)) if drag else 0.0, planned_m=distance, **tel)
+    if moved < least * distance:
+        return Outcome.fail(Failure.BLOCKED, f"the hand slid {moved * 100:.1f} of {distance * 100:.1f} cm", **tel)
     return Outcome.ok(**tel)
 
 

@@ -20,14 +20,13 @@ across the object's thickness (the parallel gripper and the three-finger hand).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from autograsp.grasping.parametric import Grasp, GraspKind, HandSpec, rolls
 from autograsp.outcome import Failure, Outcome
-from autograsp.primitives import poke, retreat
-from autograsp.skills.slide_away import press_and_slide
+from autograsp.skills.slide_away import press_down_and_slide
 from autograsp.spatial import Pose
 
 if TYPE_CHECKING:
@@ -386,21 +385,5 @@ def slide_to_edge(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: E
     q = _above(pp, X)
     if q is None:
         return Outcome.fail(Failure.UNREACHABLE, "no arm configuration above the object to press down on it from")
-    pp.transfer.around(pp.transfer.field(view))
-    out = pp.transfer.goto(q)
-    if not out.success:
-        return out
-    out = poke(r, np.array([0.0, 0.0, -1.0]), 0.06, speed=pp.cfg.poke_speed, threshold=pp.cfg.contact_threshold)
-    if not out.success:
-        return out
-    n = np.append(plan.edge.normal, 0.0)
-    X0, drag = press_and_slide(r, n, plan.distance, press, speed, arrive=0.01)
-    moved = float((r.tcp().pos - X0.pos)[:2] @ n[:2])
-    r.hold()
-    retreat(r, 0.05, direction=np.array([0.0, 0.0, 1.0]))
-    r.hand.open()
-    tel: dict[str, Any] = dict(slid_m=moved, planned_m=plan.distance, edge=plan.edge.name,
-                               drag_n=float(np.mean(drag)) if drag else 0.0)
-    if moved < 0.7 * plan.distance:
-        return Outcome.fail(Failure.BLOCKED, f"the hand slid {moved * 100:.1f} of {plan.distance * 100:.1f} cm", **tel)
-    return Outcome.ok(**tel)
+    return press_down_and_slide(pp, view, q, np.append(plan.edge.normal, 0.0), plan.distance, press, speed,
+                                poke_m=0.06, least=0.7, arrive=0.01, edge=plan.edge.name)
