@@ -63,7 +63,10 @@ class CartesianGains:
     Attributes:
         force: True where the direction is force-controlled.
         k_pp, k_pi: position P [N/m, N m/rad] and I [N/(m s)] gains.
-        k_fp, k_fi: force P [-] and I [1/s] gains.
+        k_fp, k_fi: force P [-] and I [1/s] gains. (P at 1.0, not 0.1: sliding the pads
+            under force away from the arm's base, where the arm's inertia couples the
+            friction into the normal direction, chattered at 0.1: 10 N RMS against 0.45 N,
+            ``bench control``.)
         k_fd: velocity damping in the force directions [N s/m, N m s/rad]; the seed's PI
             law alone rings against a stiff surface, so the force loop damps motion.
     """
@@ -71,7 +74,7 @@ class CartesianGains:
     force: tuple[bool, ...] = (False,) * 6
     k_pp: tuple[float, ...] = (800.0, 800.0, 800.0, 20.0, 20.0, 20.0)
     k_pi: tuple[float, ...] = (8000.0, 8000.0, 8000.0, 100.0, 100.0, 100.0)
-    k_fp: tuple[float, ...] = (0.1,) * 6
+    k_fp: tuple[float, ...] = (1.0,) * 6
     k_fi: tuple[float, ...] = (5.0,) * 6
     k_fd: tuple[float, ...] = (150.0, 150.0, 150.0, 2.0, 2.0, 2.0)
 

@@ -24,6 +24,7 @@ from autograsp.errors import CommandError, ConfigError, PlacementError
 from autograsp.robots.config import hand_posture_qadr
 from autograsp.robots.coupling import coupling
 from autograsp.sim.camera import Camera
+from autograsp.sim.sliding import SlidingNormal
 from autograsp.spatial import Pose, as_slice
 from autograsp.world.build import World, head_aim
 
@@ -101,6 +102,9 @@ class Simulator:
         seed = world.scene.seed if seed is None else seed
         self.rng = np.random.default_rng(seed)
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        # physics.decoupled_sliding: sliding contacts' normal force without the convex
+        # model's friction term (sim.sliding).
+        self.sliding = SlidingNormal() if world.scene.physics.decoupled_sliding else None
         self._cameras: dict[str, Camera] = {}
         self.scene_option = mujoco.MjvOption()
         self.scene_option.geomgroup[3] = 0  # collision-only geoms of meshes and the robot stay hidden
@@ -319,7 +323,8 @@ class Simulator:
         hand = self.hand_controller
         belt = self.conveyor
         seen = self.observers
-        if controller is None and hand is None and belt is None and self._hand_goal is None and not seen:
+        sliding = self.sliding
+        if controller is None and hand is None and belt is None and self._hand_goal is None and not seen and sliding is None:
             mujoco.mj_step(m, d, n)
             return
         act = self.arm_act
@@ -336,6 +341,8 @@ class Simulator:
                 if not math.isfinite(tau @ tau):  # one dot product: NaN or inf anywhere
                     raise CommandError(f"arm torque: controller returned a non-finite command {np.asarray(tau).tolist()}")
                 d.ctrl[act] = tau
+            if sliding is not None:
+                sliding(m, d)
             mujoco.mj_step2(m, d)
             if belt is not None:
                 belt.after_step()

@@ -13,6 +13,8 @@ the camera tells whether the object followed.
 
 from __future__ import annotations
 
+from collections import deque
+
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -134,33 +136,69 @@ def press_down_and_slide(pp: PickPlace, view: ParseResult, q: np.ndarray, direct
     return Outcome.ok(**tel)
 
 
+STALL_LAG = 0.03  # the hand this far behind its target [m] ...
+STALL_S = 0.3  # ... and this long without moving on 2 mm has stalled [s]
+FORCE_MARGIN = 60.0  # a push this much over the press, or sideways, ends the slide [N]
+
+
 def press_and_slide(robot, direction: np.ndarray, distance: float, press: float, speed: float,
                     arrive: float | None = None, wait_s: float = 2.0):
     """Servo ``press`` [N] down the task frame's z while the target slides ``distance``
     [m] along ``direction`` (world) on a minimum-jerk profile; the start pose and the
     horizontal force felt at each step. ``arrive`` [m]: after the profile, hold its end
     up to ``wait_s`` more until the hand is that close to it (a hand dragging a heavy
-    object lags its target by centimetres); else 0.2 s."""
+    object lags its target by centimetres); else 0.2 s.
+
+    The slide ends where the hand is, early, once it has stalled (``STALL_LAG`` behind
+    its target and no progress for ``STALL_S``: the object or the arm is blocked) or the
+    contact force exceeds the press by ``FORCE_MARGIN``: pushing on would only wind the
+    controller up (it pressed a blocked plate with 500 N and flung it)."""
     cc = robot.cartesian(force_gains("z"))
     X0 = cc.pose()
     T = distance / speed
     t0 = robot.t
     drag: list[float] = []
+    track: deque[tuple[float, float]] = deque()  # (time, progress along direction), the last STALL_S
+    state = {"target": 0.0, "force": 0.0, "frozen": None}
 
     class _Slide:
         def __call__(self, sim):
-            s, _ = min_jerk(min(1.0, (sim.t - t0) / T))
-            cc.set_target(Pose(X0.pos + s * distance * direction, X0.quat), force=np.array([0, 0, press, 0, 0, 0.0]))
+            frozen = state["frozen"]
+            if frozen is None:
+                s, _ = min_jerk(min(1.0, (sim.t - t0) / T))
+                state["target"] = s * distance
+                cc.set_target(Pose(X0.pos + s * distance * direction, X0.quat), force=np.array([0, 0, press, 0, 0, 0.0]))
             tau = cc(sim)
-            drag.append(float(np.linalg.norm(cc.measured_force(X0)[:2])))
+            f = cc.measured_force(X0)
+            drag.append(float(np.linalg.norm(f[:2])))
+            state["force"] = max(float(f[2]) - press, drag[-1])
             return tau
 
         def status(self):
             return cc.status()
 
+    def progress() -> float:
+        return float((robot.tcp().pos - X0.pos) @ direction)
+
+    def stuck(io) -> bool:
+        p, now = progress(), robot.t
+        track.append((now, p))
+        while len(track) > 1 and track[1][0] <= now - STALL_S:
+            track.popleft()
+        if state["force"] > FORCE_MARGIN:
+            return True
+        return state["target"] - p > STALL_LAG and track[0][0] <= now - STALL_S and p - track[0][1] < 0.002
+
+    def freeze() -> None:  # hold the press where the hand is
+        X = cc.pose()
+        state["frozen"] = X
+        cc.set_target(Pose(X.pos, X0.quat), force=np.array([0, 0, press, 0, 0, 0.0]))
+
     robot.arm = _Slide()
-    robot.run(T + 0.2)
-    if arrive is not None:
+    ended = robot.run(T + 0.2, until=stuck)
+    if not ended and arrive is not None:
         end = X0.pos + distance * direction
-        robot.run(wait_s, until=lambda io: float(np.linalg.norm((robot.tcp().pos - end)[:2])) < arrive)
+        robot.run(wait_s, until=lambda io: stuck(io) or float(np.linalg.norm((robot.tcp().pos - end)[:2])) < arrive)
+    freeze()
+    robot.run(0.1)
     return X0, drag

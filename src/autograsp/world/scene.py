@@ -217,12 +217,17 @@ class PhysicsSpec:
         noslip_iterations: post-solve iterations that remove slip at contacts; these keep
             a held object from creeping out of the hand (0 turns them off).
         settle_time: longest time given to objects to come to rest after placement [s].
+        decoupled_sliding: a sliding contact's normal force as that of a contact at rest
+            (``autograsp.sim.sliding``); False leaves MuJoCo's convex model, which
+            pushes a sliding contact apart the harder the more mass stands behind it
+            (an arm pressing its pads down, or an object, while it slides).
     """
 
     timestep: float = 0.002
     impratio: float = 10.0
     noslip_iterations: int = 3
     settle_time: float = 2.0
+    decoupled_sliding: bool = True
 
     def __post_init__(self) -> None:
         if not 0.0005 <= self.timestep <= 0.002:
