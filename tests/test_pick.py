@@ -20,7 +20,7 @@ from autograsp.sim.simulator import Simulator, settle
 from autograsp.spatial import Pose
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
-from autograsp.world.scene import RobotSpec, SceneSpec, SensorSpec
+from autograsp.world.scene import RobotSpec, SceneSpec, SensorSpec, WallSpec
 from conftest import no_ground_truth
 
 DOWN = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]])
@@ -548,5 +548,38 @@ def test_a_plate_wider_than_the_gripper_is_slid_over_the_table_edge_and_grasped_
         assert attempts[-1].success and attempts[-1].grasp["provenance"].startswith("skill/slide_to_edge/overhang"), log
         assert object_in_bin(sim, name), log
         assert start[0] > 0.5  # placed mid-table, 37 cm from the edge it went to
+    finally:
+        sim.close()
+
+
+def test_a_slide_into_a_wall_stops_where_the_hand_stalls_instead_of_pushing_on():
+    # A 1 kg box 3 cm from a wall, pressed with 40 N and slid 10 cm towards it: the slide
+    # ends once the hand stops making progress (pushing on to the end of the profile
+    # wound the controller up to 142 N against the wall).
+    from autograsp.behaviors.pick_place import PickPlace
+    from autograsp.skills.slide_away import press_and_slide
+    from autograsp.skills.slide_to_edge import _down
+
+    box = ObjectSpec("box", size=(0.08, 0.08, 0.04), mass=1.0, name="box", place=PlacementHint(x=0.5, y=0.37, yaw=0.0))
+    sim = Simulator(build_world(SceneSpec(objects=[box], walls=[WallSpec(edge="+y")], bin=None,
+                                          robot=RobotSpec(hand="parallel"), seed=3)))
+    try:
+        pp = PickPlace(SimRobot(sim), rng=np.random.default_rng(0))
+        settle(sim, pp.robot.joint)
+        r = pp.robot
+        z = sim.object_pose("box").pos[2] + 0.02 + pp.hand.finger_depth + (pp.hand.depth_below_top or 0.0) + 0.09
+        res = r.ik.solve(Pose.from_pos_mat(np.array([0.5, 0.37, z]), _down(np.pi / 2)), r.q(), pp.rng, restarts=12)
+        assert res.success
+        r.hand.close_with_force(r.hand.config.grip_force)
+        r.run(1.0)
+        assert pp.transfer.goto(res.q).success
+        assert poke(r, np.array([0.0, 0.0, -1.0]), 0.14, speed=pp.cfg.poke_speed, threshold=pp.cfg.contact_threshold).success
+        peak = [0.0]
+        sim.observers.append(lambda s: peak.__setitem__(0, max(peak[0], float(np.linalg.norm(s.wrench()[:3])))))
+        X0, drag, stop = press_and_slide(r, np.array([0.0, 1.0, 0.0]), 0.10, 40.0, 0.06)
+        moved = float((r.tcp().pos - X0.pos) @ np.array([0.0, 1.0, 0.0]))
+        assert stop in ("stalled", "force limit") and moved < 0.03, (stop, moved)
+        assert peak[0] < 100.0, peak
+        assert sim.object_pose("box").pos[1] > 0.375  # it did slide until the wall stopped it
     finally:
         sim.close()

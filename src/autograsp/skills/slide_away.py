@@ -14,7 +14,6 @@ the camera tells whether the object followed.
 from __future__ import annotations
 
 from collections import deque
-
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -125,20 +124,23 @@ def press_down_and_slide(pp: PickPlace, view: ParseResult, q: np.ndarray, direct
     out = poke(r, np.array([0.0, 0.0, -1.0]), poke_m, speed=pp.cfg.poke_speed, threshold=pp.cfg.contact_threshold)
     if not out.success:
         return out
-    X0, drag = press_and_slide(r, direction, distance, press, speed, arrive=arrive)
+    X0, drag, stop = press_and_slide(r, direction, distance, press, speed, arrive=arrive)
     moved = float((r.tcp().pos - X0.pos)[:2] @ direction[:2])
     r.hold()
     retreat(r, 0.05, direction=np.array([0.0, 0.0, 1.0]))
     r.hand.open()
-    tel = dict(slid_m=moved, drag_n=float(np.mean(drag)) if drag else 0.0, planned_m=distance, **tel)
+    tel = dict(slid_m=moved, drag_n=float(np.mean(drag)) if drag else 0.0, planned_m=distance, stopped=stop, **tel)
     if moved < least * distance:
-        return Outcome.fail(Failure.BLOCKED, f"the hand slid {moved * 100:.1f} of {distance * 100:.1f} cm", **tel)
+        why = f" ({stop})" if stop else ""
+        return Outcome.fail(Failure.BLOCKED, f"the hand slid {moved * 100:.1f} of {distance * 100:.1f} cm{why}", **tel)
     return Outcome.ok(**tel)
 
 
 STALL_LAG = 0.03  # the hand this far behind its target [m] ...
 STALL_S = 0.3  # ... and this long without moving on 2 mm has stalled [s]
-FORCE_MARGIN = 60.0  # a push this much over the press, or sideways, ends the slide [N]
+PRESS_MARGIN = 60.0  # pressing this much harder than asked ends the slide [N]
+DRAG_LIMIT = 2.5  # ... as does dragging with this many times the press sideways (friction 1.2
+# on the press and the object's weight stays under it)
 
 
 def press_and_slide(robot, direction: np.ndarray, distance: float, press: float, speed: float,
@@ -151,15 +153,17 @@ def press_and_slide(robot, direction: np.ndarray, distance: float, press: float,
 
     The slide ends where the hand is, early, once it has stalled (``STALL_LAG`` behind
     its target and no progress for ``STALL_S``: the object or the arm is blocked) or the
-    contact force exceeds the press by ``FORCE_MARGIN``: pushing on would only wind the
-    controller up (it pressed a blocked plate with 500 N and flung it)."""
+    contact force exceeds the press by ``PRESS_MARGIN`` or ``DRAG_LIMIT`` times it
+    sideways: pushing on would only wind the controller up (it pressed a blocked plate
+    with 500 N and flung it). The third value says which ("stalled", "force limit", or
+    "" when the slide ran its course)."""
     cc = robot.cartesian(force_gains("z"))
     X0 = cc.pose()
     T = distance / speed
     t0 = robot.t
     drag: list[float] = []
     track: deque[tuple[float, float]] = deque()  # (time, progress along direction), the last STALL_S
-    state = {"target": 0.0, "force": 0.0, "frozen": None}
+    state: dict[str, Any] = {"target": 0.0, "over": False, "frozen": None, "stop": ""}
 
     class _Slide:
         def __call__(self, sim):
@@ -171,7 +175,7 @@ def press_and_slide(robot, direction: np.ndarray, distance: float, press: float,
             tau = cc(sim)
             f = cc.measured_force(X0)
             drag.append(float(np.linalg.norm(f[:2])))
-            state["force"] = max(float(f[2]) - press, drag[-1])
+            state["over"] = f[2] > press + PRESS_MARGIN or drag[-1] > DRAG_LIMIT * press
             return tau
 
         def status(self):
@@ -185,9 +189,13 @@ def press_and_slide(robot, direction: np.ndarray, distance: float, press: float,
         track.append((now, p))
         while len(track) > 1 and track[1][0] <= now - STALL_S:
             track.popleft()
-        if state["force"] > FORCE_MARGIN:
+        if state["over"]:
+            state["stop"] = "force limit"
             return True
-        return state["target"] - p > STALL_LAG and track[0][0] <= now - STALL_S and p - track[0][1] < 0.002
+        if state["target"] - p > STALL_LAG and track[0][0] <= now - STALL_S and p - track[0][1] < 0.002:
+            state["stop"] = "stalled"
+            return True
+        return False
 
     def freeze() -> None:  # hold the press where the hand is
         X = cc.pose()
@@ -201,4 +209,4 @@ def press_and_slide(robot, direction: np.ndarray, distance: float, press: float,
         robot.run(wait_s, until=lambda io: stuck(io) or float(np.linalg.norm((robot.tcp().pos - end)[:2])) < arrive)
     freeze()
     robot.run(0.1)
-    return X0, drag
+    return X0, drag, state["stop"]
