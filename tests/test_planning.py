@@ -105,6 +105,26 @@ def test_start_or_goal_in_collision_or_out_of_limits_is_explained(blocked):
         planner.plan(a, b, method="chomp")
 
 
+def test_a_start_just_in_collision_escapes_to_the_nearest_free_configuration(blocked):
+    planner, a, b = blocked
+    inside = planner.ik.solve(Pose.from_pos_mat(np.array([0.5, 0.0, 0.95]), DOWN), rng=np.random.default_rng(0))
+    # Just into the block: the first configuration in collision from a towards inside.
+    cc = planner.checker
+    s = next(a + (inside.q - a) * u for u in np.linspace(0, 1, 400) if cc.in_collision(a + (inside.q - a) * u))
+    assert "obstacle_block" in cc.collision(s)
+    for method in ("auto", "rrt"):
+        r = planner.plan(s, b, method=method)
+        assert r.success, r.reason
+        assert np.array_equal(r.path[0], s) and 0 < r.info["escape_rad"] <= 0.08
+        assert cc.path(r.path[1:]) is None  # free from the way out on
+        assert np.allclose(r.path[-1], b)
+        traj = planner.timed(r.path)
+        assert planner.check_trajectory(traj, after_s=float(traj.times[1])) is None
+    # Deep inside: nothing free near, and it says so.
+    r = planner.plan(inside.q, b)
+    assert not r.success and r.reason.startswith("start in collision") and "no free configuration within" in r.reason
+
+
 def test_timed_trajectory_respects_velocity_and_acceleration_limits(blocked):
     planner, a, b = blocked
     path = planner.plan(a, b, method="stomp", timeout=5.0).path

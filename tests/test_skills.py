@@ -1,5 +1,7 @@
 """Skills: where each plans to act (the executions run in tests/test_pick.py)."""
 
+from dataclasses import replace
+
 import numpy as np
 
 from autograsp.perception.plane import plane_frame
@@ -86,6 +88,28 @@ def test_overhang_grasps_take_only_an_overhanging_rim_from_outside_the_table():
     assert max(gs, key=lambda g: g.score) in level
     # Too tall to slide and grasp this way.
     assert overhang_grasps(hand, _plate((0.40, 0.45 - 0.11 + 0.05), thick=0.06), TABLE, scene) == []
+
+
+def test_a_rim_grasp_on_the_overhang_grips_with_the_hands_firmest_force():
+    from types import SimpleNamespace
+
+    from autograsp.behaviors.pick_config import PickConfig
+    from autograsp.behaviors.recipes import recipe_for
+    from autograsp.grasping.parametric import HandSpec
+    from autograsp.robots.config import desktop_gripper, parallel_hand
+    from autograsp.skills.slide_to_edge import overhang_grasps
+    from autograsp.world.scene import SceneSpec
+
+    hand = HandSpec("parallel", max_opening=0.08, finger_depth=0.03, tip_clearance=0.022)
+    rim = overhang_grasps(hand, _plate((0.40, 0.45 - 0.11 + 0.05)), TABLE, SceneSpec(objects=[]))[0]
+    plain = replace(rim, info={})
+    for cfg_hand, firm in ((parallel_hand(), 38.0), (desktop_gripper(), 8.0)):
+        robot = SimpleNamespace(hand=SimpleNamespace(config=cfg_hand))
+        force = recipe_for(rim).force
+        assert force(robot, SimpleNamespace(grasp=rim), PickConfig()) == firm
+        assert force(robot, SimpleNamespace(grasp=plain), PickConfig()) == cfg_hand.grip_force
+        # A configured grip force is the user's: it wins.
+        assert force(robot, SimpleNamespace(grasp=rim), PickConfig(grip_force=12.0)) == 12.0
 
 
 def test_a_plate_slid_past_the_cameras_view_keeps_its_footprint_from_before_the_slide():

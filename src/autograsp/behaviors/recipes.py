@@ -103,8 +103,16 @@ class Recipe:
         return 0.0
 
     def force(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> float:
-        """The closing force [N] (per finger for a tendon hand)."""
-        return cfg.grip_force if cfg.grip_force is not None else robot.hand.config.grip_force
+        """The closing force [N] (per finger for a tendon hand): the configured one, or
+        the hand's firmest for a grasp that says it holds the object far from its centre
+        of mass (``info["firm"]``: a rim grasp on the overhang of a slid book, whose weight
+        turned it out of the 20 N grip while carrying)."""
+        if cfg.grip_force is not None:
+            return cfg.grip_force
+        hand = robot.hand.config
+        if gp.grasp.info.get("firm") and hand.max_grip_force is not None:
+            return hand.max_grip_force
+        return hand.grip_force
 
     def presses(self, gp: GraspPlan, hand: HandConfig) -> bool:
         """Whether the hand servos a downward force while it closes."""

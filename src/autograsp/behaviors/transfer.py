@@ -86,14 +86,23 @@ class Transfer:
         if not plan.success:
             return Outcome.fail(Failure.NO_PATH, plan.reason, planning_ms=plan.planning_ms)
         traj = self.planner.timed(plan.path, speed=self.speed)
-        hit = self.planner.check_trajectory(traj)
+        hit = self.planner.check_trajectory(traj, after_s=_escaped_s(traj, plan))
         if hit:
             # The spline cut a corner between checked waypoints (into the bin's wall, past
             # a near-base posture): through a dense copy of the path it keeps to it.
             traj = self.planner.timed(densify(plan.path, 0.05), speed=self.speed)
-            hit = self.planner.check_trajectory(traj)
+            hit = self.planner.check_trajectory(traj, after_s=_escaped_s(traj, plan))
             if hit:
                 return Outcome.fail(Failure.NO_PATH, f"the timed trajectory collides ({hit})",
                                     planning_ms=plan.planning_ms)
         out = follow(self.robot, traj, guard=guard)
         return Outcome(out.success, out.reason, dict(out.telemetry, planning_ms=plan.planning_ms))
+
+
+def _escaped_s(traj, plan) -> float:
+    """When ``traj`` through ``plan``'s path is out of the collision it started in (the
+    time of the path's second waypoint; 0 for a start that was free)."""
+    if "escape_rad" not in plan.info:
+        return 0.0
+    w = np.asarray(traj.waypoints)
+    return float(traj.times[int(np.argmin(np.linalg.norm(w - plan.path[1], axis=1)))])

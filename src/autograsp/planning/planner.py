@@ -26,6 +26,8 @@ from autograsp.robots.config import joint_limits
 
 # Panda joint speed limits [rad/s] (datasheet) and a conservative acceleration limit.
 METHODS = ("stomp", "rrt", "auto")
+ESCAPE_RADII = (0.01, 0.02, 0.04, 0.08)  # [rad] (max over the joints) where ``escape`` looks, nearest first
+ESCAPE_SAMPLES = 24  # directions at each
 
 
 class MotionPlanner:
@@ -92,15 +94,46 @@ class MotionPlanner:
         """A collision-free joint path; ``auto`` runs STOMP and falls back to RRT-Connect."""
         if method not in METHODS:
             raise ConfigError(f"plan method: got {method!r}; allowed: {', '.join(METHODS)}")
-        if method == "rrt":
-            return self.rrt.plan(start, goal, timeout)
-        r = self.stomp.plan(start, goal, timeout)
-        if r.success or method == "stomp" or r.reason.startswith(("start", "goal")):
+        r = self.rrt.plan(start, goal, timeout) if method == "rrt" else self.stomp.plan(start, goal, timeout)
+        if r.reason.startswith("start in collision"):
+            return self._escaping(start, goal, method, timeout, r)
+        if r.success or method != "auto" or r.reason.startswith(("start", "goal")):
             return r
         fallback = self.rrt.plan(start, goal, timeout)
         fallback.info["stomp_failure"] = r.reason
         fallback.planning_ms += r.planning_ms
         return fallback
+
+    def escape(self, start: np.ndarray) -> np.ndarray | None:
+        """The nearest configuration the checker finds free within ``ESCAPE_RAD`` of a
+        ``start`` in collision (a contact pushed the arm a few millimetres into the
+        furniture or into itself, and every plan from there fails), or None: random
+        directions at growing radii, seeded by nothing but ``start`` (MoveIt's
+        start-state fixing does the same)."""
+        lo, hi = self.chain.limits[:, 0], self.chain.limits[:, 1]
+        rng = np.random.default_rng(np.frombuffer(np.round(start, 6).tobytes(), dtype=np.uint32))
+        for radius in ESCAPE_RADII:
+            u = rng.normal(size=(ESCAPE_SAMPLES, len(start)))
+            u /= np.max(np.abs(u), axis=1, keepdims=True)
+            for q in np.clip(start + radius * u, lo, hi):
+                if not self.checker.in_collision(q):
+                    return q
+        return None
+
+    def _escaping(self, start: np.ndarray, goal: np.ndarray, method: str, timeout: float,
+                  failed: PlanResult) -> PlanResult:
+        """``plan`` from a start in collision: straight out to ``escape``'s configuration,
+        then on from there; the result's ``info["escape_rad"]`` says how far the way out
+        went (its first segment, from inside the collision, the only one unchecked)."""
+        q1 = self.escape(start)
+        if q1 is None:
+            failed.reason += f" (no free configuration within {ESCAPE_RADII[-1]:.2f} rad)"
+            return failed
+        r = self.plan(q1, goal, method, timeout)
+        r.path = np.vstack([start, r.path])
+        r.planning_ms += failed.planning_ms
+        r.info["escape_rad"] = round(float(np.max(np.abs(q1 - start))), 4)
+        return r
 
     def timed(self, path: np.ndarray, speed: float = 1.0) -> SplineTrajectory:
         """A trajectory through ``path`` within ``speed`` x the joint limits."""
@@ -108,11 +141,13 @@ class MotionPlanner:
             raise ConfigError(f"speed: got {speed!r}; expected a fraction in (0, 1] of the joint limits")
         return SplineTrajectory.fit(path, speed * self.max_vel, speed * self.max_acc)
 
-    def check_trajectory(self, traj, step_rad: float = math.radians(1.0), stray_rad: float = 0.01) -> str | None:
+    def check_trajectory(self, traj, step_rad: float = math.radians(1.0), stray_rad: float = 0.01,
+                         after_s: float = 0.0) -> str | None:
         """Collision check of a timed spline through a checked path: the samples (every
         ``step_rad``) where it strays more than ``stray_rad`` from the straight segments
         between its waypoints (those the planner checked; a cubic spline bulges out
-        between widely spaced waypoints)."""
+        between widely spaced waypoints), from ``after_s`` on (the way out of a start in
+        collision, ``plan``'s ``escape_rad``, is not)."""
         w, times = traj.waypoints, traj.times
         n = max(2, math.ceil(float(np.max(np.abs(np.diff(w, axis=0)).sum(0))) / step_rad) * 2)
         t = np.linspace(0, traj.duration, n)
@@ -121,7 +156,7 @@ class MotionPlanner:
         d = w[k + 1] - w[k]
         u = np.clip(np.einsum("ij,ij->i", qs - w[k], d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-12), 0, 1)
         line = w[k] + u[:, None] * d  # the nearest point of the segment the sample is on
-        for i in np.flatnonzero(np.max(np.abs(qs - line), axis=1) > stray_rad):
+        for i in np.flatnonzero((np.max(np.abs(qs - line), axis=1) > stray_rad) & (t > after_s)):
             hit = self.checker.collision(qs[i])
             if hit:
                 return f"at {t[i]:.2f} s of {traj.duration:.2f} s: {hit}"

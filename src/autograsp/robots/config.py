@@ -57,6 +57,8 @@ class HandConfig:
             underactuated fingers with knuckle gauges).
         grip_force: closing force of a grasp [N] (a tendon hand's: per finger, the thumb
             pressing ``thumb_ratio`` times as hard).
+        max_grip_force: the firmest grip asked for [N] (a grasp far from the object's
+            centre of mass: ``Recipe.force``); None: ``grip_force``.
         thumb_ratio: the thumb's force over the other fingers' (1: no thumb).
         press_force: downward force while closing on a flat object [N]: a tendon hand's
             fingertips must slide along the table as they curl (6 and 15 N held them
@@ -102,6 +104,7 @@ class HandConfig:
     thumb: int = 0
     driver: str = "gripper"
     grip_force: float = 20.0
+    max_grip_force: float | None = None
     thumb_ratio: float = 1.0
     press_force: float = 15.0
     clearance: float = 0.004
@@ -172,6 +175,7 @@ def parallel_hand(prefix: str = "hand/") -> HandConfig:
         camera=f"{prefix}wrist",
         palm_depth=0.036,  # the palm's face 3.8 cm behind the tcp in parallel_gripper.xml
         ctrl_speed=0.15,
+        max_grip_force=38.0,  # under the 40 N force range of its actuator, so that the limit governs
     )
 
 
@@ -179,7 +183,7 @@ def desktop_gripper(prefix: str = "hand/") -> HandConfig:
     """The desktop arm's small gripper (``desktop_gripper.xml``: the parallel gripper's
     names, 0-27.5 mm, 8 N)."""
     return replace(parallel_hand(prefix), kind="desktop_gripper", open_ctrl=(0.0275,), max_opening=0.0275,
-                   grip_force=8.0, clearance=0.003, finger_depth=0.012,
+                   grip_force=8.0, max_grip_force=None, clearance=0.003, finger_depth=0.012,
                    depth_below_top=0.012,  # the 24 mm pads centred 12 mm under the top
                    tip_clearance=0.014,
                    palm_depth=0.022,  # the palm's face 2.2 cm behind the tcp

@@ -93,10 +93,13 @@ def slide_away(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: Slid
     R = np.column_stack([a, np.cross([0.0, 0.0, -1.0], a), [0.0, 0.0, -1.0]])
     r.hand.close_with_force(r.hand.config.grip_force)
     r.run(0.4)
+    pp.transfer.hand_at(r.io.hand_posture())  # the checks below with the fingers as they closed
     # Above the top by the closed fingers' reach below the tcp and 4 cm.
     reach = float(pp.hand.finger_depth + (pp.hand.depth_below_top or 0.0))
     q = None
-    for yaw in (0.0, np.pi):  # the hand is symmetric about its approach
+    # Narrow towards the obstacle first (a gripper is symmetric about its approach); then
+    # turned a quarter, where the fingers of another hand may clear the obstacle's top.
+    for yaw in (0.0, np.pi, np.pi / 2, -np.pi / 2):
         Rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
         X = Pose.from_pos_mat(np.array([obj.pose.pos[0], obj.pose.pos[1], top + reach + 0.04]), R @ Rz)
         res = r.ik.solve(X, r.q(), pp.rng, restarts=6)

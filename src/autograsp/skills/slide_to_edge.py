@@ -166,8 +166,8 @@ def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: 
     ``MIN_OVERHANG`` or more: the approach towards the table, level or tilted down
     (``PITCHES``), square to the edge or turned (``YAWS``), the fingers closing across the
     object's thickness, the fingertips ``TIP_GAP`` outside the edge; at the overhang's
-    middle and 2 cm to either side of it, with the hand either way up. The level, square,
-    middle ones score highest. ``beyond``, ``slid``: as ``footprint``'s."""
+    middle and 2 cm to either side of it, with the hand either way up, held with the
+    hand's firmest grip (``info["firm"]``). The level, square, middle ones score highest. ``beyond``, ``slid``: as ``footprint``'s."""
     top = float(obj.pose.pos[2] + obj.extents[2] / 2)
     if top - table_z > FLAT_MAX:
         return []
@@ -220,7 +220,7 @@ def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: 
                                              hand=hand.kind, pregrasp_offset=back, score=score - (back < 0.08),
                                              kind=GraspKind.REGULAR, provenance=f"skill/slide_to_edge/overhang{e.name}",
                                              info={"overhang_m": round(over, 4), "edge": e.name,
-                                                   "object_centre": centre, "hang_m": hang_m}))
+                                                   "object_centre": centre, "hang_m": hang_m, "firm": True}))
     return out
 
 
@@ -381,6 +381,7 @@ def slide_to_edge(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: E
     r = pp.robot
     r.hand.close_with_force(r.hand.config.grip_force)
     r.run(0.4)
+    pp.transfer.hand_at(r.io.hand_posture())  # the checks below with the fingers as they closed
     X = Pose.from_pos_mat(np.array([plan.start[0], plan.start[1], _press_z(pp, obj)]), plan.press_R)
     q = _above(pp, X)
     if q is None:
