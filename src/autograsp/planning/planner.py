@@ -105,11 +105,11 @@ class MotionPlanner:
         return fallback
 
     def escape(self, start: np.ndarray) -> np.ndarray | None:
-        """The nearest configuration the checker finds free within ``ESCAPE_RAD`` of a
-        ``start`` in collision (a contact pushed the arm a few millimetres into the
-        furniture or into itself, and every plan from there fails), or None: random
-        directions at growing radii, seeded by nothing but ``start`` (MoveIt's
-        start-state fixing does the same)."""
+        """The nearest configuration the checker finds free within ``ESCAPE_RADII`` (at
+        most 0.08 rad) of a ``start`` in collision (a contact pushed the arm a few
+        millimetres into the furniture or into itself, and every plan from there fails),
+        or None: random directions at growing radii, seeded by nothing but ``start``
+        (MoveIt's start-state fixing does the same)."""
         lo, hi = self.chain.limits[:, 0], self.chain.limits[:, 1]
         rng = np.random.default_rng(np.frombuffer(np.round(start, 6).tobytes(), dtype=np.uint32))
         for radius in ESCAPE_RADII:

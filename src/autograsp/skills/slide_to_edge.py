@@ -167,7 +167,8 @@ def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: 
     (``PITCHES``), square to the edge or turned (``YAWS``), the fingers closing across the
     object's thickness, the fingertips ``TIP_GAP`` outside the edge; at the overhang's
     middle and 2 cm to either side of it, with the hand either way up, held with the
-    hand's firmest grip (``info["firm"]``). The level, square, middle ones score highest. ``beyond``, ``slid``: as ``footprint``'s."""
+    hand's firmest grip (``info["firm"]``). The level, square, middle ones score
+    highest. ``beyond``, ``slid``: as ``footprint``'s."""
     top = float(obj.pose.pos[2] + obj.extents[2] / 2)
     if top - table_z > FLAT_MAX:
         return []
