@@ -367,7 +367,8 @@ def test_the_open_hand_must_not_reach_into_the_object():
     # the tcp) they reach into it. (The tcp's z points down, along the approach.)
     table = 0.75
     pads = HandSpheres(np.array([[0.0, y, z] for y in (-0.045, 0.045) for z in np.arange(0.0, 0.031, 0.0025)]), np.full(26, 0.005))
-    g = SimpleNamespace(X_WG=Pose(np.array([0.5, 0.0, table + 0.04]), np.array([0.0, 1.0, 0.0, 0.0])))
+    g = SimpleNamespace(X_WG=Pose(np.array([0.5, 0.0, table + 0.04]), np.array([0.0, 1.0, 0.0, 0.0])),
+                        approach=np.array([0.0, 0.0, -1.0]), pregrasp_offset=0.08)
 
     def ring(r, z):
         a = np.linspace(0, 2 * np.pi, 90, endpoint=False)
@@ -378,6 +379,12 @@ def test_the_open_hand_must_not_reach_into_the_object():
     assert not opens_into(g, pads, can, table)
     assert opens_into(g, pads, bowl, table)
     assert not opens_into(g, pads, np.zeros((0, 3)), table)
+    # A tape roll's top (a ring 5 cm high, 3.5-5 cm in radius) under one pad: where the
+    # hand stops, that pad is 1 cm under the top, clear of what the camera sees of it; on
+    # the way down from the pre-grasp it comes through the top.
+    top = np.vstack([ring(r, table + 0.05) + [0.0, 0.045 + 0.0425, 0.0] for r in np.linspace(0.035, 0.05, 6)])
+    assert not opens_into(SimpleNamespace(**{**vars(g), "pregrasp_offset": 0.0}), pads, top, table)
+    assert opens_into(g, pads, top, table)
 
 
 def test_a_box_whose_seen_mass_is_off_its_centre_is_also_grasped_over_the_mass():

@@ -68,18 +68,23 @@ def lands_on(g, hand: HandSpheres, points: np.ndarray, table_z: float, tol: floa
 
 
 def opens_into(g, hand: HandSpheres, points: np.ndarray, table_z: float, depth: float = 0.002,
-               max_points: int = 1500) -> bool:
-    """Whether the open hand at grasp ``g`` reaches ``depth`` or more into the target's
-    own ``points`` (those over the table): the object is wider, somewhere the fingers
-    reach down to, than they open (an upturned bowl taken by its narrow top, its flared
-    rim lower down wedged between a gripper's open pads: still held after opening). The
-    collision check leaves the target out; this is its test for the open hand."""
+               step: float = 0.005) -> bool:
+    """Whether the open hand reaches ``depth`` or more into the target's own ``points``
+    (those over the table) at grasp ``g`` or on its straight approach from the pre-grasp
+    (every ``step``): the object is wider, somewhere the fingers reach down to, than they
+    open (an upturned bowl taken by its narrow top, its flared rim lower down wedged
+    between a gripper's open pads: still held after opening), or a pad comes down on a
+    part of it on the way (a section of a tape roll whose pad, beside the roll where it
+    stops, lands on the ring's top 4 cm higher). The collision check leaves the target
+    out; this is its test for the open hand."""
+    from scipy.spatial import cKDTree
+
     P = np.asarray(points, dtype=float)
     P = P[P[:, 2] > table_z + 0.004]
     if len(P) == 0:
         return False
-    if len(P) > max_points:
-        P = P[:: int(np.ceil(len(P) / max_points))]
     c = hand.centres @ g.X_WG.rotation.T + g.X_WG.pos
-    d2 = np.min(((P[:, None, :] - c[None, :, :]) ** 2).sum(axis=2), axis=0)
-    return bool(np.any(np.sqrt(d2) - hand.radii < -depth))
+    back = np.arange(0.0, float(g.pregrasp_offset) + 1e-9, step)
+    C = c[None, :, :] - back[:, None, None] * np.asarray(g.approach, dtype=float)
+    d, _ = cKDTree(P).query(C.reshape(-1, 3))
+    return bool(np.any(d - np.tile(hand.radii, len(back)) < -depth))
