@@ -5,10 +5,12 @@ import numpy as np
 import pytest
 import trimesh
 
+from autograsp.behaviors.oracle_pick import object_in_bin
 from autograsp.behaviors.pick_place import PickPlace
 from autograsp.grasping.antipodal import AntipodalSampler
 from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps
 from autograsp.grasping.parametric import HandSpec, ParametricPlanner
+from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate
 from autograsp.sim.robot import SimRobot
 from autograsp.spatial import Pose
@@ -38,6 +40,34 @@ def test_a_plate_four_millimetres_thin_is_found_and_an_empty_table_has_none():
         objs, view, _ = pp.perceive()
         assert not [o for o in objs if o.source == "low"], [(o.pose.pos, o.extents) for o in objs]
         sim.close()
+
+
+def test_a_two_millimetre_coin_is_found_by_its_colour_where_depth_cannot_see_it():
+    # 2 mm is under the head camera's depth noise 1.1 m away: the depth pass alone misses
+    # it; the colour pass finds it, and only it (the bin's floor between its walls and the
+    # table's border are not on the open table).
+    coin = ObjectSpec(kind="coin", name="coin", place=PlacementHint(x=0.62, y=0.25))
+    for colour, found in ((False, 0), (True, 1)):
+        sim, _ = settled(SceneSpec(objects=[coin], robot=RobotSpec(hand="parallel"), seed=5))
+        per = Perceiver(SimRobot(sim), colour=colour)
+        res, _ = per.look()
+        low = [o for o in res.objects if o.source == "low"]
+        assert len(low) == found, (colour, [(o.pose.pos, o.extents) for o in low])
+        if found:
+            truth = sim.object_pose("coin").pos
+            assert np.linalg.norm(low[0].pose.pos[:2] - truth[:2]) < 0.005, (low[0].pose.pos, truth)
+            assert low[0].extents[2] < 0.005 and 0.015 <= max(low[0].extents[:2]) <= 0.03, low[0].extents
+        sim.close()
+
+
+def test_a_coin_is_picked_by_its_rim_from_half_its_height_without_pressing():
+    coin = ObjectSpec(kind="coin", name="coin", place=PlacementHint(x=0.5, y=0.15))
+    sim, pp = _pick([coin], hand="parallel")
+    attempts = pp.clear()
+    assert object_in_bin(sim, "coin"), [a.reason for a in attempts]
+    g = attempts[0].grasp
+    assert g["recipe"] == "flat" and not g["press"] and g["force_n"] <= pp.cfg.pinch_narrow_force, g
+    sim.close()
 
 
 def test_a_ramps_low_end_under_min_height_is_part_of_it(tmp_path):

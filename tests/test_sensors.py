@@ -145,3 +145,16 @@ def test_the_camera_pose_comes_from_the_kinematics_and_its_calibration():
     assert np.allclose(exact.pos, true.pos, atol=1e-6) and np.allclose(exact.rotation, true.rotation, atol=1e-6)
     off = float(np.linalg.norm(est.pos - true.pos))
     assert 1e-5 < off < 0.005  # the calibration's error: 0.5 mm per axis at 1 sigma, and the encoders'
+
+
+def test_the_colour_image_has_the_cameras_noise_and_exact_reads_the_render():
+    scene = SceneSpec(objects=[], bin=None, robot=RobotSpec(hand="parallel"), cameras=[CameraSpec("head", "head")])
+    sim = Simulator(build_world(scene))
+    cam = SimRobot(sim).camera("head")
+    a, b = cam.rgb().astype(float), cam.rgb().astype(float)
+    clean = sim.camera("head").rgb().astype(float)
+    mid = (clean > 20) & (clean < 235)  # (clipped at 0 and 255)
+    assert abs(float(np.std((a - clean)[mid])) - SensorSpec().rgb_std) < 0.3
+    assert not np.array_equal(a, b)
+    exact = SimRobot(sim, sensors=SensorSpec(mode="exact")).camera("head")
+    assert np.array_equal(exact.rgb(), sim.camera("head").rgb())

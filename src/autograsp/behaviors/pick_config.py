@@ -35,9 +35,10 @@ class PickConfig:
         pinch_back_off: the pinch's back-off from the table before closing [m].
         span_back_off: the span's back-off from the table before closing [m] (its
             fingertips sink 1 cm as they close).
-        pinch_narrow_force: the finger force [N] of the narrow pinch and of a pinch on an object
-            thinner than 1.2 cm (the tendons curl the distal
-            phalanges when pulled harder, and the fingertips rise over a 1 cm brick).
+        pinch_narrow_force: the finger force [N] of the narrow pinch, of a pinch on an object
+            thinner than 1.2 cm (the tendons curl the distal phalanges when pulled harder,
+            and the fingertips rise over a 1 cm brick) and of a flat grasp on a sheet
+            (``recipes.SHEET``: a coin).
         centre_scale: a grasp this far off the object's seen mass centre scores nothing for
             centring [m] (1.8 cm off a 5.6 cm box, the three-finger hand's side fingers
             straddle its edge and the thumb turns it out).

@@ -7,7 +7,9 @@ recipe registered in ``RECIPES``; the pick loop does not change.
   regular: tare, approach along the grasp's axis until the grasp pose or a touch, close
     with force.
   flat (lower than ``flat_height``; screwdrivers, hammers): tare, quickly to 2 cm short,
-    poke until the fingers touch the table, close while servoing a downward force.
+    poke until the fingers touch the table, close while servoing a downward force; on a
+    sheet thinner than ``SHEET`` (a 2 mm coin) back off half its height and close gently
+    without pressing.
   pinch (flat objects at most 4.5 cm across): the two side fingers facing each other, the
     thumb curled away; poke to the table, back off 1.5 mm, close the two fingers; on an
     object thinner than 1.2 cm (plates, pins, rings) gently (3 N), and from the narrow
@@ -19,6 +21,8 @@ recipe registered in ``RECIPES``; the pick loop does not change.
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from autograsp.errors import CommandError
 from autograsp.grasping.parametric import Grasp, GraspKind
@@ -42,6 +46,17 @@ def preshape(g: Grasp, hand: HandConfig) -> str:
     if g.kind is GraspKind.PINCH:
         return "pinch_narrow" if g.width <= hand.pinch_narrow_width else "pinch"
     return "open"
+
+
+SHEET = 0.005  # [m] a flat object thinner than this is a sheet: a coin, a washer, a card
+
+
+def sheet(gp: GraspPlan) -> bool:
+    """Whether the target is a sheet (``SHEET``): pads closed on it from the table with
+    their lower edges on the table, pressed down, tilt a 2 mm coin up between them (it
+    dropped out on the lift, 2 of 16 coins); from half its height up, gently, they hold it
+    flat by its rim."""
+    return float(gp.target.extents[2]) < SHEET
 
 
 def thin(gp: GraspPlan) -> bool:
@@ -91,7 +106,7 @@ class Recipe:
             out = poke(robot, g.approach, 0.05, speed=cfg.poke_speed, threshold=cfg.contact_threshold, tare=False)
             if not out.success:
                 return out
-        back = self.back_off_m(cfg)
+        back = self.back_off_m(gp, cfg)
         if back:
             # Back off so that the fingertips sweep just over the table instead of dragging
             # on it.
@@ -99,7 +114,7 @@ class Recipe:
             move_straight(robot, Pose(up.pos - back * g.approach, up.quat), speed=0.05)
         return Outcome.ok(touched=True, **out.telemetry)
 
-    def back_off_m(self, cfg: PickConfig) -> float:
+    def back_off_m(self, gp: GraspPlan, cfg: PickConfig) -> float:
         return 0.0
 
     def force(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> float:
@@ -135,7 +150,14 @@ class Flat(Recipe):
     kind = GraspKind.FLAT
 
     def presses(self, gp: GraspPlan, hand: HandConfig) -> bool:
-        return gp.flat
+        return gp.flat and not sheet(gp)
+
+    def back_off_m(self, gp: GraspPlan, cfg: PickConfig) -> float:
+        return float(np.clip(0.5 * gp.target.extents[2], 0.0005, cfg.pinch_back_off)) if sheet(gp) else 0.0
+
+    def force(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> float:
+        f = super().force(robot, gp, cfg)
+        return min(f, cfg.pinch_narrow_force) if sheet(gp) else f
 
 
 class Pinch(Recipe):
@@ -152,7 +174,7 @@ class Pinch(Recipe):
         # drag over the table for 5 cm pressed down, and ride up over a 5 mm plate's edge.)
         return thin(gp) and preshape(gp.grasp, hand) == "pinch_narrow"
 
-    def back_off_m(self, cfg: PickConfig) -> float:
+    def back_off_m(self, gp: GraspPlan, cfg: PickConfig) -> float:
         # Pinching, the fingertips dip 1 mm, then rise as they close (dragged, the distal
         # phalanges curl and flick the object up).
         return cfg.pinch_back_off
@@ -174,7 +196,7 @@ class Span(Recipe):
     def pokes(self, gp: GraspPlan) -> bool:
         return True
 
-    def back_off_m(self, cfg: PickConfig) -> float:
+    def back_off_m(self, gp: GraspPlan, cfg: PickConfig) -> float:
         # Bent back, the fingertips sink 1 cm as they close the first 1 cm (dragged, they
         # stall on the table short of the object).
         return cfg.span_back_off

@@ -26,7 +26,8 @@ from autograsp.spatial import Pose
 
 @dataclass(frozen=True)
 class View:
-    """One depth image and where it was taken from.
+    """One depth image (with the colour image registered to it, where there is one) and
+    where it was taken from.
 
     Attributes:
         camera: the scene camera's name.
@@ -35,6 +36,7 @@ class View:
         X_WC: the camera's pose (OpenCV frame) when the image was taken.
         max_depth: largest valid depth [m].
         offset: first global pixel index of this view in a fused cloud.
+        rgb: (H, W, 3) uint8 colour image of the same pixels, or None.
     """
 
     camera: str
@@ -43,6 +45,7 @@ class View:
     X_WC: Pose
     max_depth: float = np.inf
     offset: int = 0
+    rgb: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -94,7 +97,7 @@ def fuse(views: list[View], stride: int = 1, voxel: float | None = None) -> tupl
         raise ConfigError("views: empty; fuse needs at least one depth view")
     placed, offset = [], 0
     for v in views:
-        placed.append(View(v.camera, v.depth, v.intrinsics, v.X_WC, v.max_depth, offset))
+        placed.append(View(v.camera, v.depth, v.intrinsics, v.X_WC, v.max_depth, offset, v.rgb))
         offset += placed[-1].size
     clouds = [depth_to_world(v, stride) for v in placed]
     pts = np.concatenate([c[0] for c in clouds])

@@ -13,6 +13,14 @@ bowl's floor) or touch one (an L's flat leg beside its upright one: merged into 
 the other low parts the region touches, a U-channel's two walls). Their points are
 fitted as any other cluster (``fitting.refit``), kept as "unknown" boxes where no shape
 fits.
+
+Where a view has a colour image, colour is a second cue (seed 004 found its coins and
+bricks in RGB, as depth could not): a block whose chromaticity, or whose brightness
+against the table's round it, stands out from the table's own by ``SIGMAS`` of the
+table's spread (and at least ``MIN_CHROMA`` / ``MIN_BRIGHTNESS``) is low whatever its
+height, if the table surrounds it (``TABLE_RING``: so a bin's floor between its walls, or
+the table's border against the floor, is not). A 2 mm coin 1.2 m from the head camera is
+found that way. What is the table's colour is not found by it: an honest limit.
 """
 
 from __future__ import annotations
@@ -35,6 +43,10 @@ _DIAMOND = np.abs(_r)[:, None] + np.abs(_r)[None, :] <= KEEP_OUT2  # the keep-ou
 DUPLICATE = 0.015  # [m] a low region centred this close to one found in another view is that one
 JOIN_HEIGHT = 0.03  # [m] low parts up to this high that one low region touches are joined
 TOUCH = 0.02  # [m] a low region this close to an object found already is a part of it (the keep-out and a few mm)
+MIN_CHROMA = 0.02  # the smallest chromaticity difference (r/(r+g+b), g/(r+g+b)) taken for an object
+MIN_BRIGHTNESS = 0.25  # the smallest |log| brightness ratio to the table round it taken for an object
+SHADING = 31  # [blocks] side of the window the table's local brightness is averaged over
+TABLE_RING = 0.6  # share of a colour region's surrounding blocks (2 blocks out) that must be table
 
 
 def find_low(result: ParseResult, views: list[View], desc: SceneDescription, keep=None) -> list[ObjectEstimate]:
@@ -82,6 +94,13 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
         cnt = ndimage.uniform_filter(n_low, WINDOW2, mode="constant")
         total = ndimage.uniform_filter(np.where(tall, np.float32(0.0), blk_sum), WINDOW2, mode="constant")
         low = valid & ~tall & (cnt > 0.6 * 4) & (total > threshold * cnt)
+        colour = None
+        if view.rgb is not None:
+            table_blk = valid & (np.abs(height_map) < desc.plane_distance)
+            colour, plain = _colour_blocks(view.rgb, table_blk, H2, W2)
+            on_table = ndimage.minimum_filter(valid & (height_map > -desc.plane_distance), size=5)
+            colour &= on_table & ~tall
+            low |= colour
         # Pixels already explained, and tall ones (an object's, the bin's, a wall's, the
         # robot's), with the rims their heights blur into: no low object.
         expl = np.zeros_like(tall)
@@ -120,7 +139,13 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
                 P, px = P[on], px[on]
             if len(P) < MIN_PIXELS:
                 continue
-            if float(np.median(P @ plane.normal + plane.offset)) < threshold:
+            coloured = colour is not None and colour[region].mean() >= 0.5
+            if coloured:
+                assert colour is not None
+                around = ndimage.binary_dilation(region, iterations=2) & ~region
+                if not (plain[around].mean() >= TABLE_RING if around.any() else False):
+                    continue  # not on the open table (a bin's floor, the table's border)
+            elif float(np.median(P @ plane.normal + plane.offset)) < threshold:
                 continue  # its windows were lifted by what stands beside it (a face's foot), not by it
             c = P.mean(0)
             seed = ObjectEstimate("unknown", {}, _pose_at(c), np.full(3, 0.1), P, px, float("nan"))
@@ -145,6 +170,29 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
     if gone:
         result.objects = [o for i, o in enumerate(result.objects) if i not in gone]
     return out
+
+
+def _colour_blocks(rgb: np.ndarray, table: np.ndarray, H2: int, W2: int) -> tuple[np.ndarray, np.ndarray]:
+    """(H2, W2) masks of the 2 x 2 blocks whose colour stands out from the table's, and of
+    the table's blocks of its plain colour; ``table`` marks the blocks at the table's height."""
+    img = np.asarray(rgb, dtype=np.float32)[:2 * H2, :2 * W2]
+    blk = 0.25 * (img[0::2, 0::2] + img[1::2, 0::2] + img[0::2, 1::2] + img[1::2, 1::2])
+    s = blk.sum(-1) + np.float32(3.0)  # (3 levels: a black pixel's chromaticity stays defined)
+    chroma = blk[..., :2] / s[..., None]
+    # The table's brightness round each block (its shading changes slowly), from table blocks only.
+    w = ndimage.uniform_filter(table.astype(np.float32), SHADING, mode="constant")
+    local = ndimage.uniform_filter(np.where(table, s, np.float32(0.0)), SHADING, mode="constant") / np.maximum(w, 1e-6)
+    bright = np.log(s / np.maximum(local, np.float32(1.0)))
+    if table.sum() < 100:
+        return np.zeros(table.shape, bool), np.zeros(table.shape, bool)
+    distinct = np.zeros(table.shape, bool)
+    for c, floor in ((chroma[..., 0], MIN_CHROMA), (chroma[..., 1], MIN_CHROMA), (bright, MIN_BRIGHTNESS)):
+        ref = c[table][::4]
+        med = float(np.median(ref))
+        sigma = 1.4826 * float(np.median(np.abs(ref - med)))
+        distinct |= np.abs(c - med) > max(floor, SIGMAS * sigma)
+    distinct &= w > 0.05  # table round it to compare with
+    return distinct, table & ~distinct
 
 
 def _heights(view: View, plane) -> np.ndarray:

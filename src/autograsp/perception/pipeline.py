@@ -32,10 +32,13 @@ class Perceiver:
         frames: depth frames averaged per view (the camera's temporal filter): noise of
             2.9 mm at the head camera's 1.2 m leaves a 1 cm brick 3 sigma above the
             table, and 4 frames halve it.
+        colour: read the colour image with each depth view too: flat objects that stand
+            out from the table by colour are found where the depth cannot see them (a
+            2 mm coin is under the head camera's depth noise; ``perception.low``).
     """
 
     def __init__(self, robot, camera: str = "head", desc: SceneDescription | None = None, robot_margin: float = 0.02,
-                 stride: int = 2, frames: int = 4) -> None:
+                 stride: int = 2, frames: int = 4, colour: bool = True) -> None:
         self.robot, self.camera = robot, robot.camera(camera)
         self.desc = desc or SceneDescription()
         m = robot.cell.model
@@ -62,11 +65,13 @@ class Perceiver:
 
             raise ConfigError(f"frames: got {frames}; expected an integer >= 1")
         self.frames = int(frames)
+        self.colour = bool(colour)
 
     def capture(self, camera: str | None = None) -> View:
         """Render one depth view from ``camera`` (default: the perceiver's) at the current state."""
         cam = self.camera if camera is None else self.robot.camera(camera)
-        return View(cam.name, cam.depth(frames=self.frames), cam.intrinsics, cam.X_WC(), cam.max_depth)
+        return View(cam.name, cam.depth(frames=self.frames), cam.intrinsics, cam.X_WC(), cam.max_depth,
+                    rgb=cam.rgb() if self.colour else None)
 
     def scan(self, aims: list[tuple[float, float]], controller, settle_s: float = 1.0,
              camera: str | None = None) -> list[View]:

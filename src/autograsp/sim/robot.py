@@ -78,7 +78,12 @@ class RobotCamera:
         return np.where(2 * count >= frames, total / np.maximum(count, 1), 0.0).astype(np.float32)
 
     def rgb(self) -> np.ndarray:
-        return self._cam.rgb()
+        """The colour image, with the sensor's per-channel noise unless exact."""
+        img = self._cam.rgb()
+        if self._spec.exact or not self._spec.rgb_std:
+            return img
+        noisy = img + self._rng.standard_normal(img.shape).astype(np.float32) * np.float32(self._spec.rgb_std)
+        return np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
 
     def X_WC(self) -> Pose:
         return self._robot._camera_pose(self._cam.cam_id) @ self._calib

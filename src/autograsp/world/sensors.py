@@ -30,6 +30,8 @@ class SensorSpec:
             (the projector's shadow and mixed pixels at object edges).
         depth_grazing_deg: pixels of a surface seen at more than this angle from its
             normal [deg] read nothing.
+        rgb_std: the colour image's noise per channel [levels of 255] (a colour camera's
+            shot and read noise at indoor light).
         ft_force_std, ft_torque_std: the wrist sensor's white noise [N, N m].
         ft_bias_force, ft_bias_torque: spread of its bias, drawn once per run [N, N m].
         ft_drift_force, ft_drift_torque: its random-walk drift [N/sqrt(s), N m/sqrt(s)].
@@ -48,6 +50,7 @@ class SensorSpec:
     depth_step_1m: float = 0.0005
     depth_edge_jump: float = 0.03
     depth_grazing_deg: float = 85.0
+    rgb_std: float = 3.0
     ft_force_std: float = 0.1
     ft_torque_std: float = 0.005
     ft_bias_force: float = 0.5
