@@ -70,6 +70,30 @@ def test_a_coin_is_picked_by_its_rim_from_half_its_height_without_pressing():
     sim.close()
 
 
+def test_a_can_flush_against_a_wall_is_grasped_below_its_top_not_above_the_wall():
+    # The wall's top, seen beside the can, was taken for the can's crown: the grasp went
+    # above the wall and closed on nothing. The wall is the cell's: its points are left
+    # out of what was seen, and the grasp collision field has it back exactly.
+    from autograsp.world.scene import WallSpec
+
+    can = ObjectSpec(kind="can", name="can", place=PlacementHint(near="wall"))
+    scene = SceneSpec(objects=[can], walls=[WallSpec("+y")], robot=RobotSpec(hand="parallel"), seed=2)
+    sim, _ = settled(scene)
+    pp = PickPlace(SimRobot(sim), rng=np.random.default_rng(0))
+    objs, view, _ = pp.perceive()
+    truth = sim.object_pose("can").pos
+    (est,) = [o for o in objs if np.linalg.norm(o.pose.pos[:2] - truth[:2]) < 0.05]
+    k = next(i for i, o in enumerate(view.objects) if o is est)
+    top = truth[2] + 0.06
+    assert abs(view.crown(k) - top) < 0.012, (view.crown(k), top)
+    wall_face = np.array([truth[0], sim.world.scene.table.xy_bounds()[1][1] - 0.03, truth[2]])
+    d, _ = pp.transfer.field(view, exclude=(k,), table=False, around=est.pose.pos).query(wall_face[None], gradient=False)
+    assert d[0] < 0.01, d  # the wall is in the field round the grasp
+    attempts = pp.clear()
+    assert object_in_bin(sim, "can"), [a.reason for a in attempts]
+    sim.close()
+
+
 def test_a_ramps_low_end_under_min_height_is_part_of_it(tmp_path):
     # A wedge 3.5 cm long rising from the table to 2.3 cm (a T-profile's tilted flange):
     # the segmentation sees its upper 2.3 cm; its lower end, 2 to 8 mm high and 1 cm wide,

@@ -239,7 +239,13 @@ def test_an_object_against_a_wall_is_not_taken_for_the_wall(sensors, radius_tol)
     ball = _nearest(res, sim.object_pose("s").pos[:2])
     assert ball.shape == "sphere" and abs(ball.params["radius"] - 0.03) < radius_tol
     assert np.linalg.norm(ball.pose.pos - sim.object_pose("s").pos) < 0.006
-    assert len(res.obstacles) > 1000  # the wall's points, kept for planning
+    # What is seen on the wall is the wall's (the cell's model has it): no estimate, no
+    # unexplained point there.
+    from autograsp.world.furniture import furniture_boxes
+
+    (wall,) = furniture_boxes(sim.model)
+    for P in [o.points for o in res.objects] + [res.obstacles.reshape(-1, 3)]:
+        assert not wall.inside(P, 0.009).any()
 
 
 def test_plane_under_heavy_clutter_and_small_clusters_are_explained():

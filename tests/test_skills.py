@@ -139,20 +139,29 @@ def test_a_plate_slid_past_the_cameras_view_keeps_its_footprint_from_before_the_
     assert len(footprint(seen, beyond + [0.0, 0.05, 0.0])) == len(seen.points)  # 5 cm off: not joined
 
 
-def test_the_skills_bench_alternates_its_skills_and_grades_each_apart():
-    from autograsp.bench.skills import SKILLS, case, summarise
+def test_the_skills_bench_alternates_its_contexts_and_grades_each_apart():
+    from autograsp.bench.skills import SKILLS, WALL_EDGES, case, scene, summarise
+    from autograsp.world.scene import RobotSpec, SensorSpec
 
-    cases = [case(i, 0) for i in range(8)]
-    assert [c[0] for c in cases[:4]] == ["slide_to_edge", "simple_pick"] * 2
+    cases = [case(i, 0) for i in range(16)]
+    assert [c[0] for c in cases[:8]] == ["slide_to_edge", "simple_pick", "wall", "small_flat"] * 2
     assert [c[1] for c in cases if c[0] == "slide_to_edge"] == ["plate", "book"] * 2
-    assert "book" not in SKILLS["simple_pick"] and len({c[2] for c in cases}) == 8  # a scene seed each
+    assert [c[1] for c in cases if c[0] == "small_flat"] == ["coin", "lego_brick", "flat_brick", "coin"]
+    assert "book" not in SKILLS["simple_pick"] and len({c[2] for c in cases}) == 16  # a scene seed each
+    walls = [scene(i, 0, RobotSpec(hand="parallel"), SensorSpec()) for i in (2, 6, 3)]
+    assert [w.edge for sc in walls[:2] for w in sc.walls] == list(WALL_EDGES) and not walls[2].walls
+    assert walls[0].random_objects.near_wall == 1.0  # flush against it
     slid = "blocked: no_grasp: too big; slid it 12.0 cm over the table's +y edge"
-    rows = [dict(skill="slide_to_edge", object="plate", success=True, attempts=2, reasons=[slid], detector=[(True, True)], wall_s=3.0),
-            dict(skill="slide_to_edge", object="book", success=False, attempts=1, reasons=["unreachable: no IK"], detector=[], wall_s=1.0),
-            dict(skill="simple_pick", object="can", success=True, attempts=1, reasons=[], detector=[(True, False)], wall_s=2.0)]
+    rows = [dict(skill="slide_to_edge", object="plate", success=True, attempts=2, reasons=[slid], detector=[(True, True)],
+                 wall_s=3.0, ran="slide_to_edge+regular"),
+            dict(skill="slide_to_edge", object="book", success=False, attempts=1, reasons=["unreachable: no IK"], detector=[],
+                 wall_s=1.0, ran=None),
+            dict(skill="simple_pick", object="can", success=True, attempts=1, reasons=[], detector=[(True, False)], wall_s=2.0,
+                 ran="regular")]
     m = summarise(rows)
-    assert m["success_slide_to_edge"] == 0.5 and m["success_simple_pick"] == 1.0
+    assert m["success_slide_to_edge"] == 0.5 and m["success_simple_pick"] == 1.0 and m["success_wall"] is None
     assert m["failures_slide_to_edge"] == {"unreachable": 1} and m["slid_fraction"] == 0.5
+    assert m["skills_slide_to_edge"] == {"slide_to_edge+regular": 1} and m["skills_simple_pick"] == {"regular": 1}
     assert m["false_success_rate"] == 0.5 and m["attempts_slide_to_edge"] == 1.5 and m["wall_s_per_trial"] == 2.0
 
 

@@ -14,6 +14,7 @@ from autograsp.planning.planner import MotionPlanner
 from autograsp.planning.sdf import SignedDistanceField
 from autograsp.primitives import Robot, follow
 from autograsp.robots.config import hand_posture_qadr
+from autograsp.world.furniture import furniture_boxes
 
 # [m] a transfer's clearance from the furniture: planned at none, a transfer grazed the
 # protocol cell's enclosure between two checked configurations (0.2 mm into it) and the
@@ -30,6 +31,9 @@ def densify(path: np.ndarray, step_rad: float) -> np.ndarray:
     return np.array(out)
 
 
+FURNITURE_STEP = 0.005  # [m] between the points on the furniture's faces in the obstacle fields
+
+
 class Transfer:
     """Args:
         robot: the primitives' ``Robot``.
@@ -44,6 +48,11 @@ class Transfer:
         self.planner = MotionPlanner(cell, margin=CLEARANCE)
         self.furniture = CollisionChecker(cell)
         self.posture_qadr = hand_posture_qadr(cell.model, cell.robot)
+        # The walls and obstacles on the table, as points on their faces: the perception
+        # leaves them out of what it saw; the fields round a grasp get them back exactly.
+        boxes = furniture_boxes(cell.model)
+        self.furniture_points = np.concatenate([b.surface(FURNITURE_STEP) for b in boxes]) if boxes \
+            else np.zeros((0, 3))
 
     def hand_at(self, posture: np.ndarray) -> None:
         """Put the exact checkers' hand in ``posture`` (its model's reference is closed, and
@@ -58,13 +67,14 @@ class Transfer:
         base = self.planner.chain.base_p
         z = view.table_z if view.plane is not None else base[2]
         v = ParseResult(view.plane if table else None, view.objects, view.obstacles)
+        fixed = self.furniture_points
         if around is not None:
             lo = (around[0] - 0.25, around[1] - 0.25, z - 0.06)
             hi = (around[0] + 0.25, around[1] + 0.25, z + 0.4)
-            return obstacle_field(v, exclude=exclude, lo=lo, hi=hi, resolution=0.01)
+            return obstacle_field(v, exclude=exclude, lo=lo, hi=hi, resolution=0.01, fixed=fixed)
         lo = (base[0] - 0.2, base[1] - 0.9, z - 0.06)
         hi = (base[0] + 1.0, base[1] + 0.9, z + 0.7)
-        return obstacle_field(v, exclude=exclude, lo=lo, hi=hi)
+        return obstacle_field(v, exclude=exclude, lo=lo, hi=hi, fixed=fixed)
 
     def around(self, sdf: SignedDistanceField) -> None:
         """Plan the next transfers against the furniture (exact) and ``sdf`` (what was seen)."""

@@ -185,10 +185,18 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
             "category": world.objects[0].spec.category,
             "import_s": round(world.objects[0].import_s, 3),
             "notes": list(world.objects[0].notes),
+            "ran": _ran(attempts) if ok else None,
         }
     finally:
         sim.close()
     return row
+
+
+def _ran(attempts) -> str:
+    """What a successful trial ran: the skills tried first (a slide), then the recipe that held."""
+    skills = [a.grasp["recipe"] for a in attempts if str(a.grasp.get("provenance", "")).startswith("skill/")]
+    held = [a.grasp.get("recipe", "?") for a in attempts if a.success]
+    return "+".join([*dict.fromkeys(skills), *held[-1:]])
 
 
 def in_stroke(world) -> bool:

@@ -1,20 +1,30 @@
 """``autograsp bench skills``: seed 004's skills, each on the objects and contexts it is for.
 
-Built so far (the others of the dexterous-skills issue are not yet, and have no metric):
+The contexts (seed 004 ch. 3), and what autograsp does in each today:
 - ``slide_to_edge``: the library's plate and book, one alone in the open, anywhere on the
   table (``skills.slide_to_edge``: slid over the nearest free edge the arm can work at,
   grasped by the overhang);
 - ``simple_pick``: one ordinary library object in the open (the kinds ``bench pick``
-  uses but the book), picked by the regular, flat, pinch and span recipes.
+  uses but the book), picked by the regular, flat, pinch and span recipes;
+- ``wall``: a can, bottle, box, cracker box, cylinder or banana flush against a wall
+  on the table's far (+x) or left (+y) edge (the -y edge holds the bin): the context of
+  seed 004's push-to-vertical, which is not built; the simple pick with the wall left out
+  of what is seen (the cell's model has it) and kept in the grasp collision field;
+- ``small_flat``: a coin (2 mm), a lego brick or a flat brick in the open: the context of
+  seed 004's flip, which is not built; found by colour where depth cannot see them, and
+  pinched from the table (a coin by its rim, from half its height).
 
-Case ``i`` is skill ``i mod 2``, its object drawn from that skill's kinds in turn, the
-scene seeded from ``seed`` and ``i``. Each runs ``PickPlace.clear`` with the skills on,
-and ground truth grades it: success is the object in the bin. Metrics:
-``success_slide_to_edge``, ``success_simple_pick`` (seed 004, real three-finger gripper:
-0.667 and 0.925; goal 0.95 each), ``slid_fraction`` (of the slide-to-edge cases, those
-where a slide ran), ``attempts_slide_to_edge``, ``per_object_success``,
-``failure_reasons`` (by skill), ``false_success_rate`` and ``wall_s_per_trial``.
-Realistic sensors unless ``sensors="exact"``; the parallel gripper unless ``hand``.
+Case ``i`` is context ``i mod 4``, its object drawn from that context's kinds in turn, the
+scene seeded from ``seed`` and ``i``. Each runs ``PickPlace.clear`` with slide-to-edge
+on, and ground truth grades it: success is the object in the bin. Metrics:
+``success_slide_to_edge``, ``success_simple_pick``, ``success_wall``,
+``success_small_flat`` (seed 004, real three-finger gripper: slide-to-edge 0.667,
+simple-pick 0.925, push-to-vertical 0.92, flip 0.719; goal 0.95 each),
+``failures_<context>`` (by reason), ``skills_<context>`` (what the successful attempts
+ran: a recipe or a skill), ``slid_fraction`` (of the slide-to-edge cases, those where a
+slide ran), ``attempts_slide_to_edge``, ``per_object_success``, ``false_success_rate`` and
+``wall_s_per_trial``. Realistic sensors unless ``sensors="exact"``; the parallel gripper
+unless ``hand``.
 """
 
 from __future__ import annotations
@@ -27,20 +37,31 @@ import numpy as np
 from autograsp.behaviors.pick_place import PickConfig
 from autograsp.bench.pick import BENCH_BIN, BENCH_KINDS, bench_robot, rates_by, robot_settings, trial
 from autograsp.errors import AutograspError
-from autograsp.world.scene import RandomObjects, SceneSpec, SensorSpec
+from autograsp.world.scene import RandomObjects, SceneSpec, SensorSpec, WallSpec
 
 DEFAULT_N = 40
-GOALS = {"success_slide_to_edge": ">= 0.95", "success_simple_pick": ">= 0.95"}
 SLIDE_KINDS = ("plate", "book")
-SKILLS = {"slide_to_edge": SLIDE_KINDS, "simple_pick": tuple(k for k in BENCH_KINDS if k not in SLIDE_KINDS)}
+SKILLS = {"slide_to_edge": SLIDE_KINDS, "simple_pick": tuple(k for k in BENCH_KINDS if k not in SLIDE_KINDS),
+          "wall": ("can", "bottle", "box", "cracker_box", "cylinder", "banana"),
+          "small_flat": ("coin", "lego_brick", "flat_brick")}
+GOALS = {f"success_{k}": ">= 0.95" for k in SKILLS}
+WALL_EDGES = ("+x", "+y")  # (the -y edge holds the bin)
 
 
 def case(i: int, seed: int) -> tuple[str, str, int]:
-    """Case ``i``'s skill, object kind and scene seed."""
+    """Case ``i``'s context, object kind and scene seed."""
     names = list(SKILLS)
     skill = names[i % len(names)]
     kinds = SKILLS[skill]
     return skill, kinds[(i // len(names)) % len(kinds)], seed * 100_003 + i
+
+
+def scene(i: int, seed: int, robot, sensors: SensorSpec) -> SceneSpec:
+    """Case ``i``'s scene: one object of its kind, against a wall in the ``wall`` context."""
+    skill, kind, s = case(i, seed)
+    walls = [WallSpec(WALL_EDGES[(i // len(SKILLS)) % len(WALL_EDGES)])] if skill == "wall" else []
+    return SceneSpec(random_objects=RandomObjects(count=(1, 1), kinds=(kind,), near_wall=1.0 if walls else 0.0),
+                     walls=walls, bin=BENCH_BIN, robot=robot, seed=s, sensors=sensors)
 
 
 def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = None, progress: bool = True,
@@ -54,16 +75,15 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
     rows = []
     for i in tqdm(range(n), desc=f"skills ({rspec.hand})", disable=not progress):
         skill, kind, s = case(i, seed)
-        scene = SceneSpec(random_objects=RandomObjects(count=(1, 1), kinds=(kind,)), bin=BENCH_BIN, robot=rspec,
-                          seed=s, sensors=sens)
         try:
-            row = trial(scene, cfg)
+            row = trial(scene(i, seed, rspec, sens), cfg)
         except AutograspError as err:
             row = {"success": False, "attempts": 0, "reasons": [f"setup: {err}"], "detector": [], "wall_s": None,
                    "setup_failed": True}
         rows.append(dict(row, case=i, skill=skill, object=kind, scene_seed=s))
     return summarise(rows), {**robot_settings(rspec, robot), "skills": {k: list(v) for k, v in SKILLS.items()},
                              "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)},
+                             "wall_edges": list(WALL_EDGES),
                              "sensors": sensors, "pick": cfg.to_dict()}, rows
 
 
@@ -73,6 +93,7 @@ def summarise(rows: list[dict]) -> dict:
         mine = [r for r in rows if r["skill"] == skill]
         m[f"success_{skill}"] = (sum(r["success"] for r in mine) / len(mine)) if mine else None
         m[f"failures_{skill}"] = dict(Counter(x.split(":")[0] for r in mine if not r["success"] for x in r["reasons"][-1:]))
+        m[f"skills_{skill}"] = dict(Counter(r["ran"] for r in mine if r["success"] and r.get("ran")))
     slides = [r for r in rows if r["skill"] == "slide_to_edge"]
     m["slid_fraction"] = (sum(any("over the table's" in x for x in r["reasons"]) for r in slides) / len(slides)) \
         if slides else None

@@ -18,8 +18,10 @@ Where a view has a colour image, colour is a second cue (seed 004 found its coin
 bricks in RGB, as depth could not): a block whose chromaticity, or whose brightness
 against the table's round it, stands out from the table's own by ``SIGMAS`` of the
 table's spread (and at least ``MIN_CHROMA`` / ``MIN_BRIGHTNESS``) is low whatever its
-height, if the table surrounds it (``TABLE_RING``: so a bin's floor between its walls, or
-the table's border against the floor, is not). A 2 mm coin 1.2 m from the head camera is
+height, if it is not below the table and the table surrounds it (``TABLE_RING``: so a
+bin's floor between its walls, the table's border against the floor or a conveyor's bed
+beside its belt is not). Such a region is an object of its own, never merged into one it
+touches. A 2 mm coin 1.2 m from the head camera is
 found that way. What is the table's colour is not found by it: an honest limit.
 """
 
@@ -99,7 +101,7 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
             table_blk = valid & (np.abs(height_map) < desc.plane_distance)
             colour, plain = _colour_blocks(view.rgb, table_blk, H2, W2)
             on_table = ndimage.minimum_filter(valid & (height_map > -desc.plane_distance), size=5)
-            colour &= on_table & ~tall
+            colour &= on_table & ~tall & (height_map > -threshold)  # (a conveyor's bed 8 mm under its belt is not)
             low |= colour
         # Pixels already explained, and tall ones (an object's, the bin's, a wall's, the
         # robot's), with the rims their heights blur into: no low object.
@@ -145,6 +147,8 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
                 around = ndimage.binary_dilation(region, iterations=2) & ~region
                 if not (plain[around].mean() >= TABLE_RING if around.any() else False):
                     continue  # not on the open table (a bin's floor, the table's border)
+                if float(np.median(P @ plane.normal + plane.offset)) < -0.5 * threshold:
+                    continue  # below the table: a frame round it seen beside it
             elif float(np.median(P @ plane.normal + plane.offset)) < threshold:
                 continue  # its windows were lifted by what stands beside it (a face's foot), not by it
             c = P.mean(0)
@@ -160,7 +164,7 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
                 continue  # seen in an earlier view already
             if any(_over(o, est) for o in result.objects):
                 continue  # the floor of something found already (a bowl's, a channel's)
-            if tree is not None:
+            if tree is not None and not coloured:  # (a coin beside a box is not a part of it)
                 d, j = tree.query(P[:, :2], distance_upper_bound=TOUCH)
                 near = [int(owner[jj]) for jj in j[d < TOUCH]]
                 if near:  # a low part of something found already: an L's flat leg

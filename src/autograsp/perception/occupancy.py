@@ -13,11 +13,13 @@ from autograsp.perception.types import ParseResult
 
 
 def obstacle_field(result: ParseResult, exclude: tuple[int, ...] = (), resolution: float = 0.02,
-                   lo=(-0.3, -0.9, 0.3), hi=(1.2, 0.9, 1.9), table_thickness: float = 0.04):
+                   lo=(-0.3, -0.9, 0.3), hi=(1.2, 0.9, 1.9), table_thickness: float = 0.04,
+                   fixed: np.ndarray | None = None):
     """Signed distance field of what the camera saw, for planning: every object's points
     except ``exclude`` (the target, with the unexplained points inside its footprint), the
-    other unexplained obstacle points, and the table as a slab under its contour. Returns
-    a ``planning.sdf.SignedDistanceField``."""
+    other unexplained obstacle points, and the table as a slab under its contour; and
+    ``fixed`` points, never excluded (the cell's walls, known exactly). Returns a
+    ``planning.sdf.SignedDistanceField``."""
     from autograsp.planning.sdf import SignedDistanceField
 
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
@@ -35,6 +37,8 @@ def obstacle_field(result: ParseResult, exclude: tuple[int, ...] = (), resolutio
             obstacles = obstacles[keep]
         exclude = tuple(exclude) + tuple(i for k in exclude for i in result.own_parts(k) if i not in exclude)
     clouds = [o.points for i, o in enumerate(result.objects) if i not in exclude] + [obstacles]
+    if fixed is not None:
+        clouds.append(np.asarray(fixed, dtype=float).reshape(-1, 3))
     pts = np.concatenate([c for c in clouds if len(c)]) if any(len(c) for c in clouds) else np.zeros((0, 3))
     if result.plane is not None:
         # The table: a slab below the plane, inside its contour.

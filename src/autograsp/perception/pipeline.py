@@ -2,8 +2,10 @@
 
 It reads the camera's depth image, back-projects it with the calibrated intrinsics and
 the pose the robot's kinematics give the camera, removes the points on the robot (its
-sphere model placed by the measured joint angles, a margin wider) and parses the rest.
-It holds a ``RobotInterface``: nothing here can read object state.
+sphere model placed by the measured joint angles, a margin wider) and on the cell's
+fixed furniture that stands on the table (its walls and obstacles, as the cell's model
+has them, ``furniture_margin`` wider), and parses the rest. It holds a
+``RobotInterface``: nothing here can read object state.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from autograsp.perception.clouds import View, depth_to_world, fuse
 from autograsp.perception.low import find_low
 from autograsp.perception.scene import ParseResult, SceneDescription, parse, refit
 from autograsp.planning.sdf import ArmSpheres
+from autograsp.world.furniture import furniture_boxes
 
 
 class Perceiver:
@@ -32,13 +35,17 @@ class Perceiver:
         frames: depth frames averaged per view (the camera's temporal filter): noise of
             2.9 mm at the head camera's 1.2 m leaves a 1 cm brick 3 sigma above the
             table, and 4 frames halve it.
+        furniture_margin: points this close to the cell's walls and obstacles are theirs
+            [m] (the camera's calibration error and the mixed pixels along a wall's top:
+            left in, a wall's top was the "crown" of a can against it, and the can was
+            grasped above the wall).
         colour: read the colour image with each depth view too: flat objects that stand
             out from the table by colour are found where the depth cannot see them (a
             2 mm coin is under the head camera's depth noise; ``perception.low``).
     """
 
     def __init__(self, robot, camera: str = "head", desc: SceneDescription | None = None, robot_margin: float = 0.02,
-                 stride: int = 2, frames: int = 4, colour: bool = True) -> None:
+                 stride: int = 2, frames: int = 4, colour: bool = True, furniture_margin: float = 0.01) -> None:
         self.robot, self.camera = robot, robot.camera(camera)
         self.desc = desc or SceneDescription()
         m = robot.cell.model
@@ -66,6 +73,8 @@ class Perceiver:
             raise ConfigError(f"frames: got {frames}; expected an integer >= 1")
         self.frames = int(frames)
         self.colour = bool(colour)
+        self.furniture_margin = float(furniture_margin)
+        self._furniture = furniture_boxes(m)
 
     def capture(self, camera: str | None = None) -> View:
         """Render one depth view from ``camera`` (default: the perceiver's) at the current state."""
@@ -126,14 +135,14 @@ class Perceiver:
         if len(pts) == 0:
             return ParseResult(None, [], np.zeros((0, 3)), "depth image has no valid pixels (all zero or NaN)",
                                views=placed)
-        keep = self._off_robot(pts)
+        keep = self._off_robot(pts) & self._off_furniture(pts)
         t_parse = time.perf_counter()
         result = parse(pts[keep], pixels[keep], self._strided)
         result.views = placed
         if self.stride > 1 and result.plane is not None:
             self._refine(result, placed)
         if result.plane is not None:  # what is too low for the segmentation's min_height
-            low = find_low(result, placed, self.desc, keep=self._off_robot)  # (may merge result's objects)
+            low = find_low(result, placed, self.desc, keep=lambda p: self._off_robot(p) & self._off_furniture(p))  # (may merge result's objects)
             result.objects = result.objects + low
         result.timings_ms["parse_and_fit"] = 1000 * (time.perf_counter() - t_parse)
         result.timings_ms["total_with_render"] = 1000 * (time.perf_counter() - t0)
@@ -155,8 +164,9 @@ class Perceiver:
                 v0, v1 = max(0, v.min() - self.stride), min(H, v.max() + self.stride + 1)
                 u0, u1 = max(0, u.min() - self.stride), min(W, u.max() + self.stride + 1)
                 p, px = depth_to_world(view, region=(v0, v1, u0, u1))
-                pts.append(p)
-                pix.append(px)
+                on = self._off_robot(p) & self._off_furniture(p)
+                pts.append(p[on])
+                pix.append(px[on])
             if sum(len(p) for p in pts):
                 plane = result.plane
                 assert plane is not None  # _refine runs on results with a plane
@@ -168,6 +178,13 @@ class Perceiver:
             result.obstacles = np.concatenate([result.obstacles.reshape(-1, 3), *(o.points for o in small)])
             result.rejected += [f"object of {len(o.points)} pixels at {np.round(o.pose.pos[:2], 3).tolist()}: "
                                 f"below min_points {self.desc.min_points} (kept as obstacle)" for o in small]
+
+    def _off_furniture(self, pts: np.ndarray) -> np.ndarray:
+        """Points outside every wall and obstacle box of the cell, the margin wider."""
+        keep = np.ones(len(pts), dtype=bool)
+        for box in self._furniture:
+            keep &= ~box.inside(pts, self.furniture_margin)
+        return keep
 
     def _off_robot(self, pts: np.ndarray) -> np.ndarray:
         """Points farther than the margin from every sphere of the robot (placed by the
@@ -184,4 +201,5 @@ class Perceiver:
             d2 = np.sum((pts[chunk, None, :] - centres[None]) ** 2, axis=2)
             keep[chunk[np.any(d2 < radius**2, axis=1)]] = False
         return keep
+
 
