@@ -37,7 +37,7 @@ import numpy as np
 from autograsp.behaviors.pick_place import PickConfig
 from autograsp.bench.pick import BENCH_BIN, BENCH_KINDS, bench_robot, rates_by, robot_settings, trial
 from autograsp.errors import AutograspError
-from autograsp.world.scene import RandomObjects, SceneSpec, SensorSpec, WallSpec
+from autograsp.world.scene import Edge, RandomObjects, SceneSpec, SensorSpec, WallSpec
 
 DEFAULT_N = 40
 SLIDE_KINDS = ("plate", "book")
@@ -45,7 +45,7 @@ SKILLS = {"slide_to_edge": SLIDE_KINDS, "simple_pick": tuple(k for k in BENCH_KI
           "wall": ("can", "bottle", "box", "cracker_box", "cylinder", "banana"),
           "small_flat": ("coin", "lego_brick", "flat_brick")}
 GOALS = {f"success_{k}": ">= 0.95" for k in SKILLS}
-WALL_EDGES = ("+x", "+y")  # (the -y edge holds the bin)
+WALL_EDGES: tuple[Edge, ...] = ("+x", "+y")  # (the -y edge holds the bin)
 
 
 def case(i: int, seed: int) -> tuple[str, str, int]:
