@@ -38,6 +38,7 @@ import numpy as np
 from autograsp.behaviors.oracle_pick import object_in_bin
 from autograsp.behaviors.pick_place import PickConfig, PickPlace
 from autograsp.errors import AutograspError, ConfigError
+from autograsp.grasping.parametric import GraspKind
 from autograsp.sim.robot import SimRobot
 from autograsp.sim.simulator import Simulator, settle
 from autograsp.world.build import build_world
@@ -194,7 +195,8 @@ def trial(scene: SceneSpec, config: PickConfig | None = None) -> dict:
 
 def _ran(attempts) -> str:
     """What a successful trial ran: the skills tried first (a slide), then the recipe that held."""
-    skills = [a.grasp["recipe"] for a in attempts if str(a.grasp.get("provenance", "")).startswith("skill/")]
+    skills = [a.grasp["recipe"] for a in attempts if str(a.grasp.get("provenance", "")).startswith("skill/")
+              and not a.success and a.grasp.get("recipe") not in {str(k) for k in GraspKind}]
     held = [a.grasp.get("recipe", "?") for a in attempts if a.success]
     return "+".join([*dict.fromkeys(skills), *held[-1:]])
 
