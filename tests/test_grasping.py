@@ -273,8 +273,10 @@ def test_low_objects_wider_than_the_hand_are_spanned_from_the_table_up():
     # Not a hand without a span, not a tall object, not what the regular opening takes.
     no_span = ParametricPlanner(HandSpec("three_finger", 0.12, 0.03, pinch_offset=0.042), clearance=0.01)
     assert candidates(no_span, book, table)[0] == []
-    tall = _box_estimate((0.16, 0.235, 0.07), (0.5, 0.1, table + 0.035), 0.3)
+    tall = _box_estimate((0.16, 0.235, 0.09), (0.5, 0.1, table + 0.045), 0.3)
     assert not any(g.kind is GraspKind.SPAN for g in candidates(tf, tall, table)[0])
+    fallen = _box_estimate((0.16, 0.21, 0.06), (0.5, 0.1, table + 0.03), 0.3)  # a cracker box on its side
+    assert any(g.kind is GraspKind.SPAN for g in candidates(tf, fallen, table)[0])
     box = _box_estimate((0.09, 0.07, 0.04), (0.5, 0.1, table + 0.02), 0.0)
     g_box = candidates(tf, box, table)[0]
     assert g_box and not any(g.kind is GraspKind.SPAN for g in g_box)

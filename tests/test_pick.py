@@ -359,6 +359,14 @@ def test_a_book_wider_than_the_hand_opens_is_spanned_into_the_bin():
         assert ok and ok[0].grasp["recipe"] == "span" and ok[0].detector["mass_kg"] > 0.5
 
 
+def test_a_fallen_cracker_box_six_centimetres_thick_is_spanned_into_the_bin():
+    # Knocked over in clutter, a cracker box lies 16 x 21 cm, 6 cm thick: too wide for the
+    # 12 cm opening every way, and once too thick for the span (5 cm): no grasp at all.
+    box = ObjectSpec("box", name="box", size=(0.21, 0.16, 0.06), mass=0.36, place=PlacementHint(x=0.5, y=0.1, yaw=0.7))
+    with _picked(box, "three_finger", seed=3) as (_, ok):
+        assert ok and ok[0].grasp["recipe"] == "span"
+
+
 def test_mass_centre_leans_towards_the_bulk_of_what_was_seen():
     from autograsp.grasping.ranking import mass_centre
     from autograsp.perception.scene import ObjectEstimate

@@ -50,7 +50,8 @@ PAIR_OVERLAP = 0.005
 # hold it (a 29 mm T profile, both fingers beside it: closed on nothing; a 38 mm U
 # profile, each 4 mm on it: held).
 STRADDLE_OVERLAP = 0.002
-SPAN_MAX_HEIGHT = 0.05  # [m] objects at most this high may be spanned from the table up
+SPAN_MAX_HEIGHT = 0.075  # [m] objects at most this high may be spanned from the table up (a fallen cracker box, 6 cm,
+# and a 7 cm box 15 cm wide: 6 of 6 each, where at 5 cm they had no grasp)
 SPAN_MAX_TILT = np.radians(10.0)  # spanned from straight above: every fingertip on the table
 SPAN_CLEARANCE = 0.02  # [m] the span preshape opens this much wider than the object
 
