@@ -108,8 +108,11 @@ TABLES = {
                     ("iiwa 14, three-finger", "clear-iiwa"))),
     "skills": Table((("Panda, parallel gripper", "skills"),), (
         "success_slide_to_edge", "failures_slide_to_edge", "success_simple_pick", "failures_simple_pick",
+        "success_wall", "failures_wall", "success_small_flat", "failures_small_flat", "skills_small_flat",
         "slid_fraction", "attempts_slide_to_edge", "false_success_rate", "wall_s_per_trial"),
-        {"success_slide_to_edge": ">= 0.95 (seed 004: 0.667)", "success_simple_pick": ">= 0.95 (seed 004: 0.925)"}),
+        {"success_slide_to_edge": ">= 0.95 (seed 004: 0.667)", "success_simple_pick": ">= 0.95 (seed 004: 0.925)",
+         "success_wall": ">= 0.95 (seed 004's push-to-vertical: 0.92)",
+         "success_small_flat": ">= 0.95 (seed 004's flip: 0.719)"}),
     "reach": Table((("Panda (built in)", "reach"), ("UR5e", "reach-ur5e"), ("iiwa 14", "reach-iiwa"))),
     "arms": Table((("Panda (built in)", "pick"), ("UR5e", "pick-ur5e"), ("iiwa 14", "pick-iiwa")), (
         "success_rate", "first_attempt_success_rate", "mean_cycle_s", "wall_s_per_trial", "false_success_rate",

@@ -191,7 +191,7 @@ def _colour_blocks(rgb: np.ndarray, table: np.ndarray, H2: int, W2: int) -> tupl
         return np.zeros(table.shape, bool), np.zeros(table.shape, bool)
     distinct = np.zeros(table.shape, bool)
     for c, floor in ((chroma[..., 0], MIN_CHROMA), (chroma[..., 1], MIN_CHROMA), (bright, MIN_BRIGHTNESS)):
-        ref = c[table][::4]
+        ref = c[table][::16]
         med = float(np.median(ref))
         sigma = 1.4826 * float(np.median(np.abs(ref - med)))
         distinct |= np.abs(c - med) > max(floor, SIGMAS * sigma)

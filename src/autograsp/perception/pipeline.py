@@ -75,6 +75,7 @@ class Perceiver:
         self.colour = bool(colour)
         self.furniture_margin = float(furniture_margin)
         self._furniture = furniture_boxes(m)
+        self._robot_now: tuple[np.ndarray, np.ndarray] | None = None
 
     def capture(self, camera: str | None = None) -> View:
         """Render one depth view from ``camera`` (default: the perceiver's) at the current state."""
@@ -135,6 +136,13 @@ class Perceiver:
         if len(pts) == 0:
             return ParseResult(None, [], np.zeros((0, 3)), "depth image has no valid pixels (all zero or NaN)",
                                views=placed)
+        self._robot_now = self._robot_spheres()  # (one reading for the whole parse: the refits and the low pass)
+        try:
+            return self._parse_views(pts, pixels, placed, t0)
+        finally:
+            self._robot_now = None
+
+    def _parse_views(self, pts: np.ndarray, pixels: np.ndarray, placed: list[View], t0: float) -> ParseResult:
         keep = self._off_robot(pts) & self._off_furniture(pts)
         t_parse = time.perf_counter()
         result = parse(pts[keep], pixels[keep], self._strided)
@@ -142,7 +150,8 @@ class Perceiver:
         if self.stride > 1 and result.plane is not None:
             self._refine(result, placed)
         if result.plane is not None:  # what is too low for the segmentation's min_height
-            low = find_low(result, placed, self.desc, keep=lambda p: self._off_robot(p) & self._off_furniture(p))  # (may merge result's objects)
+            # (may merge result's objects)
+            low = find_low(result, placed, self.desc, keep=lambda p: self._off_robot(p) & self._off_furniture(p))
             result.objects = result.objects + low
         result.timings_ms["parse_and_fit"] = 1000 * (time.perf_counter() - t_parse)
         result.timings_ms["total_with_render"] = 1000 * (time.perf_counter() - t0)
@@ -186,14 +195,18 @@ class Perceiver:
             keep &= ~box.inside(pts, self.furniture_margin)
         return keep
 
-    def _off_robot(self, pts: np.ndarray) -> np.ndarray:
-        """Points farther than the margin from every sphere of the robot (placed by the
-        measured joint angles; its base link where the base is)."""
-        # The base where odometry has it (a mobile base moves).
+    def _robot_spheres(self) -> tuple[np.ndarray, np.ndarray]:
+        """The robot's spheres where its sensors have it now: centres and radii, the margin
+        wider (its base where odometry has it: a mobile base moves)."""
         self.chain.set_base_from(self.robot.cell.model, self.robot.sensed_qpos(), self._kin)
         f = self.chain.fk(self.robot.arm_q(), frames=True)
         centres = np.concatenate([self.spheres.centres(f)[0], self._base_local @ self.chain.base_R.T + self.chain.base_p])
-        radius = np.concatenate([self.spheres.radius, self._base_radius]) + self.robot_margin
+        return centres, np.concatenate([self.spheres.radius, self._base_radius]) + self.robot_margin
+
+    def _off_robot(self, pts: np.ndarray) -> np.ndarray:
+        """Points farther than the margin from every sphere of the robot (placed by the
+        measured joint angles; its base link where the base is)."""
+        centres, radius = self._robot_now if self._robot_now is not None else self._robot_spheres()
         keep = np.ones(len(pts), dtype=bool)
         lo, hi = centres.min(0) - radius.max(), centres.max(0) + radius.max()
         near = np.flatnonzero(np.all((pts > lo) & (pts < hi), 1))
