@@ -20,8 +20,9 @@ against the table's round it, stands out from the table's own by ``SIGMAS`` of t
 table's spread (and at least ``MIN_CHROMA`` / ``MIN_BRIGHTNESS``) is low whatever its
 height, if it is not below the table and the table surrounds it (``TABLE_RING``: so a
 bin's floor between its walls, the table's border against the floor or a conveyor's bed
-beside its belt is not). Such a region is an object of its own, never merged into one it
-touches. A 2 mm coin 1.2 m from the head camera is
+beside its belt is not). One that touches an object found is a part of it, as a low region
+found by depth is (a screwdriver's 8 mm shaft, yellow on the table: left apart, the hand
+took its tip and the screwdriver fell on the way to the bin). A 2 mm coin 1.2 m from the head camera is
 found that way. What is the table's colour is not found by it: an honest limit.
 """
 
@@ -48,6 +49,7 @@ TOUCH = 0.02  # [m] a low region this close to an object found already is a part
 MIN_CHROMA = 0.02  # the smallest chromaticity difference (r/(r+g+b), g/(r+g+b)) taken for an object
 MIN_BRIGHTNESS = 0.25  # the smallest |log| brightness ratio to the table round it taken for an object
 SHADING = 31  # [blocks] side of the window the table's local brightness is averaged over
+MAX_SHARE = 0.15  # a colour region larger than this share of the table's blocks is a surface, not an object
 TABLE_RING = 0.6  # share of a colour region's surrounding blocks (2 blocks out) that must be table
 
 
@@ -144,11 +146,14 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
             coloured = colour is not None and colour[region].mean() >= 0.5
             if coloured:
                 assert colour is not None
+                if region.sum() > MAX_SHARE * max(1, int(table_blk.sum())):
+                    continue  # a surface of another colour at the table's height: a conveyor's belt
                 around = ndimage.binary_dilation(region, iterations=2) & ~region
                 if not (plain[around].mean() >= TABLE_RING if around.any() else False):
                     continue  # not on the open table (a bin's floor, the table's border)
                 if float(np.median(P @ plane.normal + plane.offset)) < -0.5 * threshold:
                     continue  # below the table: a frame round it seen beside it
+
             elif float(np.median(P @ plane.normal + plane.offset)) < threshold:
                 continue  # its windows were lifted by what stands beside it (a face's foot), not by it
             c = P.mean(0)
@@ -164,7 +169,7 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
                 continue  # seen in an earlier view already
             if any(_over(o, est) for o in result.objects):
                 continue  # the floor of something found already (a bowl's, a channel's)
-            if tree is not None and not coloured:  # (a coin beside a box is not a part of it)
+            if tree is not None:
                 d, j = tree.query(P[:, :2], distance_upper_bound=TOUCH)
                 near = [int(owner[jj]) for jj in j[d < TOUCH]]
                 if near:  # a low part of something found already: an L's flat leg

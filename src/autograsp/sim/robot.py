@@ -82,7 +82,7 @@ class RobotCamera:
         img = self._cam.rgb()
         if self._spec.exact or not self._spec.rgb_std:
             return img
-        noisy = img + self._rng.standard_normal(img.shape).astype(np.float32) * np.float32(self._spec.rgb_std)
+        noisy = img + self._rng.standard_normal(img.shape, dtype=np.float32) * np.float32(self._spec.rgb_std)
         return np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
 
     def X_WC(self) -> Pose:
