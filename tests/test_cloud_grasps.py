@@ -60,6 +60,18 @@ def test_a_two_millimetre_coin_is_found_by_its_colour_where_depth_cannot_see_it(
         sim.close()
 
 
+def test_a_coloured_low_part_touching_an_object_is_a_part_of_it():
+    # A screwdriver's 8 mm shaft is under min_height and stands out from the table by its
+    # colour: it is merged into the handle, not a separate object whose tip is grasped.
+    sd = ObjectSpec(kind="screwdriver", name="sd", size=(0.197, 0.0118), place=PlacementHint(x=0.354, y=0.065, yaw=2.56))
+    sim, pp = _pick([sd], seed=33)
+    objs, view, _ = pp.perceive()
+    truth = sim.object_pose("sd").pos
+    near = [o for o in objs if np.linalg.norm(o.pose.pos[:2] - truth[:2]) < 0.15]
+    assert len(near) == 1 and max(near[0].extents[:2]) > 0.15, [(o.source, o.pose.pos, o.extents) for o in near]
+    sim.close()
+
+
 def test_a_coin_is_picked_by_its_rim_from_half_its_height_without_pressing():
     coin = ObjectSpec(kind="coin", name="coin", place=PlacementHint(x=0.5, y=0.15))
     sim, pp = _pick([coin], hand="parallel")

@@ -104,7 +104,6 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
             colour, plain = _colour_blocks(view.rgb, table_blk, H2, W2)
             on_table = ndimage.minimum_filter(valid & (height_map > -desc.plane_distance), size=5)
             colour &= on_table & ~tall & (height_map > -threshold)  # (a conveyor's bed 8 mm under its belt is not)
-            low |= colour
         # Pixels already explained, and tall ones (an object's, the bin's, a wall's, the
         # robot's), with the rims their heights blur into: no low object.
         expl = np.zeros_like(tall)
@@ -119,19 +118,26 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
         found_rim = ndimage.maximum_filter(expl, footprint=_DIAMOND) & ~ndimage.maximum_filter(
             tall & ~expl, footprint=_DIAMOND)
         low &= ~block
-        labels, count = ndimage.label(low)
-        if count == 0:
-            continue
+        # Depth's regions first, as they were; then colour's, labelled apart (a white plate
+        # on a belt of another colour than the table's is found by depth, not lost in the
+        # belt's region), each left out where depth's took most of it already.
+        passes = [(*ndimage.label(low), False)]
+        if colour is not None:
+            passes.append((*ndimage.label(colour & ~block), True))
+        taken = np.zeros_like(low)
         # A region is what lies beyond the rims. One that reaches in through the rim of
         # an object found (a T's tilted flange: its lower half under min_height, beside
         # its upper half) keeps its pixels there too: a low part of that object, merged
         # into it below (cut at the rim, what is left of a 2 cm band is a sliver).
-        beyond = np.bincount(labels[~ring].ravel(), minlength=count + 1)
-        for k in np.flatnonzero(beyond >= MIN_BLOCKS):
-            if k == 0:
-                continue
+        regions = []
+        for labels, count, coloured in passes:
+            beyond = np.bincount(labels[~ring].ravel(), minlength=count + 1)
+            regions += [(labels, int(k), coloured) for k in np.flatnonzero(beyond >= MIN_BLOCKS) if k]
+        for labels, k, coloured in regions:
             region = labels == k
             region &= ~ring | found_rim
+            if coloured and (region & taken).sum() > 0.3 * region.sum():
+                continue  # depth found it
             bv, bu = np.nonzero(region)
             # The region's full-resolution pixels: every valid one of its blocks, off the robot.
             fv = (2 * bv[:, None] + np.array([0, 0, 1, 1])).ravel()
@@ -143,7 +149,6 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
                 P, px = P[on], px[on]
             if len(P) < MIN_PIXELS:
                 continue
-            coloured = colour is not None and colour[region].mean() >= 0.5
             if coloured:
                 assert colour is not None
                 if region.sum() > MAX_SHARE * max(1, int(table_blk.sum())):
@@ -153,7 +158,6 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
                     continue  # not on the open table (a bin's floor, the table's border)
                 if float(np.median(P @ plane.normal + plane.offset)) < -0.5 * threshold:
                     continue  # below the table: a frame round it seen beside it
-
             elif float(np.median(P @ plane.normal + plane.offset)) < threshold:
                 continue  # its windows were lifted by what stands beside it (a face's foot), not by it
             c = P.mean(0)
@@ -174,8 +178,10 @@ def find_low(result: ParseResult, views: list[View], desc: SceneDescription, kee
                 near = [int(owner[jj]) for jj in j[d < TOUCH]]
                 if near:  # a low part of something found already: an L's flat leg
                     _absorb(result, near[int(np.argmin(d[d < TOUCH]))], near, P, px, plane, alias, gone)
+                    taken |= region
                     continue
             out.append(est)
+            taken |= region
     if gone:
         result.objects = [o for i, o in enumerate(result.objects) if i not in gone]
     return out
