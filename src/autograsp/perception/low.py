@@ -20,7 +20,9 @@ against the table's round it, stands out from the table's own by ``SIGMAS`` of t
 table's spread (and at least ``MIN_CHROMA`` / ``MIN_BRIGHTNESS``) is low whatever its
 height, if it is not below the table and the table surrounds it (``TABLE_RING``: so a
 bin's floor between its walls, the table's border against the floor or a conveyor's bed
-beside its belt is not). One that touches an object found is a part of it, as a low region
+beside its belt is not), if it covers under ``MAX_SHARE`` of the table (a belt of another
+colour is a surface) and if depth did not find it already (colour's regions are labelled
+apart from depth's, which stay as they were). One that touches an object found is a part of it, as a low region
 found by depth is (a screwdriver's 8 mm shaft, yellow on the table: left apart, the hand
 took its tip and the screwdriver fell on the way to the bin). A 2 mm coin 1.2 m from the head camera is
 found that way. What is the table's colour is not found by it: an honest limit.
