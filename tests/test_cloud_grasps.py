@@ -62,7 +62,9 @@ def test_a_two_millimetre_coin_is_found_by_its_colour_where_depth_cannot_see_it(
 
 def test_a_coloured_low_part_touching_an_object_is_a_part_of_it():
     # A screwdriver's 8 mm shaft is under min_height and stands out from the table by its
-    # colour: it is merged into the handle, not a separate object whose tip is grasped.
+    # colour: it is one estimate with the handle, not a separate object whose tip is
+    # grasped. (Placed as bench pick's case 33, where the regression was seen; this scene
+    # passes with that regression too, so it guards the merge, not that case.)
     sd = ObjectSpec(kind="screwdriver", name="sd", size=(0.197, 0.0118), place=PlacementHint(x=0.354, y=0.065, yaw=2.56))
     sim, pp = _pick([sd], seed=33)
     objs, view, _ = pp.perceive()
