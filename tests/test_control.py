@@ -157,6 +157,34 @@ def test_parallel_gripper_has_no_tactile_pads():
     assert Simulator(world).finger_touch().shape == (0,)
 
 
+def test_a_weighed_payload_is_compensated_by_the_robots_own_joint_controller(free_world):
+    # 2 kg hung at the hand (an external force at its body's centre, off the tcp):
+    # uncompensated, the arm sags 0.02 rad from where it holds; told the mass and its centre
+    # (``Robot.carry``), it holds within a milliradian, and let go (0 kg) it sags again.
+    from autograsp.primitives.robot import Robot
+
+    sim = Simulator(free_world)
+    robot = Robot(SimRobot(sim))
+    body = sim.model.site_bodyid[sim.model.site(sim.world.robot.tcp_site).id]
+    mujoco.mj_forward(sim.model, sim.data)
+    q0 = sim.arm_q().copy()
+    X = robot.tcp()
+    com_E = X.rotation.T @ (sim.data.xipos[body] - X.pos)
+
+    def sag(mass: float) -> float:
+        robot.carry(mass, com_E)
+        robot.hold(q0)
+        sim.data.xfrc_applied[body, 2] = -2.0 * 9.81
+        robot.run(1.5)
+        return float(np.max(np.abs(sim.arm_q() - q0)))
+
+    loose = sag(0.0)
+    held = sag(2.0)
+    assert loose > 0.01, loose
+    assert held < 1e-3, held
+    assert sag(0.0) > 0.01
+
+
 def test_bad_gains_and_targets_are_named(free_world):
     sim = Simulator(free_world)
     with pytest.raises(ConfigError, match=r"kp: shape \(3,\)"):

@@ -188,3 +188,31 @@ def test_trajectory_check_looks_where_the_spline_leaves_the_checked_segments(blo
         assert hit is not None and "arm - wall" in hit and Everywhere.calls == 1
     finally:
         planner.checker = real
+
+
+@pytest.mark.parametrize("kind,size", [("box", (0.025, 0.1, 0.03)), ("box", (0.009, 0.003, 0.016)),
+                                       ("cylinder", (0.055, 0.022)), ("cylinder", (0.01, 0.1))])
+def test_solid_spheres_read_the_faces_true_and_cover_the_solid_when_asked(kind, size):
+    # Collision checks: every point on the solid's faces is within 15 % / 3 mm of the
+    # spheres' outside, and nothing of them reaches further; cover: every point inside.
+    from autograsp.spatial import solid_spheres
+
+    rng = np.random.default_rng(0)
+    half = np.array(size if kind == "box" else (size[0], size[0], size[1]))
+    P = rng.uniform(-1, 1, (30000, 3)) * half
+    if kind == "cylinder":
+        P = P[np.hypot(P[:, 0], P[:, 1]) <= size[0]]
+    c, r = solid_spheres(kind, np.array(size))
+    thin = float(min(size))
+    reach = np.abs(c).max(0) + r
+    assert np.all(reach <= half + max(0.15 * thin, 0.003) + 1e-9), reach
+    # The middle of each face (a thin 5 x 20 cm palm's broad face) is inside.
+    for k in range(3):
+        for s in (-1, 1):
+            p = np.zeros(3)
+            p[k] = s * half[k] * 0.999
+            assert np.min(np.linalg.norm(c - p, axis=1)) <= r, (k, s)
+    cc, rc = solid_spheres(kind, np.array(size), cover=True)
+    d = np.min(np.linalg.norm(P[:, None] - cc[None], axis=2), axis=1)
+    assert np.all(d <= rc + 1e-9)
+    assert len(c) <= 24 and len(cc) <= 24

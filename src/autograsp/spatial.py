@@ -109,3 +109,77 @@ def as_slice(idx: np.ndarray) -> slice | np.ndarray:
     if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
         return slice(int(idx[0]), int(idx[0]) + len(idx))
     return idx
+
+
+def solid_spheres(kind: str, size: np.ndarray, cover: bool = False, cap: int = 24, rel: float = 1.15,
+                  tol: float = 0.003) -> tuple[np.ndarray, float]:
+    """Spheres of one radius that stand for a box (``size``: its half extents) or a
+    cylinder (``size``: radius, half length; its axis is z): centres (N, 3) in the
+    solid's frame, and the radius.
+
+    The solid is cut into cells across its two largest extents (a flat cylinder across
+    its face, a long one along its axis). By default (collision checks) the spheres'
+    radius is about the solid's thinnest half extent ``c``, their centres ``c`` in from
+    its faces, close enough that the union's dips between them stay outside the faces:
+    the faces are read at most ``rel`` times or ``tol`` [m] further out, the edges
+    rounded by ``c``. With ``cover`` (what must hold all of it: the robot's points taken
+    out of a point cloud) each cell has its bounding sphere, the edges and corners inside.
+    The fewest spheres that meet the bound, at most ``cap``. (Spheres along the longest
+    axis read a flat 5 x 20 cm palm 3.9 cm thick, and a 11 x 4.4 cm disc as one 5.9 cm
+    ball.)"""
+    size = np.asarray(size, dtype=float)
+    options: list[tuple[float, np.ndarray]] = []
+
+    def grid(d: float, n: int) -> np.ndarray:  # n points over [-d, d]: ends (inset) or cell centres (cover)
+        if cover:
+            return (2 * np.arange(n) + 1 - n) * d / n
+        return np.linspace(-d, d, n) if n > 1 else np.zeros(1)
+
+    def gap(d: float, n: int) -> float:  # the largest distance along an axis to the nearest point
+        return d / n if cover else (d / (n - 1) if n > 1 else 0.0)
+
+    if kind == "box":
+        thin = int(np.argmin(size))
+        c = float(size[thin])
+        a, b = (j for j in range(3) if j != thin)
+        da, db = (size[a], size[b]) if cover else (size[a] - c, size[b] - c)
+        for na in range(1, cap + 1):
+            for nb in range(1, cap // na + 1):
+                pts = np.zeros((na * nb, 3))
+                pts[:, a], pts[:, b] = np.repeat(grid(da, na), nb), np.tile(grid(db, nb), na)
+                r = float(np.sqrt(c ** 2 + gap(da, na) ** 2 + gap(db, nb) ** 2))
+                if not cover:  # one row: its ends must reach the faces beyond it
+                    r = max(r, c + (da if na == 1 else 0.0), c + (db if nb == 1 else 0.0))
+                options.append((r, pts))
+    elif kind == "cylinder":
+        R, L = float(size[0]), float(size[1])
+        c = min(R, L)
+        if L >= R:  # a rod: along its axis
+            d = L if cover else L - R
+            for n in range(1, cap + 1):
+                pts = np.zeros((n, 3))
+                pts[:, 2] = grid(d, n)
+                options.append((float(np.hypot(R, gap(d, n))) if cover or n > 1 else R + d, pts))
+        else:  # a disc: a square grid over its face (the points off it pulled onto its rim)
+            d = R if cover else R - L
+            if not cover:
+                options.append((L + d, np.zeros((1, 3))))
+            for n in range(1 if cover else 2, cap + 1):
+                x, y = np.repeat(grid(d, n), n), np.tile(grid(d, n), n)
+                h = gap(d, n)
+                if cover:  # the cells that meet the disc
+                    keep = np.hypot(np.maximum(np.abs(x) - h, 0), np.maximum(np.abs(y) - h, 0)) < R
+                else:
+                    keep = np.hypot(x, y) <= d + h
+                if keep.sum() > cap:
+                    break
+                rho = np.maximum(np.hypot(x[keep], y[keep]), 1e-12)
+                f = np.ones(len(rho)) if cover else np.minimum(1.0, d / rho)
+                pts = np.stack([x[keep] * f, y[keep] * f, np.zeros(len(rho))], axis=1)
+                options.append((float(np.sqrt(L ** 2 + 2 * h ** 2)), pts))
+    else:
+        raise ValueError(f"solid_spheres: kind {kind!r}; expected box or cylinder")
+    target = max(rel * c, c + tol)
+    good = [o for o in options if o[0] <= target]
+    r, pts = min(good, key=lambda o: (len(o[1]), o[0])) if good else min(options, key=lambda o: (o[0], len(o[1])))
+    return pts, max(r, c)

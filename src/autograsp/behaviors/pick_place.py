@@ -351,7 +351,10 @@ class PickPlace:
         self.observer("lifted", dict(held=verdict, mass_kg=chk.mass_kg))
         if not verdict:
             return Outcome.fail(why, **out.telemetry)
-        if not out.success:
+        # Weighed: its weight compensated from now to the release, at the centre planned
+        # (a lift that sagged under it, short of its end, reaches it now).
+        self.robot.carry(chk.mass_kg, gp.grasp.X_WG.inverse().rotation @ (gp.target.pose.pos - gp.grasp.X_WG.pos))
+        if not out.success and not (out.reason.startswith(Failure.TIMED_OUT) and self.robot.settled()):
             return Outcome.fail(out.reason, **out.telemetry)
         if not during and squeeze(self.robot, gp.grasp, length):
             self.robot.run(SQUEEZE_SETTLE_S)
@@ -397,6 +400,7 @@ class PickPlace:
             ("place", lambda: self.place_step(self, gp, held)),
         )
         out = steps()
+        self.robot.carry(0.0)  # (let go, or lost on the way)
         rec.timings["motion_planning_ms"] = sum(v for k, v in out.telemetry.items() if k.endswith("planning_ms"))
         rec.timings["execution_sim_s"] = self.io.t - t_exec
         rec.timings["execution_wall_s"] = time.perf_counter() - wall

@@ -89,6 +89,7 @@ class JointPD:
         if payload is not None and model is None:
             raise ConfigError("payload: object mass compensation needs the controller's model (model=RobotModel(...))")
         self.payload = payload
+        self._payload_model: RobotModel | None = model
         self.limits = robot.arm_limits
         self.torque_limits = robot.torque_limits
         self.traj: JointTrajectory | None = None
@@ -120,10 +121,27 @@ class JointPD:
     def done(self, t: float) -> bool:
         return self.traj is None or t - self.t0 >= self.traj.duration
 
-    def set_payload(self, payload: Payload | None) -> None:
-        if payload is not None and self.model is None:
-            raise ConfigError("payload: object mass compensation needs the controller's model")
+    def set_payload(self, payload: Payload | None, model: RobotModel | None = None) -> None:
+        """Compensate ``payload`` from now on (None: stop). Without a controller model
+        (the robot's own dynamics), ``model`` gives its Jacobian."""
+        if payload is not None and self.model is None and model is None:
+            raise ConfigError("payload: object mass compensation needs a robot model (model=RobotModel(...))")
         self.payload = payload
+        self._payload_model = self.model or model
+
+    def payload_torque(self, robot) -> np.ndarray:
+        """Eq. 5: J^T of the force that holds the payload's point mass up (its moment about
+        the tcp included through the Jacobian at the mass's position)."""
+        if self.payload is None or self.payload.mass <= 0:
+            return np.zeros(self.n)
+        m = self._payload_model
+        assert m is not None  # (set_payload needs one)
+        if m is not self.model:  # (the controller's own ran its inverse dynamics at this state)
+            m.set_state(robot.sensed_qpos())
+            m.kinematics()
+        X = m.tcp_pose()
+        J = m.jacobian(X.pos + X.rotation @ np.asarray(self.payload.com_E))
+        return J[:3].T @ (-self.payload.mass * GRAVITY)
 
     def status(self) -> ControlStatus:
         return ControlStatus(float(np.linalg.norm(self.last_error)), saturation(self.last_tau, self.torque_limits))
@@ -138,6 +156,8 @@ class JointPD:
             tau -= self.kd * qd
             if self.feedforward:
                 tau += robot.bias_torques()
+                if self.payload is not None:
+                    tau += self.payload_torque(robot)
             self.last_tau = tau
             return tau
         if self.traj is None:
@@ -155,15 +175,10 @@ class JointPD:
         """``M(q) qdd_des + h(q, qd)`` (+ eq. 5) from the controller's model at the sensed
         state (without one, the robot's own model, as a torque-controlled arm reports it)."""
         if self.model is None:
-            return robot.bias_torques() + robot.inertia_times(qdd_des)
-        m = self.model
-        m.set_state(robot.sensed_qpos(), robot.sensed_qvel())
-        tau = m.inverse(qdd_des)
-        if self.payload is not None and self.payload.mass > 0:
-            X = m.tcp_pose()
-            com_W = X.pos + X.rotation @ np.asarray(self.payload.com_E)
-            # Eq. 5: J^T of the force that holds the point mass up (moment about the
-            # end effector included through the Jacobian at the mass's position).
-            J = m.jacobian(com_W)
-            tau = tau + J[:3].T @ (-self.payload.mass * GRAVITY)
+            tau = robot.bias_torques() + robot.inertia_times(qdd_des)
+        else:
+            self.model.set_state(robot.sensed_qpos(), robot.sensed_qvel())
+            tau = self.model.inverse(qdd_des)
+        if self.payload is not None:
+            tau = tau + self.payload_torque(robot)
         return tau

@@ -53,8 +53,8 @@ class Perceiver:
         self._kin = mujoco.MjData(m)
         self.chain = Chain(m, cfg.arm_joints, cfg.tcp_site)
         robot = {b for b in range(m.nbody) if m.body(b).name.startswith(("arm/", "hand/"))}
-        self.spheres = ArmSpheres.from_model(m, self.chain, robot, min_radius=0.0)
-        self._base_local, self._base_radius = ArmSpheres.base_from_model(m, self.chain, robot, min_radius=0.0)
+        self.spheres = ArmSpheres.from_model(m, self.chain, robot, min_radius=0.0, cover=True)
+        self._base_local, self._base_radius = ArmSpheres.base_from_model(m, self.chain, robot, min_radius=0.0, cover=True)
         self.robot_margin = robot_margin
         if stride < 1:
             from autograsp.errors import ConfigError

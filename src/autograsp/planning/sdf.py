@@ -16,6 +16,7 @@ from scipy import ndimage
 
 from autograsp.errors import ConfigError
 from autograsp.kinematics.chain import Chain, body_chain, quat_mat
+from autograsp.spatial import solid_spheres
 
 
 @dataclass
@@ -121,8 +122,9 @@ def occupancy_from_world(model: mujoco.MjModel, data: mujoco.MjData, lo, hi, res
 
 
 def _geom_spheres(model: mujoco.MjModel, g: int, R_b: np.ndarray, p_b: np.ndarray, min_radius: float,
-                  spacing: float) -> list[tuple[np.ndarray, float]]:
-    """Geom ``g`` as spheres (centre in its body's parent frame ``R_b, p_b``, radius)."""
+                  spacing: float, cover: bool = False) -> list[tuple[np.ndarray, float]]:
+    """Geom ``g`` as spheres (centre in its body's parent frame ``R_b, p_b``, radius);
+    ``cover``: boxes and cylinders wholly inside them (``spatial.solid_spheres``)."""
     R_g = R_b @ quat_mat(model.geom_quat[g])
     p_g = p_b + R_b @ model.geom_pos[g]
     t, size = int(model.geom_type[g]), model.geom_size[g]
@@ -132,11 +134,13 @@ def _geom_spheres(model: mujoco.MjModel, g: int, R_b: np.ndarray, p_b: np.ndarra
         r, half, axis = size[0], size[1], R_g[:, 2]
     elif t == mujoco.mjtGeom.mjGEOM_SPHERE:
         r, half, axis = size[0], 0.0, R_g[:, 2]
-    else:  # boxes, cylinders, meshes: spheres along the longest extent
-        if t == mujoco.mjtGeom.mjGEOM_MESH:
-            p_g = p_g + R_g @ model.geom_aabb[g, :3]
-        ext = model.geom_aabb[g, 3:] if t == mujoco.mjtGeom.mjGEOM_MESH else (
-            size if t == mujoco.mjtGeom.mjGEOM_BOX else np.array([size[0], size[0], size[1]]))
+    elif t in (mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER):  # cut across their largest extents
+        local, r = solid_spheres("box" if t == mujoco.mjtGeom.mjGEOM_BOX else "cylinder",
+                                 size if t == mujoco.mjtGeom.mjGEOM_BOX else size[:2], cover=cover)
+        return [(p_g + R_g @ c, float(r)) for c in local]
+    else:  # meshes (an arm's links): spheres along the longest extent of their box
+        p_g = p_g + R_g @ model.geom_aabb[g, :3]
+        ext = model.geom_aabb[g, 3:]
         j = int(np.argmax(ext))
         others = np.delete(ext, j)
         r, half, axis = float(np.linalg.norm(others)), max(0.0, ext[j] - float(np.linalg.norm(others))), R_g[:, j]
@@ -156,9 +160,11 @@ class ArmSpheres:
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel, chain: Chain, robot_bodies: set[int], min_radius: float = 0.03,
-                   spacing: float = 1.5) -> ArmSpheres:
+                   spacing: float = 1.5, cover: bool = False) -> ArmSpheres:
         """``spacing``: centre distance in radii along a capsule; geoms whose bounding sphere
-        is under ``min_radius`` become that one sphere."""
+        is under ``min_radius`` become that one sphere; ``cover``: boxes and cylinders
+        wholly inside their spheres, edges and corners too (for taking the robot out of
+        what the camera sees), not read true at their faces (for collision checks)."""
         links, local, radius = [], [], []
         last = chain.bodies[-1]
         for g in range(model.ngeom):
@@ -175,7 +181,7 @@ class ArmSpheres:
                     continue  # the base, below the first joint
                 k = chain.bodies.index(c)
                 R_b, p_b = body_chain(model, b, c, joints_at_zero=True) if c == last else (np.eye(3), np.zeros(3))
-            for centre, r in _geom_spheres(model, g, R_b, p_b, min_radius, spacing):
+            for centre, r in _geom_spheres(model, g, R_b, p_b, min_radius, spacing, cover):
                 links.append(k)
                 local.append(centre)
                 radius.append(r)
@@ -183,7 +189,7 @@ class ArmSpheres:
 
     @staticmethod
     def base_from_model(model: mujoco.MjModel, chain: Chain, robot_bodies: set[int], min_radius: float = 0.03,
-                        spacing: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
+                        spacing: float = 1.5, cover: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """The robot's fixed parts below the first joint (an arm's base link) as spheres in
         the chain's base frame: (S, 3) centres and (S,) radii."""
         base = chain.base_body
@@ -198,7 +204,7 @@ class ArmSpheres:
             if c != base:
                 continue  # on a link (placed by ``from_model``), or not under the base
             R_b, p_b = body_chain(model, b, base, joints_at_zero=True) if b != base else (np.eye(3), np.zeros(3))
-            for p, r in _geom_spheres(model, g, R_b, p_b, min_radius, spacing):
+            for p, r in _geom_spheres(model, g, R_b, p_b, min_radius, spacing, cover):
                 local.append(p)
                 radius.append(r)
         return np.array(local).reshape(-1, 3), np.array(radius)

@@ -13,6 +13,7 @@ from collections import deque
 
 import numpy as np
 
+from autograsp.control.base import Payload
 from autograsp.control.cartesian import (
     CartesianController,
     CartesianGains,
@@ -64,6 +65,23 @@ class Robot:
         q = self.io.arm_q() if q is None else q
         self.joint.hold(np.clip(q, self.io.arm_limits[:, 0], self.io.arm_limits[:, 1]))
         self.arm = self.joint
+
+    def carry(self, mass: float, com_E: np.ndarray | None = None) -> None:
+        """Compensate a held object's weight in the joint controller (seed 001 eq. 5):
+        ``mass`` [kg] as weighed, its centre ``com_E`` in the tcp frame (default the tcp);
+        0 stops (let go). Uncompensated, 0.9 kg held 9 cm off the tcp sags the arm 0.02
+        rad from where it was sent."""
+        if mass <= 0:
+            self.joint.set_payload(None)
+            return
+        x, y, z = (0.0, 0.0, 0.0) if com_E is None else (float(v) for v in com_E)
+        self.joint.set_payload(Payload(float(mass), (x, y, z)), self.model)
+
+    def settled(self, tol: float = 0.02, duration: float = 0.3) -> bool:
+        """Whether the arm, held by the joint controller, comes within ``tol`` [rad] of
+        its hold target in ``duration`` [s] (run meanwhile)."""
+        self.run(duration)
+        return float(np.max(np.abs(self.io.arm_q() - self.joint.q_hold))) <= tol
 
     def cartesian(self, gains: CartesianGains | None = None) -> CartesianController:
         """A fresh Cartesian controller in the current task frame (with the robot's tare) driving the arm."""

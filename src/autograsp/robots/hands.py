@@ -17,6 +17,7 @@ import numpy as np
 
 from autograsp.errors import ConfigError
 from autograsp.robots.config import HAND_FILES, HandConfig
+from autograsp.spatial import solid_spheres
 
 PRESHAPES = ("open", "span", "pinch", "pinch_narrow")
 
@@ -114,13 +115,10 @@ def hand_spheres(hand: HandConfig, preshape: str = "open", settle_s: float = 3.0
         elif t == mujoco.mjtGeom.mjGEOM_CAPSULE:
             n = max(2, int(np.ceil(2 * size[1] / size[0])) + 1)
             pts, r = [p + R[:, 2] * s for s in np.linspace(-size[1], size[1], n)], size[0]
-        else:  # boxes, cylinders: spheres along the longest half extent
-            ext = size if t == mujoco.mjtGeom.mjGEOM_BOX else np.array([size[0], size[0], size[1]])
-            j = int(np.argmax(ext))
-            r = float(np.linalg.norm(np.delete(ext, j)))
-            half = max(0.0, ext[j] - r)
-            n = max(1, int(np.ceil(2 * half / max(r, 1e-3))) + 1)
-            pts = [p + R[:, j] * s for s in np.linspace(-half, half, n)]
+        else:  # boxes, cylinders: cut across their largest extents (``spatial.solid_spheres``)
+            kind = "box" if t == mujoco.mjtGeom.mjGEOM_BOX else "cylinder"
+            local, r = solid_spheres(kind, size if kind == "box" else size[:2])
+            pts = list(p + local @ R.T)
         for q in pts:
             centres.append(R_WT.T @ (q - p_WT))
             radii.append(float(r))
