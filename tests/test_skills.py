@@ -165,6 +165,23 @@ def test_the_skills_bench_alternates_its_contexts_and_grades_each_apart():
     assert m["false_success_rate"] == 0.5 and m["attempts_slide_to_edge"] == 1.5 and m["wall_s_per_trial"] == 2.0
 
 
+def test_the_clear_bench_draws_every_kind_puts_a_wall_in_every_third_scene_and_counts_by_size():
+    from autograsp.bench.clear import CLEAR_KINDS, WALL_EDGES, WALL_EVERY, _cleared, scene
+    from autograsp.world.build import build_world
+    from autograsp.world.scene import RobotSpec, SensorSpec
+
+    assert {"plate", "coin", "book"} <= set(CLEAR_KINDS)
+    specs = [scene(i, 0, RobotSpec(), SensorSpec()) for i in range(2 * WALL_EVERY)]
+    assert [bool(s.walls) for s in specs] == [False, False, True] * 2
+    assert [w.edge for s in specs for w in s.walls] == list(WALL_EDGES)
+    assert specs[2].random_objects.near_wall == 0.5 and specs[0].random_objects.near_wall == 0.0
+    assert scene(4, 0, RobotSpec(), SensorSpec()) == specs[4]  # seeded
+    world = build_world(specs[2])
+    assert 2 <= len(world.objects) <= 7
+    rows = [dict(objects=2, in_bin=2), dict(objects=3, in_bin=2), dict(objects=0, in_bin=0)]
+    assert _cleared(rows) == 1 / 3 and _cleared([]) is None
+
+
 def test_a_tilted_rim_grasp_knows_its_object_hangs_lower_and_lifts_higher_for_it():
     from autograsp.grasping.feasibility import lift_for
     from autograsp.grasping.parametric import HandSpec

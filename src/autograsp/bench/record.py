@@ -105,7 +105,10 @@ TABLES = {
     "pick_objects": Table((("three-finger", "pick"), ("parallel", "pick-parallel"), ("three-finger, exact sensors", "pick-exact")),
                           ("per_object_success",)),
     "clear": Table((("Panda, three-finger", "clear"), ("UR5e, three-finger", "clear-ur5e"),
-                    ("iiwa 14, three-finger", "clear-iiwa"))),
+                    ("iiwa 14, three-finger", "clear-iiwa")), (
+        "cleared_fraction_objects", "cleared_fraction_mean", "scenes_fully_cleared", "scenes_fully_cleared_wall",
+        "scenes_fully_cleared_by_count", "objects_total", "attempts_per_object", "sim_s_per_object",
+        "wall_s_per_object", "setup_failure_rate", "failure_reasons")),
     "skills": Table((("Panda, parallel gripper", "skills"),), (
         "success_slide_to_edge", "failures_slide_to_edge", "success_simple_pick", "failures_simple_pick",
         "success_wall", "failures_wall", "success_small_flat", "failures_small_flat", "skills_small_flat",
