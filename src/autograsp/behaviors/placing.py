@@ -140,7 +140,6 @@ def carry_and_place(pp: PickPlace, gp: GraspPlan, held: dict) -> Outcome:
     # loaded one.)
     lower(pp, gp)
     place(r, on_open=lambda: pp.observer("opened", {}))
-    r.carry(0.0)
     # Judged with the hand free in the air again: an object caught on a finger comes up
     # with it. Straight up out of the bin, brushing its wall if a finger opened against it
     # (a gripper lowered by a wall read 26 N of friction and stopped there).

@@ -64,11 +64,12 @@ LET_GO = 0.08  # closure the fingers open by before what they held is free
 def place(robot, settle: float = 0.3, on_open=None) -> Outcome:
     """Let go: open wide; ``on_open()`` once the fingers have opened off what they held
     (``LET_GO`` of their travel: the wide open takes a second more, and the object falls
-    free from the start of it); then finish opening and wait ``settle`` [s] for what was
+    free from the start of it), its weight no longer compensated; then finish opening and wait ``settle`` [s] for what was
     held to fall clear."""
     c0 = robot.hand.closure()
     robot.hand.open(wide=True)
     robot.run(1.0, until=lambda sim: robot.hand.closure() < c0 - LET_GO)
+    robot.carry(0.0)  # its weight no longer compensated (``Robot.carry``)
     if on_open is not None:
         on_open()
     out = open_fingers(robot, timeout=1.0, wide=True)
