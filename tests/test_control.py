@@ -222,3 +222,21 @@ def test_finger_controller_rejects_wrong_hand_and_impossible_force(free_world):
         fc.set_force(-1.0)
     with pytest.raises(ConfigError, match="drives the parallel gripper"):
         GripperController(sim)
+
+
+def test_the_hand_knows_how_far_below_its_tcp_it_reaches_open_and_closed():
+    # From the finger encoders and the hand's geometry: the three-finger hand open reaches
+    # 1-3 cm below its tcp; closed, its fingers curl up past it (the slides poke further).
+    from autograsp.primitives.robot import Robot
+    from autograsp.skills.slide_away import close_to_press
+
+    sim = Simulator(build_world(SceneSpec(table=TableSpec(center=(3.0, 3.0)), bin=None,
+                                          robot=RobotSpec(hand="three_finger", head=False), cameras=[])))
+    robot = Robot(SimRobot(sim))
+    robot.hand.open()
+    robot.run(1.0)
+    opened = robot.hand_reach()
+    close_to_press(robot)
+    closed = robot.hand_reach()
+    assert 0.01 < opened < 0.03, opened
+    assert closed < -0.03, closed

@@ -117,8 +117,10 @@ def test_a_dropped_object_fails_the_trial_and_a_held_one_passes():
     assert held["pass"] and held["reason"] == "" and held["held_share"] == 1.0
     assert held["os"] > 0.6 and held["oe"] > 0.97 and not held["edge"]
     dropped = protocol.trial(scene, during_hold=lambda pp: pp.robot.hand.open(wide=True))
-    assert not dropped["pass"] and dropped["held_share"] < 0.5 and dropped["reason"], dropped
-    assert dropped["os"] < held["os"]
+    assert not dropped["pass"] and dropped["held_share"] < 0.5, dropped
+    assert dropped["reason"].startswith(("slipped:", "dropped:")), dropped  # sensed, or by ground truth
+    # (Where a dropped capsule lands is chaotic: it may roll away or fall back where it
+    # lay, so its OS is not compared with the held one's.)
 
 
 @pytest.mark.parametrize("args, says", [

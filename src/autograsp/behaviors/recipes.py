@@ -79,8 +79,9 @@ class Recipe:
 
     def pokes(self, gp: GraspPlan) -> bool:
         """Whether the approach ends with a poke down to the table (flat objects, from above:
-        a side grasp on a flat object's overhang goes straight in)."""
-        return gp.flat and float(gp.grasp.approach[2]) < -0.5
+        a grasp on a flat object's overhang goes straight in, level or tilted down: there
+        is no table under the fingers to poke for)."""
+        return gp.flat and float(gp.grasp.approach[2]) < -0.5 and "overhang" not in gp.grasp.provenance
 
     def approach(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> Outcome:
         # The hand is free at the pre-grasp. After the transfer the free approach reads at

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections import deque
 
+import mujoco
 import numpy as np
 
 from autograsp.control.base import Payload
@@ -76,6 +77,35 @@ class Robot:
             return
         x, y, z = (0.0, 0.0, 0.0) if com_E is None else (float(v) for v in com_E)
         self.joint.set_payload(Payload(float(mass), (x, y, z)), self.model)
+
+    def hand_reach(self) -> float:
+        """How far the hand reaches below the tcp along its approach (z) now [m]; < 0: it
+        ends above the tcp (the three-finger hand's fingers closed curl up past it, its
+        open fingertips reach 1.7 cm below it). From the measured finger joints and the
+        hand's collision geometry."""
+        m = self.model
+        m.set_state(self.io.sensed_qpos())
+        m.kinematics()
+        mm, d = m.model, m.data
+        X = m.tcp_pose()
+        reach = -np.inf
+        for g in range(mm.ngeom):
+            if not mm.geom_contype[g] or not mm.body(mm.geom_bodyid[g]).name.startswith("hand/"):
+                continue
+            R = X.rotation.T @ d.geom_xmat[g].reshape(3, 3)
+            z = float(X.rotation[:, 2] @ (d.geom_xpos[g] - X.pos))
+            t, size = int(mm.geom_type[g]), mm.geom_size[g]
+            a = abs(R[2])  # the geom's axes against the tcp's z
+            if t == mujoco.mjtGeom.mjGEOM_BOX:
+                z += float(a @ size)
+            elif t == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                z += a[2] * size[1] + size[0]
+            elif t == mujoco.mjtGeom.mjGEOM_CYLINDER:
+                z += a[2] * size[1] + size[0] * float(np.sqrt(max(0.0, 1.0 - a[2] ** 2)))
+            else:  # spheres; meshes by their bounding sphere
+                z += float(mm.geom_rbound[g]) if t != mujoco.mjtGeom.mjGEOM_SPHERE else size[0]
+            reach = max(reach, z)
+        return float(reach)
 
     def settled(self, tol: float = 0.02, duration: float = 0.3) -> bool:
         """Whether the arm, held by the joint controller, comes within ``tol`` [rad] of

@@ -91,10 +91,10 @@ def slide_away(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: Slid
     # the closing direction y) along the obstacle's face.
     a = plan.away
     R = np.column_stack([a, np.cross([0.0, 0.0, -1.0], a), [0.0, 0.0, -1.0]])
-    r.hand.close_with_force(r.hand.config.grip_force)
-    r.run(0.4)
+    close_to_press(r)
     pp.transfer.hand_at(r.io.hand_posture())  # the checks below with the fingers as they closed
-    # Above the top by the closed fingers' reach below the tcp and 4 cm.
+    # Above the top by the open fingers' reach below the tcp and 4 cm (a closed hand that
+    # ends higher: the poke goes on down to the table).
     reach = float(pp.hand.finger_depth + (pp.hand.depth_below_top or 0.0))
     q = None
     # Narrow towards the obstacle first (a gripper is symmetric about its approach); then
@@ -111,11 +111,21 @@ def slide_away(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: Slid
     return press_down_and_slide(pp, view, q, x, plan.distance, press, speed, poke_m=0.08, least=0.5)
 
 
+def close_to_press(robot, settle_s: float = 2.0) -> None:
+    """Close the empty hand to press with, and wait (at most ``settle_s``) until its fingers
+    stop: the three-finger hand's go on curling up past the tcp for seconds, 3 cm more
+    after 0.4 s, and a poke placed by their reach then stopped short of a plate."""
+    robot.hand.close_with_force(robot.hand.config.grip_force)
+    robot.run(0.2)
+    robot.run(settle_s, until=lambda io: float(np.max(np.abs(robot.hand.velocity()))) < 0.05)
+
+
 def press_down_and_slide(pp: PickPlace, view: ParseResult, q: np.ndarray, direction: np.ndarray, distance: float,
                          press: float, speed: float, poke_m: float, least: float, arrive: float | None = None,
                          **tel: Any) -> Outcome:
     """The steps both slides share: transfer (around everything ``view`` saw) to ``q``
-    over the object, the hand already closed; poke down onto it (at most ``poke_m``);
+    over the object, the hand already closed; poke down onto it (at most ``poke_m``, and
+as much more as the closed hand ends higher than the open one, down to the table);
     ``press_and_slide``; lift off 5 cm; open. Fails ``blocked`` when the hand went less
     than ``least`` of ``distance``; telemetry ``slid_m``, ``drag_n``, ``planned_m`` and
     ``tel``."""
@@ -124,6 +134,12 @@ def press_down_and_slide(pp: PickPlace, view: ParseResult, q: np.ndarray, direct
     out = pp.transfer.goto(q)
     if not out.success:
         return out
+    # The start was placed by the open fingers' reach below the tcp; a closed hand that
+    # ends more than 2 cm higher (the three-finger hand's curl up 7 cm past the tcp) pokes
+    # that much further, down to the table at most.
+    short = float(pp.hand.finger_depth + (pp.hand.depth_below_top or 0.0)) - r.hand_reach()
+    if short > 0.02:
+        poke_m = min(poke_m + short, float(r.tcp().pos[2] - r.hand_reach() - view.table_z))
     out = poke(r, np.array([0.0, 0.0, -1.0]), poke_m, speed=pp.cfg.poke_speed, threshold=pp.cfg.contact_threshold)
     if not out.success:
         return out

@@ -26,7 +26,7 @@ import numpy as np
 
 from autograsp.grasping.parametric import Grasp, GraspKind, HandSpec, rolls
 from autograsp.outcome import Failure, Outcome
-from autograsp.skills.slide_away import press_down_and_slide
+from autograsp.skills.slide_away import close_to_press, press_down_and_slide
 from autograsp.spatial import Pose
 
 if TYPE_CHECKING:
@@ -341,7 +341,8 @@ def _press_R(pp: PickPlace, obj: ObjectEstimate, start: np.ndarray, end: np.ndar
 
 
 def _press_z(pp: PickPlace, obj: ObjectEstimate) -> float:
-    """The tcp's height 4 cm above the closed fingertips' touch on ``obj``'s top [m]."""
+    """The tcp's height 4 cm above the open fingertips' touch on ``obj``'s top [m] (a
+    closed three-finger hand ends higher: the poke goes on down to the table)."""
     top = float(obj.pose.pos[2] + obj.extents[2] / 2)
     return top + float(pp.hand.finger_depth + (pp.hand.depth_below_top or 0.0)) + 0.04
 
@@ -380,8 +381,7 @@ def slide_to_edge(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: E
     """Execute ``plan`` (module docstring); telemetry ``slid_m`` (how far the hand went
     along), ``planned_m``, ``drag_n`` (the mean horizontal force it felt) and ``edge``."""
     r = pp.robot
-    r.hand.close_with_force(r.hand.config.grip_force)
-    r.run(0.4)
+    close_to_press(r)
     pp.transfer.hand_at(r.io.hand_posture())  # the checks below with the fingers as they closed
     X = Pose.from_pos_mat(np.array([plan.start[0], plan.start[1], _press_z(pp, obj)]), plan.press_R)
     q = _above(pp, X)
