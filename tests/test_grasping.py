@@ -417,3 +417,57 @@ def test_a_box_whose_seen_mass_is_off_its_centre_is_also_grasped_over_the_mass()
     flat = ObjectEstimate("box", {"size": size}, pose, size, P * [1, 1, 0] + [0, 0, 0.77], np.zeros(len(P), dtype=int),
                           float("nan"))
     assert at_mass_centre(grasps, flat) == []
+
+
+def test_a_round_object_beside_a_wall_is_also_grasped_square_to_the_wall():
+    """A bottle 1.5 cm from a wall, seen as an unknown shape whose box yaw is the noise's
+    (40 deg): every straight-down grasp across that box puts the 20 cm palm into the wall;
+    boxed square to the wall, the hand closes along it, clear of it. A rectangle turned
+    to the wall is not re-boxed (closed across its corners it would turn)."""
+    from autograsp.grasping.collision import HandSpheres, collision_free, obstacle_facing
+    from autograsp.grasping.tabletop import candidates, turned_to
+    from autograsp.perception.scene import ObjectEstimate
+    from autograsp.planning.sdf import SignedDistanceField
+    from autograsp.world.build import build_world
+    from autograsp.world.scene import RobotSpec, SceneSpec
+
+    table, r, wall_y = 0.75, 0.031, 0.43
+    c = np.array([0.4, wall_y - r - 0.015, table + 0.1])
+    a = np.random.default_rng(0).uniform(0, 2 * np.pi, 400)
+    z = np.random.default_rng(1).uniform(table, table + 0.2, 400)
+    P = np.column_stack([c[0] + r * np.cos(a), c[1] + r * np.sin(a), z])
+    yaw = np.radians(40.0)
+    R = Pose(c, (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))).rotation
+    ext = np.append(np.ptp((P - c) @ R[:, :2], axis=0), 0.2)
+    bottle = ObjectEstimate("unknown", {}, Pose.from_pos_mat(c, R), ext, P, np.zeros(len(P), dtype=int), float("nan"))
+    res = 0.01
+    lo = np.array([c[0] - 0.25, c[1] - 0.25, table - 0.06])
+    ax = [lo[k] + res * (np.arange(n) + 0.5) for k, n in enumerate((50, 50, 46))]
+    G = np.stack(np.meshgrid(*ax, indexing="ij"), -1)
+    sdf = SignedDistanceField.from_occupancy((G[..., 1] > wall_y) & (G[..., 2] < table + 0.25), lo + 0.5 * res, res)
+
+    facing = obstacle_facing(bottle, table, sdf)
+    assert facing is not None and facing @ [0.0, 1.0, 0.0] > 0.95
+    turned = turned_to(bottle, facing)
+    assert turned is not None and turned.shape == "box" and abs(turned.pose.rotation[:, 0] @ facing) > 0.999
+    assert np.all(turned.extents[:2] < 0.075)  # a round footprint's box: about as large turned
+
+    world = build_world(SceneSpec(objects=[], bin=None, robot=RobotSpec(hand="parallel", head=False), cameras=[]))
+    hand = HandSpheres.open_hand(world)
+    planner = _planner(clearance=0.01)
+    down = [g for g in candidates(planner, bottle, table)[0] if g.approach[2] < -0.99]
+    down_turned = [g for g in candidates(planner, turned, table)[0] if g.approach[2] < -0.99]
+    assert down and not collision_free(down, hand, sdf)
+    kept = collision_free(down_turned, hand, sdf)
+    assert kept and all(abs(g.X_WG.rotation[:, 1] @ facing) < 0.05 for g in kept)  # closing along the wall
+
+    box = _box_estimate((0.06, 0.175, 0.23), c, np.radians(30.0))
+    t = np.linspace(-1.0, 1.0, 25)
+    rim = np.concatenate([np.column_stack([np.full(25, sx * 0.03), 0.0875 * t]) for sx in (-1, 1)]
+                         + [np.column_stack([0.03 * t, np.full(25, sy * 0.0875)]) for sy in (-1, 1)])
+    rim = np.column_stack([rim, np.zeros(len(rim))])
+    box = ObjectEstimate("box", box.params, box.pose, box.extents, c + rim @ box.pose.rotation.T,
+                         np.zeros(len(rim), dtype=int), 0.001)
+    assert turned_to(box, facing) is None
+    assert obstacle_facing(bottle, table, SignedDistanceField.from_occupancy(
+        G[..., 1] > wall_y + 0.2, lo + 0.5 * res, res)) is None  # nothing within a hand's width

@@ -33,12 +33,12 @@ from autograsp.behaviors.recovery import go_home
 from autograsp.behaviors.transfer import Transfer
 from autograsp.errors import ConfigError
 from autograsp.grasping.cloud import cloud_grasps, needs_cloud, section_grasps, wall_grasps
-from autograsp.grasping.collision import HandSpheres, collision_free, lands_on, opens_into
+from autograsp.grasping.collision import HandSpheres, collision_free, lands_on, obstacle_facing, opens_into
 from autograsp.grasping.feasibility import CHECKS, Executable, first_executable, lift_for
 from autograsp.grasping.methods import GraspMethod, MethodError, Observation, order, validate
 from autograsp.grasping.parametric import Grasp, GraspKind, HandSpec, ParametricPlanner
 from autograsp.grasping.ranking import rank
-from autograsp.grasping.tabletop import candidates
+from autograsp.grasping.tabletop import candidates, turned_to
 from autograsp.outcome import Failure, Outcome
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate, ParseResult
@@ -186,11 +186,14 @@ class PickPlace:
         return self._spheres_by_preshape[key]
 
     def candidates(self, obj: ObjectEstimate, view: ParseResult, parametric: bool = True,
-                   cloud: bool | None = None, pitched: bool = False) -> tuple[list[Grasp], bool]:
+                   cloud: bool | None = None, pitched: bool = False,
+                   facing: np.ndarray | None = None) -> tuple[list[Grasp], bool]:
         """The built-in candidates on ``obj`` and whether it is flat: parametric ones on its
         primitive (``parametric``), with cross sections and antipodal pairs on its cloud
         where the primitive explains it poorly (``cloud`` None), always (True) or never;
-        ``pitched``: straight-down ones tilted too (``grasping.tabletop.candidates``)."""
+        ``pitched``: straight-down ones tilted too (``grasping.tabletop.candidates``);
+        ``facing``: the direction to an obstacle beside it, where a round footprint is
+        also grasped as a box square to it (``grasping.tabletop.turned_to``)."""
         c = self.cfg
         k = next(i for i, o in enumerate(view.objects) if o is obj)
         extra = []
@@ -200,6 +203,11 @@ class PickPlace:
                 extra = section_grasps(self.grasp_planner, obj) + wall_grasps(self.grasp_planner, obj) + extra
         grasps, flat = candidates(self.grasp_planner, obj, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
                                   crown=view.crown(k), extra=extra, parametric=parametric, pitched=pitched)
+        turned = turned_to(obj, facing) if facing is not None and parametric else None
+        if turned is not None:
+            grasps += [replace(g, provenance=g.provenance + "/facing") for g in candidates(
+                self.grasp_planner, turned, view.table_z, c.max_tilt, c.side_grasp_height, c.flat_height,
+                crown=view.crown(k), pitched=pitched)[0]]
         over = slide_to_edge.overhang_grasps(self.hand_spec, obj, view.table_z, self.scene, view.beyond, self.slid) \
             if parametric and c.slide_to_edge else []
         if over:  # a flat object over the table's edge (slid there): grasped there, not fitted as a part of itself
@@ -230,8 +238,14 @@ class PickPlace:
         t0 = time.perf_counter()
         c = self.cfg
         flat = float(obj.pose.pos[2] + obj.extents[2] / 2 - view.table_z) < c.flat_height
+        # Other objects as obstacles; the table is touched on purpose (force control). At
+        # 1 cm round the target: at 2 cm a brick 3 cm from the bin's wall has no
+        # collision-free grasp (every finger "in" the wall).
+        k = next(i for i, o in enumerate(view.objects) if o is obj)
+        sdf = self.transfer.field(view, exclude=(k,), table=False, around=obj.pose.pos)
+        facing = obstacle_facing(obj, view.table_z, sdf)
         if self.grasp_method is None:
-            grasps, flat = self.candidates(obj, view)
+            grasps, flat = self.candidates(obj, view, facing=facing)
         else:
             obs = self.observation(obj, view)
             try:
@@ -243,15 +257,15 @@ class PickPlace:
         n_cand = len(grasps)
         if not grasps:
             return None, "no_grasp: the object is too big for the hand from above", 1000 * (time.perf_counter() - t0)
-        found, lost, n_free, checked = self._first_executable(obj, view, grasps, skip)
+        found, lost, n_free, checked = self._first_executable(obj, sdf, grasps, skip)
         if found is None and self.grasp_method is None:
             # None of them: the straight-down ones pitched too (near the base of an arm that
             # cannot point its tool down there; a box's are pitched from the start).
             seen = {_key(g) for g in grasps}
-            more = [g for g in self.candidates(obj, view, pitched=True)[0] if _key(g) not in seen]
+            more = [g for g in self.candidates(obj, view, pitched=True, facing=facing)[0] if _key(g) not in seen]
             if more:
                 n_cand += len(more)
-                found, lost2, n_free2, checked2 = self._first_executable(obj, view, more, skip)
+                found, lost2, n_free2, checked2 = self._first_executable(obj, sdf, more, skip)
                 lost = {k: v + lost2[k] for k, v in lost.items()}
                 n_free, checked = n_free + n_free2, checked + checked2
                 grasps = grasps + more
@@ -260,7 +274,7 @@ class PickPlace:
             # from the ready pose, and six random restarts miss them for most yaws (with 40
             # every yaw of a pre-grasp 20 cm from a Panda's base is solved). Once more with
             # many, only when nothing else can be executed.
-            found, lost, n_free, checked = self._first_executable(obj, view, grasps, skip,
+            found, lost, n_free, checked = self._first_executable(obj, sdf, grasps, skip,
                                                                   restarts=IK_RETRY_RESTARTS)
         ms = 1000 * (time.perf_counter() - t0)
         if found is None:
@@ -269,16 +283,12 @@ class PickPlace:
         return GraspPlan(obj, found.grasp, flat, found.q_pre, found.q_grasp, found.X_pre, n_cand, n_free,
                          found.checked), "", ms
 
-    def _first_executable(self, obj: ObjectEstimate, view: ParseResult, grasps: list[Grasp], skip: list[Pose],
+    def _first_executable(self, obj: ObjectEstimate, sdf, grasps: list[Grasp], skip: list[Pose],
                           restarts: int = 6) -> tuple[Executable | None, dict[str, int], int, int]:
-        """The best of ``grasps`` that is collision-free and executable (or None), the
-        grasps lost to each check, how many were collision-free and how many were checked."""
+        """The best of ``grasps`` that is collision-free in ``sdf`` (the obstacles round the
+        target) and executable (or None), the grasps lost to each check, how many were
+        collision-free and how many were checked."""
         c = self.cfg
-        k = next(i for i, o in enumerate(view.objects) if o is obj)
-        # Other objects as obstacles; the table is touched on purpose (force control). At
-        # 1 cm round the target: at 2 cm a brick 3 cm from the bin's wall has no
-        # collision-free grasp (every finger "in" the wall).
-        sdf = self.transfer.field(view, exclude=(k,), table=False, around=obj.pose.pos)
         free: list[Grasp] = []
         for key in sorted({preshape(g, self.hand) for g in grasps}):
             some = [g for g in grasps if preshape(g, self.hand) == key]

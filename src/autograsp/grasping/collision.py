@@ -46,6 +46,23 @@ def collision_free(grasps: list, hand: HandSpheres, sdf: SignedDistanceField, ma
     return out
 
 
+def obstacle_facing(obj, table_z: float, sdf: SignedDistanceField, reach: float = 0.06) -> np.ndarray | None:
+    """The horizontal unit direction from the estimate ``obj`` to the nearest obstacle of
+    ``sdf`` (a field without the target) over the heights of its side, where that obstacle
+    is within ``reach`` of its footprint (a wall, the bin, another object a hand's width
+    away); None where nothing is."""
+    c = np.asarray(obj.pose.pos, dtype=float)
+    top = float(c[2] + obj.extents[2] / 2)
+    hs = np.linspace(table_z + 0.01, max(top, table_z + 0.02), 4)
+    d, grad = sdf.query(np.column_stack([np.full(4, c[0]), np.full(4, c[1]), hs]))
+    assert grad is not None
+    k = int(np.argmin(d))
+    g = -np.asarray(grad[k][:2], dtype=float)
+    if float(d[k]) - 0.5 * float(np.max(obj.extents[:2])) > reach or float(np.linalg.norm(g)) < 1e-6:
+        return None
+    return np.array([g[0], g[1], 0.0]) / float(np.linalg.norm(g))
+
+
 FINGERTIP_BAND = 0.015  # [m] spheres whose bottom is this close to the lowest one are the fingertips
 
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from autograsp.grasping.parametric import Grasp, GraspKind, ParametricPlanner
 from autograsp.grasping.ranking import mass_centre
-from autograsp.spatial import Pose
+from autograsp.spatial import Pose, quat_from_yaw
 
 
 def flip(g: Grasp) -> Grasp:
@@ -179,6 +179,42 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
     if planner.hand.paired_fingers:
         out = [g for g in out if g.kind in (GraspKind.PINCH, GraspKind.SPAN) or _pair_on(g, obj)]
     return out, flat
+
+
+# A round footprint's box turned to an obstacle is at most this much larger (a bottle's
+# seen cloud: 1.16); any rectangle's, turned by t, is at least 1 + sin(2 t) (1.34 at 10 deg).
+TURN_SLACK = 1.25
+TURN_MIN = np.radians(10.0)  # [rad] turned less than this from the estimate's own sides: nothing new
+
+
+def turned_to(obj, facing: np.ndarray, slack: float = TURN_SLACK):
+    """The estimate ``obj`` (a box or an unknown shape, upright) boxed anew with its x axis
+    along the horizontal ``facing`` (the direction to an obstacle beside it): the bounding
+    box of its points in that frame, about the same centre, scaled as the fitted box is to
+    its points in its own. Only where that box's footprint is at most ``slack`` times as
+    large as the fitted box's (a round footprint, a bottle's, whose fitted box's yaw is the
+    noise's): a box turned to the obstacle's face, the hand's narrow side towards it, has
+    grasps across it that fit beside the obstacle. None where it is larger (a box not square
+    to the obstacle: closed across its corners it turns), or turned less than ``TURN_MIN``
+    from the fitted box's sides."""
+    if obj.shape not in ("box", "unknown") or abs(float(obj.pose.rotation[2, 2])) < 0.99:
+        return None
+    P = np.asarray(obj.points, dtype=float)
+    if len(P) < 10:
+        return None
+    yaw = float(np.arctan2(facing[1], facing[0]))
+    x0 = obj.pose.rotation[:, 0]
+    turn = (yaw - float(np.arctan2(x0[1], x0[0]))) % (np.pi / 2)
+    if min(turn, np.pi / 2 - turn) < TURN_MIN:
+        return None
+    own = np.ptp((P - obj.pose.pos) @ obj.pose.rotation[:, :2], axis=0)
+    R = Pose(obj.pose.pos, quat_from_yaw(yaw)).rotation
+    new = np.ptp((P - obj.pose.pos) @ R[:, :2], axis=0)
+    if float(np.prod(new)) > slack * float(np.prod(own)) or float(np.min(own)) <= 0.0:
+        return None
+    ext_xy = new * (float(np.sum(obj.extents[:2])) / float(np.sum(own)))
+    ext = np.array([ext_xy[0], ext_xy[1], float(obj.extents[2])])
+    return replace(obj, shape="box", params={"size": ext}, pose=Pose(obj.pose.pos, quat_from_yaw(yaw)), extents=ext)
 
 
 MASS_OFFSET = 0.01  # [m] a box whose seen mass lies this far from its centre is also grasped over it
