@@ -198,3 +198,33 @@ def test_a_tilted_rim_grasp_knows_its_object_hangs_lower_and_lifts_higher_for_it
     assert all(0.10 < g.info["hang_m"] < 0.16 and abs(lift_for(g, 0.15) - (g.info["hang_m"] + 0.05)) < 1e-9
                for g in steep)
     np.testing.assert_allclose(level[0].info["object_centre"][:2], [0.40, 0.39], atol=0.005)
+
+
+def test_the_rule_based_selector_picks_the_skill_from_the_plan_and_the_geometry():
+    from types import SimpleNamespace
+
+    from autograsp.behaviors.pick_config import PickConfig
+    from autograsp.behaviors.skill_select import SIMPLE_PICK, SLIDE_AWAY, SLIDE_TO_EDGE, choose
+    from autograsp.grasping.parametric import HandSpec
+
+    brick, view, _ = _scene(wall_x=0.46)
+    plate = _plate((0.4, 0.0))
+    can = replace(brick, shape="cylinder", extents=np.array([0.066, 0.066, 0.12]),
+                  pose=Pose(np.array([0.4, 0.0, TABLE + 0.06]), np.array([1.0, 0, 0, 0])))
+    pp = SimpleNamespace(grasp_method=None, scene=SimpleNamespace(conveyor=None), cfg=PickConfig(slide_to_edge=True),
+                         hand_spec=HandSpec("parallel", 0.08), grasp_planner=SimpleNamespace(clearance=0.01))
+    plan = SimpleNamespace(collision_free=3, flat=True)
+    blocked = SimpleNamespace(collision_free=0, flat=True)
+    assert choose(pp, plate, view, None) == SLIDE_TO_EDGE  # no grasp across a 22 cm plate
+    assert choose(pp, brick, view, None) == SLIDE_AWAY  # low, no executable grasp: away from what blocks it
+    assert choose(pp, can, view, None) == SIMPLE_PICK  # 12 cm tall: not slid (nothing applies)
+    assert choose(pp, brick, view, blocked) == SLIDE_AWAY and choose(pp, brick, view, plan) == SIMPLE_PICK
+    # Slide-to-edge off: a plate has no skill; a plugged-in grasp method gets the simple pick only.
+    assert choose(replace_ns(pp, cfg=PickConfig(slide_to_edge=False)), plate, view, None) == SIMPLE_PICK
+    assert choose(replace_ns(pp, grasp_method=object()), brick, view, blocked) == SIMPLE_PICK
+
+
+def replace_ns(ns, **kw):
+    from types import SimpleNamespace
+
+    return SimpleNamespace(**{**vars(ns), **kw})

@@ -24,7 +24,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from autograsp.behaviors import clear_table, placing
+from autograsp.behaviors import clear_table, placing, skill_select
 from autograsp.behaviors.detectors import LIGHT_MASS, THIN_MASS, object_in_hand
 from autograsp.behaviors.fsm import Sequence
 from autograsp.behaviors.pick_config import Attempt, GraspPlan, PickConfig
@@ -44,7 +44,6 @@ from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import ObjectEstimate, ParseResult
 from autograsp.primitives import Robot, lift
 from autograsp.skills import slide_to_edge
-from autograsp.skills.slide_away import plan_slide, slide_away
 from autograsp.spatial import Pose
 
 __all__ = ["Attempt", "GraspPlan", "PickConfig", "PickPlace"]
@@ -378,16 +377,16 @@ class PickPlace:
         self.attempts.append(rec)
         gp, why, ms = self.plan_grasp(obj, view, skip)
         rec.timings["grasp_planning_ms"] = ms
+        skill = skill_select.choose(self, obj, view, gp)
+        if skill == skill_select.SLIDE_TO_EDGE:  # wider than the hand opens every way: to grasp the overhang
+            skill_select.run_slide_to_edge(self, rec, obj, view, why)
+            return rec
+        if skill == skill_select.SLIDE_AWAY and skill_select.run_slide_away(
+                self, rec, obj, view, why or "every grasp collides with what is round it", fallback=gp is not None):
+            return rec
         if gp is None:
-            if self.cfg.slide_to_edge and self.grasp_method is None and self.scene.conveyor is None and \
-                    slide_to_edge.applies(obj, view, self.hand_spec, self.grasp_planner.clearance):
-                # Wider than the hand opens every way: to the table's edge, to grasp the overhang.
-                self._slide_to_edge(rec, obj, view, why)
-                return rec
             rec.reason, rec.t_end = why, self.io.t
             self.report(rec)
-            return rec
-        if gp.collision_free == 0 and gp.flat and self._slide_first(rec, obj, view):
             return rec
         g = gp.grasp
         recipe = recipe_for(g)
@@ -422,60 +421,6 @@ class PickPlace:
         self.label = ""
         self.report(rec)
         return rec
-
-    def _slide_first(self, rec: Attempt, obj: ObjectEstimate, view: ParseResult) -> bool:
-        """Every grasp on a low object collides with what is around it: slide it away
-        from that first (``skills.slide_away``), and let the next look plan again. False if
-        there is nowhere to slide it to (the least-colliding grasp is tried instead)."""
-        k = next(i for i, o in enumerate(view.objects) if o is obj)
-        sdf = self.transfer.field(view, exclude=(k,), table=False, around=obj.pose.pos)
-        plan = plan_slide(obj, view, sdf)
-        if plan is None:
-            return False
-        rec.grasp = {"provenance": "skill/slide_away", "recipe": "slide_away",
-                     "direction": np.round(plan.direction, 3).tolist(), "distance": round(plan.distance, 3)}
-        out = self._run_skill(rec, "slide", lambda: slide_away(self, obj, view, plan))
-        if out.success:
-            rec.reason = (f"blocked: every grasp collides with what stands {100 * plan.clearance:.1f} cm from it; "
-                          f"slid it {100 * out.telemetry['slid_m']:.1f} cm away")
-        self.report(rec)
-        return True
-
-    def _slide_to_edge(self, rec: Attempt, obj: ObjectEstimate, view: ParseResult, why: str) -> None:
-        """No grasp fits across ``obj`` (``why``): slide it over the table's nearest free
-        edge (``skills.slide_to_edge``); the next look grasps the overhang."""
-        k = next(i for i, o in enumerate(view.objects) if o is obj)
-        sdf = self.transfer.field(view, exclude=(k,), table=False)
-        plan, no = slide_to_edge.plan_edge_slide(self, obj, view, sdf, slid=self.slid, failed=self.slide_failed)
-        if plan is None:
-            rec.reason, rec.t_end = f"{why}; {no}", self.io.t
-            self.report(rec)
-            return
-        rec.grasp = {"provenance": "skill/slide_to_edge", "recipe": "slide_to_edge", "edge": plan.edge.name,
-                     "distance": round(plan.distance, 3)}
-        out = self._run_skill(rec, "slide to edge", lambda: slide_to_edge.slide_to_edge(self, obj, view, plan))
-        if out.success:
-            self.slid.append(slide_to_edge.Slid(slide_to_edge.footprint(obj, view.beyond, self.slid), plan.edge,
-                                                out.telemetry["slid_m"]))
-            rec.reason = (f"blocked: {why}; slid it {100 * out.telemetry['slid_m']:.1f} cm over the table's "
-                          f"{plan.edge.name} edge")
-        else:
-            self.slide_failed.append((plan.start.copy(), plan.edge.name))
-        self.report(rec)
-
-    def _run_skill(self, rec: Attempt, label: str, run) -> Outcome:
-        """Run a skill that moves the object for the next look; its timings, telemetry and
-        failure go on ``rec``."""
-        self.label = f"attempt {rec.index + 1}: {label}"
-        t_exec, wall = self.io.t, time.perf_counter()
-        out = run()
-        rec.timings["execution_sim_s"] = self.io.t - t_exec
-        rec.timings["execution_wall_s"] = time.perf_counter() - wall
-        rec.detector = dict(out.telemetry)
-        rec.reason = out.reason
-        rec.t_end = self.io.t
-        self.label = ""
-        return out
 
     def report(self, rec: Attempt) -> None:
         if self.on_attempt is not None:

@@ -80,6 +80,9 @@ def _on_table(view: ParseResult, p: np.ndarray, margin: float) -> bool:
     return bool(np.all(hull.equations[:, :2] @ uv + hull.equations[:, 2] <= -margin))
 
 
+PRESS_OFFSETS = (0.3, 0.6)  # of the object's narrow half width: the press moved off its middle, away from the obstacle
+
+
 def slide_away(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: SlidePlan,
                press: float = 6.0, speed: float = 0.05) -> Outcome:
     """Execute ``plan`` on ``obj`` (module docstring); telemetry ``slid_m`` (how far the
@@ -99,12 +102,18 @@ def slide_away(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, plan: Slid
     q = None
     # Narrow towards the obstacle first (a gripper is symmetric about its approach); then
     # turned a quarter, where the fingers of another hand may clear the obstacle's top.
-    for yaw in (0.0, np.pi, np.pi / 2, -np.pi / 2):
-        Rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
-        X = Pose.from_pos_mat(np.array([obj.pose.pos[0], obj.pose.pos[1], top + reach + 0.04]), R @ Rz)
-        res = r.ik.solve(X, r.q(), pp.rng, restarts=6)
-        if res.success and not pp.transfer.furniture.in_collision(res.q):
-            q = res.q
+    # Over the object's middle, or off it away from the obstacle (a banana 3 cm from a wall:
+    # over its middle the Panda's wrist is in the wall), the press still on its top.
+    half = 0.5 * float(np.min(obj.extents[:2]))
+    for off in (0.0, *(f * half for f in PRESS_OFFSETS)):
+        for yaw in (0.0, np.pi, np.pi / 2, -np.pi / 2):
+            Rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+            p = np.array([obj.pose.pos[0], obj.pose.pos[1], top + reach + 0.04]) + off * a
+            res = r.ik.solve(Pose.from_pos_mat(p, R @ Rz), r.q(), pp.rng, restarts=6)
+            if res.success and not pp.transfer.furniture.in_collision(res.q):
+                q = res.q
+                break
+        if q is not None:
             break
     if q is None:
         return Outcome.fail(Failure.UNREACHABLE, "no arm configuration above the object to slide it")

@@ -1,0 +1,107 @@
+"""The rule-based skill selector (seed 004 ch. 5's context-aware choice, from the geometry
+of what was seen): which skill an attempt on an object runs, and running the ones that
+move the object for the next look. The baseline a learned selector must beat.
+
+The rules, in order:
+- no grasp can be planned and the object is low and wider than the hand opens every way
+  (a plate, a book): ``slide_to_edge``, with the option on (``PickConfig.slide_to_edge``);
+- no grasp can be executed where a low object lies (``AWAY_MAX_HEIGHT``: a banana against a
+  wall, where every grasp puts the gripper's palm or the wrist into it), or every grasp on
+  a flat one collides with what is round it (a brick beside the bin's wall): ``slide_away``
+  from the nearest obstacle, when there is room (``skills.slide_away.plan_slide``);
+- otherwise ``simple_pick``: the grasp's own recipe (regular, flat, pinch, span).
+A grasp method plugged in (``grasping.methods``) and the protocol's conveyor get the simple
+pick only: the skills slide on a table.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING
+
+from autograsp.outcome import Failure, Outcome
+from autograsp.skills import slide_to_edge
+from autograsp.skills.slide_away import plan_slide, slide_away
+
+if TYPE_CHECKING:
+    from autograsp.behaviors.pick_config import Attempt, GraspPlan
+    from autograsp.behaviors.pick_place import PickPlace
+    from autograsp.perception.scene import ObjectEstimate, ParseResult
+
+SIMPLE_PICK, SLIDE_TO_EDGE, SLIDE_AWAY = "simple_pick", "slide_to_edge", "slide_away"
+SKILLS = (SIMPLE_PICK, SLIDE_TO_EDGE, SLIDE_AWAY)
+AWAY_MAX_HEIGHT = 0.05  # [m] an object this low with no executable grasp is slid away from what blocks it
+
+
+def choose(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, gp: GraspPlan | None) -> str:
+    """The skill for an attempt on ``obj`` given its grasp plan ``gp`` (None: none was
+    found); ``SIMPLE_PICK`` with ``gp`` None means nothing applies (the plan's failure)."""
+    if pp.grasp_method is not None or pp.scene.conveyor is not None:
+        return SIMPLE_PICK
+    height = float(obj.pose.pos[2] + obj.extents[2] / 2 - view.table_z)
+    if gp is None:
+        if slide_to_edge.applies(obj, view, pp.hand_spec, pp.grasp_planner.clearance):  # slid away, still too wide
+            return SLIDE_TO_EDGE if pp.cfg.slide_to_edge else SIMPLE_PICK
+        return SLIDE_AWAY if height < AWAY_MAX_HEIGHT else SIMPLE_PICK
+    return SLIDE_AWAY if gp.collision_free == 0 and gp.flat else SIMPLE_PICK
+
+
+def run_slide_away(pp: PickPlace, rec: Attempt, obj: ObjectEstimate, view: ParseResult, why: str,
+                   fallback: bool) -> bool:
+    """Slide ``obj`` away from what blocks its grasps (``why``: in words), for the next look
+    to plan again (``skills.slide_away``). False if there is nowhere to slide it to, or,
+    with a ``fallback`` (a grasp the caller goes on with), if the slide could not start
+    (no arm configuration over the object, or no way there)."""
+    k = next(i for i, o in enumerate(view.objects) if o is obj)
+    sdf = pp.transfer.field(view, exclude=(k,), table=False, around=obj.pose.pos)
+    plan = plan_slide(obj, view, sdf)
+    if plan is None:
+        return False
+    rec.grasp = {"provenance": "skill/slide_away", "recipe": SLIDE_AWAY,
+                 "direction": [round(float(v), 3) for v in plan.direction], "distance": round(plan.distance, 3)}
+    out = run_skill(pp, rec, "slide", lambda: slide_away(pp, obj, view, plan))
+    if fallback and out.is_(Failure.UNREACHABLE, Failure.NO_PATH):
+        rec.grasp, rec.detector = {}, {}
+        return False
+    if out.success:
+        rec.reason = (f"blocked: {why}; slid it {100 * out.telemetry['slid_m']:.1f} cm away from what stands "
+                      f"{100 * plan.clearance:.1f} cm from it")
+    pp.report(rec)
+    return True
+
+
+def run_slide_to_edge(pp: PickPlace, rec: Attempt, obj: ObjectEstimate, view: ParseResult, why: str) -> None:
+    """No grasp fits across ``obj`` (``why``): slide it over the table's nearest free edge
+    (``skills.slide_to_edge``); the next look grasps the overhang."""
+    k = next(i for i, o in enumerate(view.objects) if o is obj)
+    sdf = pp.transfer.field(view, exclude=(k,), table=False)
+    plan, no = slide_to_edge.plan_edge_slide(pp, obj, view, sdf, slid=pp.slid, failed=pp.slide_failed)
+    if plan is None:
+        rec.reason, rec.t_end = f"{why}; {no}", pp.io.t
+        pp.report(rec)
+        return
+    rec.grasp = {"provenance": "skill/slide_to_edge", "recipe": SLIDE_TO_EDGE, "edge": plan.edge.name,
+                 "distance": round(plan.distance, 3)}
+    out = run_skill(pp, rec, "slide to edge", lambda: slide_to_edge.slide_to_edge(pp, obj, view, plan))
+    if out.success:
+        pp.slid.append(slide_to_edge.Slid(slide_to_edge.footprint(obj, view.beyond, pp.slid), plan.edge,
+                                          out.telemetry["slid_m"]))
+        rec.reason = f"blocked: {why}; slid it {100 * out.telemetry['slid_m']:.1f} cm over the table's {plan.edge.name} edge"
+    else:
+        pp.slide_failed.append((plan.start.copy(), plan.edge.name))
+    pp.report(rec)
+
+
+def run_skill(pp: PickPlace, rec: Attempt, label: str, run) -> Outcome:
+    """Run a skill that moves the object for the next look; its timings, telemetry and
+    failure go on ``rec``."""
+    pp.label = f"attempt {rec.index + 1}: {label}"
+    t_exec, wall = pp.io.t, time.perf_counter()
+    out = run()
+    rec.timings["execution_sim_s"] = pp.io.t - t_exec
+    rec.timings["execution_wall_s"] = time.perf_counter() - wall
+    rec.detector = dict(out.telemetry)
+    rec.reason = out.reason
+    rec.t_end = pp.io.t
+    pp.label = ""
+    return out
