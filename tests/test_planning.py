@@ -216,3 +216,34 @@ def test_solid_spheres_read_the_faces_true_and_cover_the_solid_when_asked(kind, 
     d = np.min(np.linalg.norm(P[:, None] - cc[None], axis=2), axis=1)
     assert np.all(d <= rc + 1e-9)
     assert len(c) <= 24 and len(cc) <= 24
+
+
+def test_a_held_object_rides_on_the_hand_in_the_planners_checks(blocked):
+    """Spheres attached with ``holding`` move with the last link (MoveIt's attached
+    object): a box hung 15 cm under the hand collides with an obstacle the arm alone
+    clears, wherever the arm takes it; ``holding(None)`` drops it."""
+    from autograsp.planning.collision import FieldChecker
+
+    planner, a, _ = blocked
+    tcp = planner.ik.fk(a).pos
+    res, lo = 0.01, np.array([tcp[0] - 0.3, tcp[1] - 0.3, 0.5])
+    ax = [lo[k] + res * (np.arange(60) + 0.5) for k in range(3)]
+    G = np.stack(np.meshgrid(*ax, indexing="ij"), -1)
+    # A slab 12-18 cm under the hand's tcp, 20 cm round it.
+    occ = (np.abs(G[..., 2] - (tcp[2] - 0.15)) < 0.03) & (np.linalg.norm(G[..., :2] - tcp[:2], axis=-1) < 0.1)
+    sdf = SignedDistanceField.from_occupancy(occ, lo + 0.5 * res, res)
+
+    def hit(q):
+        return FieldChecker(planner.world_checker, planner.chain, planner.spheres, sdf).collision(q)
+
+    assert hit(a) is None
+    planner.holding(np.array([tcp - [0.0, 0.0, 0.15]]), 0.02, a)
+    try:
+        assert hit(a) is not None and "robot sphere" in hit(a)
+        # Moved with the arm: the same arm 10 cm higher carries it clear of the slab.
+        up = planner.ik.solve(Pose.from_pos_mat(tcp + [0.0, 0.0, 0.1], DOWN), a, np.random.default_rng(0))
+        assert up.success and hit(up.q) is None
+        assert planner.stomp.spheres is planner.spheres
+    finally:
+        planner.holding(None)
+    assert hit(a) is None and len(planner.spheres.radius) == len(planner.stomp.spheres.radius)

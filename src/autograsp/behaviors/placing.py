@@ -12,11 +12,12 @@ from autograsp.behaviors.detectors import DRIFT_MASS, SlipMonitor, place_success
 from autograsp.outcome import Failure, Outcome
 from autograsp.primitives import place, retreat
 from autograsp.primitives.cartesian_motion import move_straight
-from autograsp.spatial import Pose
+from autograsp.spatial import Pose, solid_spheres
 
 if TYPE_CHECKING:
     from autograsp.behaviors.pick_config import GraspPlan
     from autograsp.behaviors.pick_place import PickPlace
+    from autograsp.perception.scene import ObjectEstimate
 
 
 def hang(pp: PickPlace, gp: GraspPlan) -> float:
@@ -114,6 +115,13 @@ def lower(pp: PickPlace, gp: GraspPlan) -> Outcome:
     return move_straight(r, Pose(np.array([X.pos[0], X.pos[1], z]), X.quat), speed=pp.cfg.lower_speed, guard=touched)
 
 
+def held_spheres(obj: ObjectEstimate, moved: np.ndarray) -> tuple[np.ndarray, float]:
+    """Spheres that hold all of the estimate ``obj``'s box (world centres, one radius), moved
+    by ``moved`` [m] with the hand since it closed (the lift)."""
+    local, radius = solid_spheres("box", 0.5 * np.asarray(obj.extents, dtype=float), cover=True)
+    return obj.pose.pos + local @ obj.pose.rotation.T + np.asarray(moved, dtype=float), radius
+
+
 def carry_and_place(pp: PickPlace, gp: GraspPlan, held: dict) -> Outcome:
     """Carry the held object over the bin, check it is still held, set it down, let go,
     back off and check it let go (``held`` gains ``released`` and ``release_weighed``)."""
@@ -123,11 +131,23 @@ def carry_and_place(pp: PickPlace, gp: GraspPlan, held: dict) -> Outcome:
         if pp.scene.bin is None:
             return Outcome.fail(Failure.NO_BIN, "the scene has no bin to place into", final=True)
         return Outcome.fail(Failure.NO_PLACE, "no pose above the bin reaches it", final=True)
-    # Around everything seen except the object now in the hand.
+    # Around everything seen except the object now in the hand, which the planner carries
+    # as spheres on the hand (a book held by its end sweeps 20 cm round the fingers); where
+    # no way is found with it (its seen box larger than it is), without it.
     view = pp.view()
     k = next(i for i, o in enumerate(view.objects) if o is gp.target)
-    pp.transfer.around(pp.transfer.field(view, exclude=(k,)))
-    out = pp.transfer.goto(q, guard=SlipMonitor(r))
+    field = pp.transfer.field(view, exclude=(k,))
+    planner = pp.transfer.planner
+    centres, radius = held_spheres(gp.target, r.tcp().pos - np.asarray(held["closed_at"], dtype=float))
+    planner.holding(centres, radius, r.q())
+    try:
+        pp.transfer.around(field)
+        out = pp.transfer.goto(q, guard=SlipMonitor(r))
+    finally:
+        planner.holding(None)
+    if out.is_(Failure.NO_PATH):
+        pp.transfer.around(field)
+        out = pp.transfer.goto(q, guard=SlipMonitor(r))
     if not out.success:
         return out
     ok, why, loaded = still_held(r, held["mass_kg"], light=held["light"])

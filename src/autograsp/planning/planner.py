@@ -49,7 +49,7 @@ class MotionPlanner:
         self.checker: CollisionChecker | FieldChecker = self._world_checker
         rm = self.ik.model
         robot = {b for b in range(rm.nbody) if rm.body(b).name.startswith(("arm/", "hand/"))}
-        self.spheres = ArmSpheres.from_model(rm, self.chain, robot)
+        self.spheres = self._own_spheres = ArmSpheres.from_model(rm, self.chain, robot)
         if sdf is None:
             d = mujoco.MjData(world.model)
             mujoco.mj_kinematics(world.model, d)
@@ -72,6 +72,24 @@ class MotionPlanner:
         self.checker = self.stomp.checker = chk
         if self._rrt is not None:
             self._rrt.checker = chk
+
+    def holding(self, centres: np.ndarray | None, radius: float = 0.0, q: np.ndarray | None = None) -> None:
+        """Plan from now on with a held object: spheres of ``radius`` at world ``centres``
+        with the arm at ``q`` ride on its last link from then on (MoveIt's attached
+        object), checked against the obstacle field with the arm's own (in STOMP and in a
+        ``FieldChecker`` made after this call); None: nothing held."""
+        own = self._own_spheres
+        if centres is None or not len(centres):
+            self.spheres = self.stomp.spheres = own
+            return
+        last = len(self.chain.bodies) - 1
+        fk = self.chain.fk(np.asarray(q, dtype=float)[None], frames=True)
+        assert fk.frames_R is not None and fk.frames_p is not None
+        R, p = fk.frames_R[0, last], fk.frames_p[0, last]
+        local = (np.asarray(centres, dtype=float) - p) @ R
+        self.spheres = self.stomp.spheres = ArmSpheres(
+            np.concatenate([own.link, np.full(len(local), last)]), np.vstack([own.local, local]),
+            np.concatenate([own.radius, np.full(len(local), float(radius))]))
 
     def with_checker(self, checker: CollisionChecker | FieldChecker) -> None:
         """Exact checks by ``checker`` alone (the distance field kept)."""
