@@ -138,6 +138,7 @@ class PickPlace:
         self.on_attempt = None
         self.slid: list[slide_to_edge.Slid] = []  # what was slid to an edge (``skills.slide_to_edge``)
         self.slide_failed: list[tuple[np.ndarray, str]] = []  # and where a slide to which edge did not go
+        self.dropped: list[np.ndarray] = []  # where in the bin objects were carried to (``placing.drop_spot``)
 
     # --- perception ----------------------------------------------------------------------
     def _in_bin(self, obj: ObjectEstimate) -> bool:

@@ -50,14 +50,11 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
     a_G = X_WG.rotation.T @ obj.pose.rotation[:, int(np.argmax(ext[:2]))]
     size = np.array(b.size[:2]) - 2 * b.wall
     long_side = np.eye(3)[int(np.argmax(size))]
-    # Small objects take turns over the bin's quarters (they spread out instead of
-    # stacking); long ones go to the middle. The open hand, lowered in, stays off the
-    # walls (a gripper opened against one wedged a finger 4 mm into it).
-    k = sum(a.success for a in pp.attempts)
+    # The open hand, lowered in, stays off the walls (a gripper opened against one wedged
+    # a finger 4 mm into it).
     room = np.maximum(size / 2 - (pp.hand.max_opening / 2 + 0.035), 0.0)
-    spread = np.array([(1, 1), (-1, -1), (1, -1), (-1, 1)][k % 4]) * np.minimum(
-        np.maximum(size / 4 - ext.max() / 2, 0.0), room)
-    spot = np.array(b.center) + spread
+    spot = drop_spot(np.array(b.center[:2], dtype=float), size, float(np.max(ext[:2])), room, pp.dropped)
+    pp.dropped.append(spot)
     z = top + max(0.12, hang(pp, gp) + 0.05)
     yaws = np.radians(np.arange(0, 360, 45))
     yaws = np.where(yaws > np.pi, yaws - 2 * np.pi, yaws)
@@ -85,6 +82,24 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
         if r.success and branch_jump(r.q, q0) <= BRANCH_JUMP and not pp.transfer.furniture.in_collision(r.q):
             return r.q
     return first
+
+
+def drop_spot(centre: np.ndarray, size: np.ndarray, footprint: float, room: np.ndarray,
+              dropped: list[np.ndarray]) -> np.ndarray:
+    """Where in the bin (inner ``size``, round ``centre``) the next object's centre goes: of
+    the middle, the corners and the sides' middles, as far off the middle as the object's
+    ``footprint`` (its largest extent across) leaves inside the walls and the hand's
+    ``room`` allows (how far off the middle it may be lowered), the spot farthest from every
+    spot dropped on before (``dropped``, this behaviour's own), the middle first. (Taking turns over the quarters by the count of
+    successes, a can knocked over twice and a cylinder that went to the middle as it did
+    were stacked on it standing there, and fell out of the bin at the next drop.)"""
+    reach = np.minimum(np.maximum(size / 2 - footprint / 2, 0.0), room)
+    spots = [centre + reach * np.array(d) for d in
+             ((0, 0), (1, 1), (-1, -1), (1, -1), (-1, 1), (1, 0), (-1, 0), (0, 1), (0, -1))]
+    if not dropped:
+        return spots[0]
+    far = [min(float(np.linalg.norm(p - d)) for d in dropped) for p in spots]
+    return spots[int(np.argmax(np.round(far, 4)))]  # (the first of equals)
 
 
 BRANCH_JUMP = 1.5  # [rad] the most a joint between the first and the last may turn on the way to the bin
