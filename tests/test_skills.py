@@ -180,6 +180,20 @@ def test_the_clear_bench_draws_every_kind_puts_a_wall_in_every_third_scene_and_c
     assert 2 <= len(world.objects) <= 7
     rows = [dict(objects=2, in_bin=2), dict(objects=3, in_bin=2), dict(objects=0, in_bin=0)]
     assert _cleared(rows) == 1 / 3 and _cleared([]) is None
+    # Where an object not in the bin ended, by ground truth.
+    import mujoco
+
+    from autograsp.bench.clear import where
+    from autograsp.sim.simulator import Simulator
+
+    sim = Simulator(world)
+    a, b = sim.object_names[:2]
+    assert where(sim, a) == "table"
+    adr = sim.model.jnt_qposadr[sim.model.body(sim.object_body[b]).jntadr[0]]
+    sim.data.qpos[adr:adr + 3] = [1.5, 0.0, 0.05]  # off the table, on the floor
+    mujoco.mj_forward(sim.model, sim.data)
+    assert where(sim, b) == "floor" and where(sim, a) == "table"
+    sim.close()
 
 
 def test_a_tilted_rim_grasp_knows_its_object_hangs_lower_and_lifts_higher_for_it():

@@ -11,7 +11,8 @@ table looks empty or it gives up; ground truth grades the end state. Metrics (se
 ``scenes_fully_cleared`` (fraction), ``scenes_fully_cleared_by_count`` (by the number of
 objects placed, seed 004 Table 8.2), ``scenes_fully_cleared_wall`` (the scenes with a
 wall), ``per_kind_cleared``, ``attempts_per_object``, ``sim_s_per_object``,
-``wall_s_per_object``, ``setup_failure_rate`` and ``failure_reasons``. Sensors are
+``wall_s_per_object``, ``setup_failure_rate``, ``failure_reasons`` and ``objects_left``
+(where the objects not in the bin ended, by ground truth: ``where``). Sensors are
 realistic unless ``sensors="exact"``.
 """
 
@@ -80,8 +81,9 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
                 kinds.setdefault(o.spec.kind, [0, 0])
                 kinds[o.spec.kind][0] += 1
                 kinds[o.spec.kind][1] += int(object_in_bin(sim, o.name))
+            left = {k: where(sim, k) for k in names if not object_in_bin(sim, k)}
             rows.append({"case": i, "scene_seed": s, "objects": len(names), "kinds": kinds, "wall": bool(spec.walls),
-                         "in_bin": int(sum(object_in_bin(sim, k) for k in names)),
+                         "in_bin": int(sum(object_in_bin(sim, k) for k in names)), "left": left,
                          "attempts": len(attempts), "reasons": [a.reason for a in attempts if not a.success],
                          "sim_s": sim.t - t0, "wall_s": time.perf_counter() - w0})
         except AutograspError as err:
@@ -111,12 +113,31 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
         "wall_s_per_object": sum(r["wall_s"] for r in ran) / max(total, 1),
         "setup_failure_rate": (len(rows) - len(ran)) / max(len(rows), 1),
         "per_kind_cleared": {k: c / p for k, (p, c) in sorted(per_kind.items())},
+        "objects_left": dict(Counter(w for r in ran for w in r.get("left", {}).values()).most_common()),
         "failure_reasons": dict(Counter(x.split(":")[0] for r in rows for x in r["reasons"]).most_common()),
     }
     return metrics, {**robot_settings(rspec, robot), "objects_per_scene": [2, 7], "clutter": 0.3, "kinds": list(CLEAR_KINDS),
                      "walls": {"every": WALL_EVERY, "edges": list(WALL_EDGES), "near_wall": 0.5},
                      "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)}, "sensors": sensors,
                      "pick": cfg.to_dict()}, rows
+
+
+def where(sim, name: str) -> str:
+    """Ground truth, for an object not in the bin at the end: ``table`` (on it: given up,
+    or never seen), ``floor`` (knocked or dropped off it, or thrown out of the bin),
+    ``hand`` (touching the robot and nothing else) or ``elsewhere`` (on the bin's rim, on
+    a wall, in the air)."""
+    p = sim.object_pose(name).pos
+    t = sim.world.scene.table
+    touching = {c.body2 if c.body1 == name else c.body1 for c in sim.contacts() if name in (c.body1, c.body2)}
+    if touching and touching <= sim.hand_body_names:
+        return "hand"
+    half = np.array(t.size) / 2
+    if p[2] < t.top_z - 0.05:
+        return "floor"
+    if np.all(np.abs(p[:2] - np.array(t.center)) <= half) and p[2] < t.top_z + 0.3:
+        return "table"
+    return "elsewhere"
 
 
 def _cleared(rows: list[dict]) -> float | None:
