@@ -184,6 +184,9 @@ def candidates(planner: ParametricPlanner, obj, table_z: float, max_tilt: float 
 # A round footprint's box turned to an obstacle is at most this much larger (a bottle's
 # seen cloud: 1.16); any rectangle's, turned by t, is at least 1 + sin(2 t) (1.34 at 10 deg).
 TURN_SLACK = 1.25
+# Smaller across than this, nothing is re-boxed (a 2.7 cm brick's few points say little of its
+# footprint's shape, and its pinches are turned 30 deg either way already).
+TURN_MIN_SIZE = 0.04  # [m]
 TURN_MIN = np.radians(10.0)  # [rad] turned less than this from the estimate's own sides: nothing new
 
 
@@ -197,7 +200,8 @@ def turned_to(obj, facing: np.ndarray, slack: float = TURN_SLACK):
     grasps across it that fit beside the obstacle. None where it is larger (a box not square
     to the obstacle: closed across its corners it turns), or turned less than ``TURN_MIN``
     from the fitted box's sides."""
-    if obj.shape not in ("box", "unknown") or abs(float(obj.pose.rotation[2, 2])) < 0.99:
+    if obj.shape not in ("box", "unknown") or abs(float(obj.pose.rotation[2, 2])) < 0.99 \
+            or float(np.max(obj.extents[:2])) < TURN_MIN_SIZE:
         return None
     P = np.asarray(obj.points, dtype=float)
     if len(P) < 10:
