@@ -595,17 +595,18 @@ def test_a_slide_into_a_wall_stops_where_the_hand_stalls_instead_of_pushing_on()
 
 def test_each_object_is_dropped_where_none_was_dropped_before():
     """The drop spots spread over the bin (a cylinder sent to the middle after a can stood
-    there balanced on it, and fell out at the next drop): the middle first, then each
-    spot as far from all the earlier ones as the walls and the hand's room allow."""
+    there balanced on it, and fell out at the next drop): each small object on the
+    quarter farthest from all the earlier spots, within the hand's room; a large one in
+    the middle."""
     from autograsp.behaviors.placing import drop_spot
 
     centre, size, room = np.array([0.43, -0.3]), np.array([0.30, 0.24]), np.array([0.055, 0.025])
     dropped: list[np.ndarray] = []
-    for _ in range(5):
-        dropped.append(drop_spot(centre, size, 0.066, room, dropped))
-    np.testing.assert_allclose(dropped[0], centre)
-    assert all(np.all(np.abs(p - centre) <= room + 1e-9) for p in dropped)
+    for _ in range(4):
+        dropped.append(drop_spot(centre, size, 0.04, room, dropped))
+    assert all(np.all(np.abs(p - centre) <= room + 1e-9) and np.linalg.norm(p - centre) > 0.02 for p in dropped)
     gaps = [min(np.linalg.norm(p - q) for q in dropped[:i]) for i, p in enumerate(dropped) if i]
-    assert min(gaps) > 0.05  # never back on a spot used before
-    # An object as wide as the bin has no room to move off the middle.
-    np.testing.assert_allclose(drop_spot(centre, size, 0.30, room, [centre]), centre)
+    assert min(gaps) > 0.05  # four quarters, none used twice
+    assert np.linalg.norm(dropped[1] - dropped[0]) > 0.1  # the second diagonally across from the first
+    # A book (20 cm) has no room off the middle: it lands over the others.
+    np.testing.assert_allclose(drop_spot(centre, size, 0.20, room, dropped), centre)

@@ -87,15 +87,16 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
 def drop_spot(centre: np.ndarray, size: np.ndarray, footprint: float, room: np.ndarray,
               dropped: list[np.ndarray]) -> np.ndarray:
     """Where in the bin (inner ``size``, round ``centre``) the next object's centre goes: of
-    the middle, the corners and the sides' middles, as far off the middle as the object's
-    ``footprint`` (its largest extent across) leaves inside the walls and the hand's
-    ``room`` allows (how far off the middle it may be lowered), the spot farthest from every
-    spot dropped on before (``dropped``, this behaviour's own), the middle first. (Taking turns over the quarters by the count of
-    successes, a can knocked over twice and a cylinder that went to the middle as it did
-    were stacked on it standing there, and fell out of the bin at the next drop.)"""
-    reach = np.minimum(np.maximum(size / 2 - footprint / 2, 0.0), room)
-    spots = [centre + reach * np.array(d) for d in
-             ((0, 0), (1, 1), (-1, -1), (1, -1), (-1, 1), (1, 0), (-1, 0), (0, 1), (0, -1))]
+    its quarters' middles (then its sides'), the spot farthest from every spot dropped on
+    before (``dropped``, this behaviour's own), as far off the middle as half a quarter
+    less half the object's ``footprint`` (its largest extent across; a large one goes to
+    the middle, where it lands over the others rather than tipping them over the rim) and
+    the hand's ``room`` (how far off the middle it may be lowered) allow. (Taking turns
+    over the quarters by the count of successes, with the spread bounded by the object's
+    height, a standing can went to the middle, a cylinder after it too, stood balanced on
+    the can, and fell out of the bin at the next drop.)"""
+    reach = np.minimum(np.maximum(size / 4 - footprint / 2, 0.0), room)
+    spots = [centre + reach * np.array(d) for d in ((1, 1), (-1, -1), (1, -1), (-1, 1), (1, 0), (-1, 0), (0, 1), (0, -1))]
     if not dropped:
         return spots[0]
     far = [min(float(np.linalg.norm(p - d)) for d in dropped) for p in spots]
