@@ -14,7 +14,8 @@ sees.
 approach, close, lift and check, carry and place). The parts live beside it: the recipes
 (``recipes``: how each ``GraspKind`` approaches and closes), grasp ranking and
 feasibility (``grasping.ranking``, ``grasping.feasibility``), transfers (``transfer``),
-placing (``placing``), recovery (``recovery``) and the clearing loop (``clear_table``).
+placing (``placing``), recovery (``recovery``), the clearing loop (``clear_table``) and
+the rule-based skill selector (``skill_select``: which skill an attempt runs).
 """
 
 from __future__ import annotations
