@@ -17,7 +17,6 @@ from autograsp.spatial import Pose
 CHECKS = ("no IK solution for the pre-grasp", "the arm in the furniture at the pre-grasp",
           "no straight approach in joint space", "no straight lift",
           "the arm's links in the furniture on the way in or up")
-FURNITURE_RESOLVES = 6  # pre-grasp solutions from random starts where the first has the arm in the furniture
 
 
 @dataclass(frozen=True)
@@ -57,14 +56,8 @@ def first_executable(grasps: list[Grasp], ik, furniture, hand_at: Callable[[Gras
             lost[CHECKS[0]] += 1
             continue
         if furniture.in_collision(r_pre.q):
-            # The first solution's elbow in the furniture (over a wall on the table's far
-            # edge, reaching down beside it): the redundant arm's other branches, from random
-            # starts.
-            others = (ik.solve(X_pre, q0, rng, restarts=0) for q0 in ik.chain.random(rng, FURNITURE_RESOLVES))
-            r_pre = next((r for r in others if r.success and not furniture.in_collision(r.q)), None)
-            if r_pre is None:
-                lost[CHECKS[1]] += 1
-                continue
+            lost[CHECKS[1]] += 1
+            continue
         # The approach must be a continuous straight line in joint space too; the grasp
         # configuration is where that line ends (solved on its own from the pre-grasp,
         # IK near a folded arm's limits lands on another branch, a false "no").
