@@ -610,3 +610,42 @@ def test_each_object_is_dropped_where_none_was_dropped_before():
     assert np.linalg.norm(dropped[1] - dropped[0]) > 0.1  # the second diagonally across from the first
     # A book (20 cm) has no room off the middle: it lands over the others.
     np.testing.assert_allclose(drop_spot(centre, size, 0.20, room, dropped), centre)
+
+
+def test_an_object_is_dropped_over_the_lowest_surface_seen_in_the_bin():
+    """What the last look saw in the bin decides the spot (a sphere sent by the earlier
+    drops alone onto a book that lay tilted above the rim rolled off it over the wall): the
+    points in the bin, not the walls' tops, not the floor, not the object in the hand, and
+    of the quarters the one over the lowest of them, before the one farthest from the
+    earlier drops."""
+    from autograsp.behaviors.placing import drop_spot, seen_in_bin
+    from autograsp.perception.types import ObjectEstimate, ParseResult, Plane
+    from autograsp.world.scene import BinSpec
+
+    b = BinSpec(center=(0.43, -0.3), size=(0.34, 0.28, 0.08))
+    table_z = 0.75
+    rng = np.random.default_rng(0)
+
+    def est(lo, hi, n=300):
+        P = rng.uniform(lo, hi, (n, 3))
+        return ObjectEstimate("box", {}, Pose.from_pos_mat(P.mean(axis=0), np.eye(3)), np.asarray(hi) - lo, P, np.zeros(n, int), 0.001)
+
+    book = est([0.45, -0.29, 0.80], [0.58, -0.19, 0.85])  # on the (+x, +y) quarter, above the rim
+    held = est([0.40, -0.40, 0.78], [0.42, -0.38, 0.80])  # where the held object lay (in the bin's footprint, for the test)
+    outside = est([0.70, 0.10, 0.76], [0.75, 0.15, 0.80])
+    wall_top = np.column_stack([np.full(50, 0.595), rng.uniform(-0.4, -0.2, 50), np.full(50, 0.83)])
+    floor = np.column_stack([rng.uniform(0.3, 0.5, 50), rng.uniform(-0.4, -0.2, 50), np.full(50, 0.762)])
+    view = ParseResult(Plane(np.array([0.0, 0.0, 1.0]), -table_z, 1000, np.zeros((0, 2))), [book, held, outside],
+                       np.vstack([wall_top, floor]))
+    seen = seen_in_bin(view, b, table_z, exclude=held)
+    assert len(seen) == len(book.points)  # the book's points alone
+    np.testing.assert_allclose(seen[:, 2], book.points[:, 2] - table_z)
+
+    centre, size, room = np.array(b.center), np.array([0.32, 0.26]), np.array([0.065, 0.035])
+    first = drop_spot(centre, size, 0.05, room, [], seen)
+    assert first[0] < centre[0] or first[1] < centre[1]  # not the quarter under the book
+    assert np.linalg.norm(first - drop_spot(centre, size, 0.05, room, [])) > 0.05  # which it would be, unseen
+    # With (-x, -y) dropped on before, the farthest quarter is the book's; a low one goes first.
+    then = drop_spot(centre, size, 0.05, room, [centre - room], seen)
+    assert not (then[0] > centre[0] and then[1] > centre[1])
+    assert np.linalg.norm(then - (centre - room)) > 0.05

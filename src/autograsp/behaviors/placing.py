@@ -17,7 +17,8 @@ from autograsp.spatial import Pose, solid_spheres
 if TYPE_CHECKING:
     from autograsp.behaviors.pick_config import GraspPlan
     from autograsp.behaviors.pick_place import PickPlace
-    from autograsp.perception.scene import ObjectEstimate
+    from autograsp.perception.scene import ObjectEstimate, ParseResult
+    from autograsp.world.scene import BinSpec
 
 
 def hang(pp: PickPlace, gp: GraspPlan) -> float:
@@ -53,7 +54,9 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
     # The open hand, lowered in, stays off the walls (a gripper opened against one wedged
     # a finger 4 mm into it).
     room = np.maximum(size / 2 - (pp.hand.max_opening / 2 + 0.035), 0.0)
-    spot = drop_spot(np.array(b.center[:2], dtype=float), size, float(np.max(ext[:2])), room, pp.dropped)
+    view = pp.view()
+    seen = seen_in_bin(view, b, view.table_z, exclude=obj)
+    spot = drop_spot(np.array(b.center[:2], dtype=float), size, float(np.max(ext[:2])), room, pp.dropped, seen)
     pp.dropped.append(spot)
     z = top + max(0.12, hang(pp, gp) + 0.05)
     yaws = np.radians(np.arange(0, 360, 45))
@@ -84,23 +87,50 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
     return first
 
 
+def seen_in_bin(view: ParseResult, b: BinSpec, table_z: float, exclude: ObjectEstimate | None = None) -> np.ndarray:
+    """What the last look saw in the bin (the estimates of what lies there and the points
+    no shape explains) more than ``IN_BIN_MIN`` above its floor and 1 cm or more inside its
+    walls (not their tops): (x, y, height above the table) [m]. ``exclude``: the object in
+    the hand, seen where it lay."""
+    parts = [np.asarray(o.points, dtype=float).reshape(-1, 3) for o in view.objects if o is not exclude]
+    P = np.vstack(parts + [np.asarray(view.obstacles, dtype=float).reshape(-1, 3)])
+    half = np.array(b.size[:2]) / 2 - b.wall - 0.01
+    inside = np.all(np.abs(P[:, :2] - np.array(b.center)) < half, axis=1) & (P[:, 2] - table_z > b.wall + IN_BIN_MIN)
+    out = P[inside].copy()
+    out[:, 2] -= table_z
+    return out
+
+
+IN_BIN_MIN = 0.01  # [m] lower than this over the bin's floor is the floor (under depth noise)
+SURFACE_STEP = 0.02  # [m] surfaces under a drop spot are compared in steps of this
+
+
 def drop_spot(centre: np.ndarray, size: np.ndarray, footprint: float, room: np.ndarray,
-              dropped: list[np.ndarray]) -> np.ndarray:
+              dropped: list[np.ndarray], seen: np.ndarray | None = None) -> np.ndarray:
     """Where in the bin (inner ``size``, round ``centre``) the next object's centre goes: of
-    its quarters' middles (then its sides'), the spot farthest from every spot dropped on
-    before (``dropped``, this behaviour's own), as far off the middle as half a quarter
-    less half the object's ``footprint`` (its largest extent across; a large one goes to
-    the middle, where it lands over the others rather than tipping them over the rim) and
-    the hand's ``room`` (how far off the middle it may be lowered) allow. (Taking turns
-    over the quarters by the count of successes, with the spread bounded by the object's
-    height, a standing can went to the middle, a cylinder after it too, stood balanced on
-    the can, and fell out of the bin at the next drop.)"""
+    its quarters' middles (then its sides'), the one over the lowest surface seen there
+    (``seen``: points in the bin, (x, y, height), ``seen_in_bin``; the highest within the
+    object's ``footprint`` and 1.5 cm round it, compared in ``SURFACE_STEP``s), of those
+    the spot farthest from every spot dropped on before (``dropped``, this behaviour's
+    own), as far off the middle as half a quarter less half the ``footprint`` (its largest
+    extent across; a large one goes to the middle, where it lands over the others rather
+    than tipping them over the rim) and the hand's ``room`` (how far off the middle it may
+    be lowered) allow. (Taking turns over the quarters by the count of successes, with the
+    spread bounded by the object's height, a standing can went to the middle, a cylinder
+    after it too, stood balanced on the can, and fell out of the bin at the next drop. By
+    the earlier drops alone, a sphere went onto a book that lay tilted higher than the
+    bin's rim, and rolled off it over the wall.)"""
     reach = np.minimum(np.maximum(size / 4 - footprint / 2, 0.0), room)
     spots = [centre + reach * np.array(d) for d in ((1, 1), (-1, -1), (1, -1), (-1, 1), (1, 0), (-1, 0), (0, 1), (0, -1))]
-    if not dropped:
-        return spots[0]
-    far = [min(float(np.linalg.norm(p - d)) for d in dropped) for p in spots]
-    return spots[int(np.argmax(np.round(far, 4)))]  # (the first of equals)
+    far = [min((float(np.linalg.norm(p - d)) for d in dropped), default=0.0) for p in spots]
+    under = [0.0] * len(spots)
+    if seen is not None and len(seen):
+        S = np.asarray(seen, dtype=float)
+        for i, p in enumerate(spots):
+            near = np.linalg.norm(S[:, :2] - p, axis=1) <= footprint / 2 + 0.015
+            under[i] = float(np.max(S[near, 2])) if np.any(near) else 0.0
+    key = [(round(u / SURFACE_STEP), -round(f, 4)) for u, f in zip(under, far)]
+    return spots[min(range(len(spots)), key=lambda i: key[i])]  # (the first of equals)
 
 
 BRANCH_JUMP = 1.5  # [rad] the most a joint between the first and the last may turn on the way to the bin
