@@ -101,3 +101,33 @@ def test_settle_reports_object_that_falls_off():
     sim.data.qpos[qadr:qadr + 3] = [0.45, 2.0, 0.5]  # off the table, in the air
     with pytest.raises(PlacementError, match=f"'{name}' fell off the table"):
         settle(sim, ctl)
+
+
+@pytest.mark.parametrize("kind", ["ball", "banana"])
+def test_a_nudged_roller_stops_on_the_table(kind):
+    """Objects resist rolling (``ObjectSpec.rolling_friction``): a ball or a capsule on its
+    side set rolling at 5 cm/s stops within a few centimetres; without the resistance it
+    rolls on at that speed (a banana nudged by a grasp beside it crossed the table and fell
+    off)."""
+    import numpy as np
+
+    travelled = {}
+    for rolling in (0.0002, 0.0):
+        sim, ctl = settled(one_object_scene(ObjectSpec(kind=kind, rolling_friction=rolling,
+                                                       place=PlacementHint(x=0.45, y=0.1, yaw=0.0))))
+        name = sim.object_names[0]
+        p0 = sim.object_pose(name).pos.copy()
+        model = sim.world.objects[0]
+        radius = model.rest_half_height
+        dof = sim.model.jnt_dofadr[sim.model.joint(name).id]
+        w = sim.object_pose(name).rotation.T @ np.array([0.0, 0.05 / radius, 0.0])  # (a free joint's is local)
+        sim.data.qvel[dof:dof + 6] = [0.05, 0.0, 0.0, *w]  # rolling along +x
+        sim.run(ctl, 2.0)
+        travelled[rolling] = float(sim.object_pose(name).pos[0] - p0[0])
+    assert travelled[0.0002] < 0.04, travelled
+    assert travelled[0.0] > 0.06, travelled
+
+
+def test_rolling_friction_out_of_range_is_named():
+    with pytest.raises(Exception, match="rolling_friction"):
+        ObjectSpec(kind="ball", rolling_friction=-0.001)

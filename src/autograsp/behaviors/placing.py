@@ -47,7 +47,7 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
     # the grasp's own where it knows better, as one on a part over the table's edge).
     centre = np.asarray(gp.grasp.info.get("object_centre", obj.pose.pos), dtype=float)
     c_G = X_WG.rotation.T @ (centre - X_WG.pos)
-    ext = np.asarray(obj.extents, dtype=float)
+    ext = np.maximum(np.asarray(gp.grasp.info.get("object_extents", obj.extents), dtype=float), obj.extents)
     a_G = X_WG.rotation.T @ obj.pose.rotation[:, int(np.argmax(ext[:2]))]
     size = np.array(b.size[:2]) - 2 * b.wall
     long_side = np.eye(3)[int(np.argmax(size))]
@@ -161,11 +161,17 @@ def lower(pp: PickPlace, gp: GraspPlan) -> Outcome:
     return move_straight(r, Pose(np.array([X.pos[0], X.pos[1], z]), X.quat), speed=pp.cfg.lower_speed, guard=touched)
 
 
-def held_spheres(obj: ObjectEstimate, moved: np.ndarray) -> tuple[np.ndarray, float]:
+def held_spheres(obj: ObjectEstimate, moved: np.ndarray, info: dict | None = None) -> tuple[np.ndarray, float]:
     """Spheres that hold all of the estimate ``obj``'s box (world centres, one radius), moved
-    by ``moved`` [m] with the hand since it closed (the lift)."""
-    local, radius = solid_spheres("box", 0.5 * np.asarray(obj.extents, dtype=float), cover=True)
-    return obj.pose.pos + local @ obj.pose.rotation.T + np.asarray(moved, dtype=float), radius
+    by ``moved`` [m] with the hand since it closed (the lift). ``info``: the grasp's, where
+    it knows the object's centre and extents better (``object_centre``, ``object_extents``:
+    a plate slid over the table's edge, half of it out of the head camera's sight, caught
+    the bin's wall on the carry, planned with the half seen)."""
+    info = info or {}
+    centre = np.asarray(info.get("object_centre", obj.pose.pos), dtype=float)
+    extents = np.maximum(np.asarray(info.get("object_extents", obj.extents), dtype=float), obj.extents)
+    local, radius = solid_spheres("box", 0.5 * extents, cover=True)
+    return centre + local @ obj.pose.rotation.T + np.asarray(moved, dtype=float), radius
 
 
 def carry_and_place(pp: PickPlace, gp: GraspPlan, held: dict) -> Outcome:
@@ -184,7 +190,7 @@ def carry_and_place(pp: PickPlace, gp: GraspPlan, held: dict) -> Outcome:
     k = next(i for i, o in enumerate(view.objects) if o is gp.target)
     field = pp.transfer.field(view, exclude=(k,))
     planner = pp.transfer.planner
-    centres, radius = held_spheres(gp.target, r.tcp().pos - np.asarray(held["closed_at"], dtype=float))
+    centres, radius = held_spheres(gp.target, r.tcp().pos - np.asarray(held["closed_at"], dtype=float), gp.grasp.info)
     planner.holding(centres, radius, r.q())
     try:
         pp.transfer.around(field)

@@ -189,6 +189,9 @@ def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: 
         un, ut = P[:, :2] @ e.normal, P[:, :2] @ e.tangent
         mid = 0.5 * (un.min() + un.max()) * e.normal + 0.5 * (ut.min() + ut.max()) * e.tangent
         centre = [round(float(v), 4) for v in (*mid, obj.pose.pos[2])]
+        # And its extents (along the estimate's axes): the part seen and the part over the edge.
+        local = (P[:, :2] - mid) @ obj.pose.rotation[:2, :2]
+        size = [round(float(2 * np.max(np.abs(local[:, k]))), 4) for k in (0, 1)] + [round(float(obj.extents[2]), 4)]
         out_of = P[P[:, :2] @ e.normal > e.offset + 0.005, :2] if len(P) else np.zeros((0, 2))
         t0 = float(np.median(out_of @ e.tangent)) if len(out_of) else float(c @ e.tangent)
         for pitch in PITCHES:
@@ -221,7 +224,8 @@ def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: 
                                              hand=hand.kind, pregrasp_offset=back, score=score - (back < 0.08),
                                              kind=GraspKind.REGULAR, provenance=f"skill/slide_to_edge/overhang{e.name}",
                                              info={"overhang_m": round(over, 4), "edge": e.name,
-                                                   "object_centre": centre, "hang_m": hang_m, "firm": True}))
+                                                   "object_centre": centre, "object_extents": size,
+                                                   "hang_m": hang_m, "firm": True}))
     return out
 
 

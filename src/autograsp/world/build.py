@@ -287,8 +287,9 @@ def _add_object(spec: mujoco.MjSpec, model: ObjectModel, place: Placement, table
     contact = dict(solref=[contact_timeconst(model.mass, spec.option.timestep), 1.0], solmix=OBJECT_SOLMIX) if light else {}
     for i, p in enumerate(model.parts):
         kw = dict(name=f"{model.name}/g{i}", type=types[p.type], pos=list(p.pos), quat=list(p.quat),
-                  friction=[s.friction, 0.005, 0.0001], density=density, rgba=rgba,
-                  contype=CONTYPE_OBJECT, conaffinity=CONAFFINITY_OBJECT, condim=4, **contact)
+                  friction=[s.friction, 0.005, s.rolling_friction], density=density, rgba=rgba,
+                  contype=CONTYPE_OBJECT, conaffinity=CONAFFINITY_OBJECT, condim=6 if s.rolling_friction > 0 else 4,
+                  **contact)
         if p.type == "mesh":
             mesh_name = f"{model.name}/m{i}"
             assert p.vertices is not None  # a mesh part carries its vertices

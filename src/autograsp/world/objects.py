@@ -109,6 +109,7 @@ class PlacementHint:
 
 
 REST_MODES = ("file", "stable")
+ROLLING_FRICTION = 0.0002  # [m] (``ObjectSpec.rolling_friction``)
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,11 @@ class ObjectSpec:
         size: kind-specific dimensions [m] (``SIZE_DOC``); empty means the preset's.
         mass: total mass [kg]; if unset, ``density`` [kg/m^3] (or the preset's) decides.
         friction: sliding friction coefficient against the table and the hand.
+        rolling_friction: rolling resistance [m]: the lever of the normal force that
+            resists rolling (MuJoCo's third friction coefficient; the resistance is this
+            over the radius: 0.0002 m is 0.007 for a 3 cm ball, a hard ball on wood). Without
+            it a ball, a capsule or a cylinder on its side nudged at 5 cm/s rolls on at
+            that speed until it leaves the table.
         rgba: colour; unset means the preset's.
         name: body name in the scene; unset means ``kind`` with an index.
         mesh_file: for kind ``mesh``: an OBJ or STL file.
@@ -138,6 +144,7 @@ class ObjectSpec:
     mass: float | None = None
     density: float | None = None
     friction: float = 0.8
+    rolling_friction: float = ROLLING_FRICTION
     rgba: tuple[float, float, float, float] | None = None
     name: str | None = None
     mesh_file: str | None = None
@@ -172,6 +179,8 @@ class ObjectSpec:
             raise ConfigError(f"density: got {self.density!r}; expected a density > 0 kg/m^3")
         if not self.friction > 0:
             raise ConfigError(f"friction: got {self.friction!r}; expected a coefficient > 0")
+        if not 0 <= self.rolling_friction < 0.01:
+            raise ConfigError(f"rolling_friction: got {self.rolling_friction!r}; expected a lever in [0, 0.01) m")
         if self.scale is not None and not self.scale > 0:
             raise ConfigError(f"scale: got {self.scale!r}; expected a scale > 0")
         if self.rest is not None and self.rest not in REST_MODES:
