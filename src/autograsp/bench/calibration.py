@@ -67,12 +67,12 @@ def blobs(mask_img: np.ndarray, min_px: int = 20) -> list[tuple[float, float, in
 
 
 def vision_mask(sim, rng: np.random.Generator) -> np.ndarray:
-    """Every blob over the belt (``protocol.object_mask`` keeps the biggest only)."""
-    from autograsp.bench import protocol
+    """Every blob over the belt (``scores.object_mask`` keeps the biggest only)."""
+    from autograsp.bench.scores import object_mask
 
     scene = sim.world.scene
     noise = 0.0 if scene.sensors.exact else scene.sensors.depth_std_1m
-    return protocol.object_mask(sim, scene.table.top_z, noise, rng, keep_all=True)
+    return object_mask(sim, scene.table.top_z, noise, rng, keep_all=True)
 
 
 def _touch(robot, xy, top_z: float, above: float = 0.03) -> float:

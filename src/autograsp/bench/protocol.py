@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from autograsp.bench.scores import MASK_FRAMES, MASK_HEIGHT, object_mask
 from autograsp.errors import AutograspError, ConfigError
 
 DEFAULT_N = 40
@@ -50,41 +51,7 @@ GOALS = {"pass_rate": ">= 0.99", "os_mean": ">= 0.75", "oe_mean": ">= 0.99"}
 HOLD_S = 10.0  # [s] seed 003: held 10 s
 LIFT_M = 0.15  # [m] seed 003: lifted 15 cm
 HELD_ABOVE = 0.05  # [m] held means off the table by at least this, touching the hand only
-MASK_HEIGHT = 0.0015  # [m] a pixel this far above the belt is the object's
-MASK_FRAMES = 4
 REST_S = 0.2  # [s] the belt stopped, what lies on it comes to rest before it is imaged
-
-
-def object_mask(sim, table_z: float, noise_std_1m: float, rng: np.random.Generator,
-                frames: int = MASK_FRAMES, keep_all: bool = False) -> np.ndarray:
-    """The enclosure's top camera's mask of what lies on the belt: the pixels whose depth,
-    averaged over ``frames`` noisy frames, puts them over the belt by ``MASK_HEIGHT`` (and
-    below the enclosure's opening: not its lintels), within the belt's width (not the
-    enclosure's walls); the biggest blob of them (``keep_all``: all of them)."""
-    cam = sim.camera("vision")
-    c = sim.belt().spec
-    z = cam.depth(exact=True).astype(float)
-    acc = np.zeros_like(z)
-    for _ in range(frames):
-        acc += z + rng.standard_normal(z.shape) * noise_std_1m * z * z
-    z = acc / frames
-    X = cam.X_WC()
-    K = cam.intrinsics
-    H, W = z.shape
-    u, v = np.meshgrid(np.arange(W), np.arange(H))
-    ray = np.stack([(u - K.cx) / K.fx, (v - K.cy) / K.fy, np.ones_like(z, dtype=float)], -1)
-    p = (ray @ X.rotation.T) * z[..., None] + X.pos
-    height = p[..., 2] - table_z
-    from scipy import ndimage
-
-    mask = (z > 0) & (height > MASK_HEIGHT) & (height < c.opening) & (np.abs(p[..., 0] - c.x) < c.width / 2)
-    mask = ndimage.binary_opening(mask, iterations=1)
-    labels, n = ndimage.label(mask)
-    if n > 1 and not keep_all:  # the object: the biggest blob (speckle is smaller)
-        sizes = np.bincount(labels.ravel())
-        sizes[0] = 0
-        mask = labels == int(np.argmax(sizes))
-    return mask
 
 
 def _scene(i: int, seed: int, hand: str, specs, sensors: str, arm: str = "panda"):

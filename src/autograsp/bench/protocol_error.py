@@ -82,7 +82,8 @@ def _scores(pre: np.ndarray, post: np.ndarray) -> tuple[float | None, float | No
 def _measure(k: int, seed: int, hand: str, sensors: str) -> list[dict]:
     """Measurement ``k`` of each kind (``vision`` and ``belt`` on one drop, ``robot`` on a
     trial of the same drop)."""
-    from autograsp.bench.protocol import REST_S, Trial, _scene, object_mask
+    from autograsp.bench.protocol import REST_S, Trial, _scene
+    from autograsp.bench.scores import object_mask
     from autograsp.primitives.robot import Robot
     from autograsp.sim.robot import SimRobot
     from autograsp.sim.simulator import Simulator, settle
