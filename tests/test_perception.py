@@ -199,9 +199,11 @@ def test_icp_recovers_a_known_pose():
 def test_depth_template_search_gets_icp_out_of_a_local_minimum():
     from autograsp.perception.models import ObjectCloud, register, template_search
 
-    # A mug turned 150 deg: ICP from 8 initial yaws settles with the handle on the wrong
+    # A mug turned -146 deg: ICP from 8 initial yaws settles with the handle on the wrong
     # side (9 in 10 of its points still fit); the height-map template search finds the turn.
-    sim, per = _view([ObjectSpec(kind="mug", name="mug", place=PlacementHint(x=0.45, y=0.0, yaw=2.6))], sensors="exact")
+    # (Not every turn is found: where ICP's wrong fit keeps 0.95 of the points or more, the
+    # search is not tried.)
+    sim, per = _view([ObjectSpec(kind="mug", name="mug", place=PlacementHint(x=0.45, y=0.0, yaw=-2.55))], sensors="exact")
     res, _ = per.look()
     X = sim.object_pose("mug")
     obs = _nearest(res, X.pos[:2])

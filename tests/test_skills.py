@@ -130,6 +130,20 @@ def test_a_plate_slid_past_the_cameras_view_keeps_its_footprint_from_before_the_
     gs = overhang_grasps(hand, seen, TABLE, scene, slid=slid)
     assert gs and all(abs(g.info["overhang_m"] - 0.05) < 0.005 for g in gs)
     np.testing.assert_allclose(gs[0].info["object_centre"][:2], [0.40, 0.39], atol=0.005)
+    # And its whole extent (the part seen is 16 cm across y): the carry plans with all of it.
+    np.testing.assert_allclose(gs[0].info["object_extents"][:2], [0.22, 0.22], atol=0.006)
+    from autograsp.behaviors.placing import held_spheres
+
+    P = seen.points
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    half = replace(seen, pose=Pose((lo + hi) / 2, np.array([1.0, 0, 0, 0])), extents=np.maximum(hi - lo, 0.015))
+
+    def covered(info):  # the plate's rim points inside the held spheres
+        centres, radius = held_spheres(half, np.zeros(3), info)
+        d = np.linalg.norm(after.points[:, None, :] - centres[None], axis=2).min(axis=1)
+        return float(np.mean(d <= radius + 1e-9))
+
+    assert covered({}) < 0.8 and covered(gs[0].info) == 1.0
     # Another object, whose near side is not where the hand took the plate: its own points.
     other = _plate((0.40, 0.30))
     assert len(footprint(other, None, slid)) == len(other.points)
