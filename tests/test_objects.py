@@ -129,5 +129,7 @@ def test_a_nudged_roller_stops_on_the_table(kind):
 
 
 def test_rolling_friction_out_of_range_is_named():
-    with pytest.raises(Exception, match="rolling_friction"):
+    from autograsp.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="rolling_friction"):
         ObjectSpec(kind="ball", rolling_friction=-0.001)

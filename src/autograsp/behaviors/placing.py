@@ -43,11 +43,9 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
     top = pp.scene.table.top_z + b.size[2]
     obj, X_WG = gp.target, gp.grasp.X_WG
     R_now = pp.robot.tcp().rotation
-    # Where the object is in the hand (from the estimate and the grasp it was taken by;
-    # the grasp's own where it knows better, as one on a part over the table's edge).
-    centre = np.asarray(gp.grasp.info.get("object_centre", obj.pose.pos), dtype=float)
+    # Where the object is in the hand (from the estimate and the grasp it was taken by).
+    centre, ext = held_box(obj, gp.grasp.info)
     c_G = X_WG.rotation.T @ (centre - X_WG.pos)
-    ext = np.maximum(np.asarray(gp.grasp.info.get("object_extents", obj.extents), dtype=float), obj.extents)
     a_G = X_WG.rotation.T @ obj.pose.rotation[:, int(np.argmax(ext[:2]))]
     size = np.array(b.size[:2]) - 2 * b.wall
     long_side = np.eye(3)[int(np.argmax(size))]
@@ -161,15 +159,21 @@ def lower(pp: PickPlace, gp: GraspPlan) -> Outcome:
     return move_straight(r, Pose(np.array([X.pos[0], X.pos[1], z]), X.quat), speed=pp.cfg.lower_speed, guard=touched)
 
 
-def held_spheres(obj: ObjectEstimate, moved: np.ndarray, info: dict | None = None) -> tuple[np.ndarray, float]:
-    """Spheres that hold all of the estimate ``obj``'s box (world centres, one radius), moved
-    by ``moved`` [m] with the hand since it closed (the lift). ``info``: the grasp's, where
-    it knows the object's centre and extents better (``object_centre``, ``object_extents``:
-    a plate slid over the table's edge, half of it out of the head camera's sight, caught
-    the bin's wall on the carry, planned with the half seen)."""
+def held_box(obj: ObjectEstimate, info: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The held object's centre (world) and extents (along ``obj``'s axes) [m]: the
+    estimate's, or the grasp's ``info`` where it knows them better (``object_centre``,
+    ``object_extents``: a plate slid over the table's edge, half of it out of the head
+    camera's sight, caught the bin's wall on the carry planned with the half seen)."""
     info = info or {}
     centre = np.asarray(info.get("object_centre", obj.pose.pos), dtype=float)
     extents = np.maximum(np.asarray(info.get("object_extents", obj.extents), dtype=float), obj.extents)
+    return centre, extents
+
+
+def held_spheres(obj: ObjectEstimate, moved: np.ndarray, info: dict | None = None) -> tuple[np.ndarray, float]:
+    """Spheres that hold all of the held object's box (``held_box``; world centres, one
+    radius), moved by ``moved`` [m] with the hand since it closed (the lift)."""
+    centre, extents = held_box(obj, info)
     local, radius = solid_spheres("box", 0.5 * extents, cover=True)
     return centre + local @ obj.pose.rotation.T + np.asarray(moved, dtype=float), radius
 
