@@ -344,6 +344,52 @@ def test_an_object_thinner_than_a_fingertip_pad_is_pinched_gently_first_time(obj
         assert ok[0].grasp["press"] is (obj.name == "pin")
 
 
+def test_a_coin_is_crept_on_by_its_rim_with_the_fingertips_level_over_the_table():
+    # A 2 mm coin, 7 g: force-closed, the tendons curl the fingertips up over its rim. The
+    # fingertips creep shut from the table in position and hold it by its rim.
+    coin = ObjectSpec("coin", name="coin", place=PlacementHint(x=0.5, y=0.15, yaw=0.0))
+    with _picked(coin, "three_finger", seed=1) as (pp, ok):
+        assert len(pp.attempts) == 1 and ok and ok[0].grasp["recipe"] == "pinch", [a.to_json() for a in pp.attempts]
+        assert ok[0].detector["held"] and ok[0].detector["light"]
+
+
+def test_the_fingertip_pads_are_where_the_encoders_and_the_hands_kinematics_put_them():
+    from autograsp.robots.hands import tip_pad_corners
+
+    sim, robot = _one_box("three_finger")
+    try:
+        robot.hand.open(pinch=True)
+        robot.run(1.0)
+        robot.hand.creep(0.4, (0, 1))
+        robot.run(0.5)
+        X = robot.tcp()
+        W = X.pos + tip_pad_corners(robot.hand.config, robot.io.hand_posture()) @ X.rotation.T
+        m, d = sim.model, sim.data
+        for k, f in enumerate(("f1", "f2", "f3")):
+            g = m.geom(f"hand/{f}_tip_pad").id
+            R, size = d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+            true = np.array([d.geom_xpos[g] + R @ (np.array([sx, sy, sz]) * size)
+                             for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+            # Within what the encoders' and the arm's calibration errors allow.
+            assert np.max(np.linalg.norm(W[k] - true, axis=1)) < 0.003, f
+        # The pads wrap the fingertips: a straight finger reaches furthest along the
+        # approach with its pad (set down on the table, the pad touches it).
+        robot.hand.open(narrow=True, pinch=True)
+        robot.run(1.0)
+        z = robot.tcp().rotation[:, 2]
+        for f in ("f1", "f2"):
+            cap = m.geom(f"hand/{f}_dist").id
+            tip = d.geom_xpos[cap] + d.geom_xmat[cap].reshape(3, 3)[:, 2] * m.geom_size[cap][1]
+            cap_reach = float(tip @ z) + m.geom_size[cap][0]
+            g = m.geom(f"hand/{f}_tip_pad").id
+            R, size = d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+            pad_reach = max(float((d.geom_xpos[g] + R @ (np.array([sx, sy, sz]) * size)) @ z)
+                            for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1))
+            assert pad_reach > cap_reach + 0.0005, f
+    finally:
+        sim.close()
+
+
 def test_a_screwdriver_lower_than_the_flat_height_takes_the_flat_recipe():
     # Lower than 3 cm: poked down to the table, closed with a downward press.
     tool = ObjectSpec("screwdriver", name="screwdriver", place=PlacementHint(x=0.5, y=0.05, yaw=0.6))

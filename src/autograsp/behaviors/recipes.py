@@ -13,7 +13,8 @@ recipe registered in ``RECIPES``; the pick loop does not change.
   pinch (flat objects at most 4.5 cm across): the two side fingers facing each other, the
     thumb curled away; poke to the table, back off 1.5 mm, close the two fingers; on an
     object thinner than 1.2 cm (plates, pins, rings) gently (3 N), and from the narrow
-    pinch pressing down.
+    pinch pressing down; on a sheet, a tendon hand's fingertips creep shut on its rim
+    from the table, held level over it (``primitives.creep_pinch``).
   span (low objects wider than the opening: books): the fingers bent back as far as they
     go; poke to the table, back off 1 cm, close on the object's sides from the table up.
 """
@@ -30,6 +31,7 @@ from autograsp.grasping.tabletop import THIN_HEIGHT
 from autograsp.outcome import Failure, Outcome
 from autograsp.primitives import force_grasp, poke
 from autograsp.primitives.cartesian_motion import move_straight
+from autograsp.primitives.creep_pinch import creep_pinch
 from autograsp.primitives.robot import ContactDetector
 from autograsp.robots.config import HandConfig
 from autograsp.spatial import Pose
@@ -107,7 +109,7 @@ class Recipe:
             out = poke(robot, g.approach, 0.05, speed=cfg.poke_speed, threshold=cfg.contact_threshold, tare=False)
             if not out.success:
                 return out
-        back = self.back_off_m(gp, cfg)
+        back = self.back_off_m(gp, cfg, robot.hand.config)
         if back:
             # Back off so that the fingertips sweep just over the table instead of dragging
             # on it.
@@ -115,7 +117,7 @@ class Recipe:
             move_straight(robot, Pose(up.pos - back * g.approach, up.quat), speed=0.05)
         return Outcome.ok(touched=True, **out.telemetry)
 
-    def back_off_m(self, gp: GraspPlan, cfg: PickConfig) -> float:
+    def back_off_m(self, gp: GraspPlan, cfg: PickConfig, hand: HandConfig) -> float:
         return 0.0
 
     def force(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> float:
@@ -153,7 +155,7 @@ class Flat(Recipe):
     def presses(self, gp: GraspPlan, hand: HandConfig) -> bool:
         return gp.flat and not sheet(gp)
 
-    def back_off_m(self, gp: GraspPlan, cfg: PickConfig) -> float:
+    def back_off_m(self, gp: GraspPlan, cfg: PickConfig, hand: HandConfig) -> float:
         return float(np.clip(0.5 * gp.target.extents[2], 0.0005, cfg.pinch_back_off)) if sheet(gp) else 0.0
 
     def force(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> float:
@@ -168,6 +170,13 @@ class Pinch(Recipe):
 
     kind = GraspKind.PINCH
 
+    @staticmethod
+    def creeps(gp: GraspPlan, hand: HandConfig) -> bool:
+        """A sheet pinched by a tendon hand with tactile pads: its fingertips creep shut on
+        the rim from where the poke set them down (``primitives.creep_pinch``;
+        force-closed, the pads rose over a 2 mm coin's rim in every one of 29 trials)."""
+        return sheet(gp) and hand.driver == "tendon" and len(hand.touch_sensors) > 0
+
     def presses(self, gp: GraspPlan, hand: HandConfig) -> bool:
         # Narrow and thinner than ``THIN_HEIGHT`` (a 7 mm pin), the fingertips rise off the
         # table as they close and their pads meet it above its middle: it squirts out from
@@ -175,10 +184,10 @@ class Pinch(Recipe):
         # drag over the table for 5 cm pressed down, and ride up over a 5 mm plate's edge.)
         return thin(gp) and preshape(gp.grasp, hand) == "pinch_narrow"
 
-    def back_off_m(self, gp: GraspPlan, cfg: PickConfig) -> float:
+    def back_off_m(self, gp: GraspPlan, cfg: PickConfig, hand: HandConfig) -> float:
         # Pinching, the fingertips dip 1 mm, then rise as they close (dragged, the distal
-        # phalanges curl and flick the object up).
-        return cfg.pinch_back_off
+        # phalanges curl and flick the object up). Creeping, they start on the table.
+        return 0.0 if self.creeps(gp, hand) else cfg.pinch_back_off
 
     def force(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> float:
         f = super().force(robot, gp, cfg)
@@ -187,6 +196,12 @@ class Pinch(Recipe):
         if thin(gp) or preshape(gp.grasp, robot.hand.config) == "pinch_narrow":
             f = min(f, cfg.pinch_narrow_force)
         return f
+
+    def close(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> Outcome:
+        if self.creeps(gp, robot.hand.config):
+            hand = robot.hand.config
+            return creep_pinch(robot, tuple(k for k in range(len(hand.actuators)) if k != hand.thumb))
+        return super().close(robot, gp, cfg)
 
 
 class Span(Recipe):
@@ -197,7 +212,7 @@ class Span(Recipe):
     def pokes(self, gp: GraspPlan) -> bool:
         return True
 
-    def back_off_m(self, gp: GraspPlan, cfg: PickConfig) -> float:
+    def back_off_m(self, gp: GraspPlan, cfg: PickConfig, hand: HandConfig) -> float:
         # Bent back, the fingertips sink 1 cm as they close the first 1 cm (dragged, they
         # stall on the table short of the object).
         return cfg.span_back_off

@@ -99,6 +99,24 @@ class Hand:
             fingers.set_force(np.where(np.arange(3) == self.config.thumb, self.config.thumb_ratio * force, force))
             self.io.hand_controller = fingers
 
+    def creep(self, step: float, fingers) -> None:
+        """Advance the tendon commands of ``fingers`` (indices) by ``step`` [rad], in
+        position (the servos, no force control): a slow closing that stops where it is
+        told to."""
+        self._tendons()
+        self.io.hand_controller = None
+        ctrl = np.array(self.io.hand_ctrl(), dtype=float)
+        ctrl[list(fingers)] += float(step)
+        self.io.set_hand(ctrl)
+
+    def holding_with(self, force: float, fingers) -> None:
+        """The tendons held where ``creep`` left them press ``fingers`` with about
+        ``force`` [N] each (their pads' reading at the stop): what ``touching`` compares
+        the pads against from now on."""
+        f = self._tendons()
+        self.force = float(force)
+        f.force_des = np.where(np.isin(np.arange(3), list(fingers)), float(force), 0.0)
+
     def hold_grip(self, stiffness: float = HOLD_STIFFNESS) -> None:
         """Keep the force and add a position stiffness [N m/rad] about where the fingers
         stopped. Two force-controlled fingers pinching have none of their own: the object

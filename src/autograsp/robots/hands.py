@@ -126,3 +126,39 @@ def hand_spheres(hand: HandConfig, preshape: str = "open", settle_s: float = 3.0
     for a in (shape.centres, shape.radii, shape.posture):
         a.flags.writeable = False
     return shape
+
+
+@functools.lru_cache(maxsize=8)
+def _hand_alone(hand: HandConfig) -> tuple[mujoco.MjModel, mujoco.MjData, np.ndarray, tuple[tuple[int, ...], ...], int]:
+    """The hand's own MJCF compiled alone; the qpos addresses of its posture (as
+    ``hand_spheres``'s); per finger, the box geoms on the body of its distal tactile site
+    (its fingertip pads); the tcp site."""
+    m = mujoco.MjSpec.from_file(str(HAND_FILES[hand.kind])).compile()
+    fingers = [m.joint(_local(j)).qposadr[0] for j in hand.joints]
+    others = [m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_qposadr[j] not in fingers]
+    pads = []
+    for _, tip in hand.touch_sensors:
+        body = int(m.site(_local(tip)).bodyid[0])
+        pads.append(tuple(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == body
+                          and int(m.geom_type[g]) == mujoco.mjtGeom.mjGEOM_BOX and m.geom_contype[g]))
+    return m, mujoco.MjData(m), np.array(fingers + others, dtype=int), tuple(pads), m.site(_local(hand.tcp_site)).id
+
+
+def tip_pad_corners(hand: HandConfig, posture: np.ndarray) -> np.ndarray:
+    """The corners of each finger's fingertip pads (the boxes beside its distal tactile
+    site) in the tcp frame, with the hand in ``posture`` (``RobotInterface.hand_posture``:
+    the encoders): (fingers, 8 x pads, 3) [m]. The hand's kinematics from its MJCF, as the
+    hand's own controller would have them."""
+    if hand.kind not in HAND_FILES or not hand.touch_sensors:
+        raise ConfigError(f"hand: the {hand.kind!r} hand has no fingertip pads (HandConfig.touch_sensors)")
+    m, d, adr, pads, tcp = _hand_alone(hand)
+    d.qpos[:] = 0.0
+    d.qpos[adr[:len(posture)]] = posture
+    mujoco.mj_kinematics(m, d)
+    R_WT, p_WT = d.site_xmat[tcp].reshape(3, 3), d.site_xpos[tcp]
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+    out = []
+    for geoms in pads:
+        pts = [d.geom_xpos[g] + (signs * m.geom_size[g]) @ d.geom_xmat[g].reshape(3, 3).T for g in geoms]
+        out.append((np.vstack(pts) - p_WT) @ R_WT)
+    return np.array(out)

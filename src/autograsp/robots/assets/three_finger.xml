@@ -3,7 +3,10 @@
   palm normal (BarrettHand-like), a thumb (f3) opposite them. Each finger has a proximal
   and a distal phalanx, underactuated through one tendon (length = q_prox + q_dist) driven
   by a position servo with a force limit; a spring keeps the distal phalanx straight until
-  the proximal one is stopped by contact (Yale Model-O style). A torque sensor at each
+  the proximal one is stopped by contact (Yale Model-O style). The distal pads wrap the
+  fingertip: their lower end is 2 mm past the capsule's, so that a fingertip set down on
+  the table touches it with the pad (ended 1 mm short of the capsule's end, a pad set
+  down reached only the top 1 mm of a 2 mm coin's rim). A torque sensor at each
   knuckle (site x axis = flexion axis) plays the strain gauge. Frame: z is the approach
   direction, y the closing direction (thumb at -y); site "tcp" is the grasp centre.
 -->
@@ -52,7 +55,7 @@
             <inertial mass="0.02" pos="0 0 0.02" diaginertia="4e-6 4e-6 1e-6"/>
             <joint name="f1_dist" class="tf_dist"/>
             <geom name="f1_dist" class="tf_link" fromto="0 0 0 0 0 0.035" size="0.01"/>
-            <geom name="f1_tip_pad" class="tf_pad" size="0.009 0.003 0.014" pos="0 -0.008 0.030"/>
+            <geom name="f1_tip_pad" class="tf_pad" size="0.009 0.003 0.0155" pos="0 -0.008 0.0315"/>
             <site name="f1_tip_touch" type="box" size="0.013 0.009 0.03" pos="0 -0.008 0.02" group="5"/>
           </body>
         </body>
@@ -72,7 +75,7 @@
             <inertial mass="0.02" pos="0 0 0.02" diaginertia="4e-6 4e-6 1e-6"/>
             <joint name="f2_dist" class="tf_dist"/>
             <geom name="f2_dist" class="tf_link" fromto="0 0 0 0 0 0.035" size="0.01"/>
-            <geom name="f2_tip_pad" class="tf_pad" size="0.009 0.003 0.014" pos="0 -0.008 0.030"/>
+            <geom name="f2_tip_pad" class="tf_pad" size="0.009 0.003 0.0155" pos="0 -0.008 0.0315"/>
             <site name="f2_tip_touch" type="box" size="0.013 0.009 0.03" pos="0 -0.008 0.02" group="5"/>
           </body>
         </body>
@@ -91,7 +94,7 @@
             <inertial mass="0.02" pos="0 0 0.02" diaginertia="4e-6 4e-6 1e-6"/>
             <joint name="f3_dist" class="tf_dist"/>
             <geom name="f3_dist" class="tf_link" fromto="0 0 0 0 0 0.035" size="0.01"/>
-            <geom name="f3_tip_pad" class="tf_pad" size="0.009 0.003 0.014" pos="0 -0.008 0.030"/>
+            <geom name="f3_tip_pad" class="tf_pad" size="0.009 0.003 0.0155" pos="0 -0.008 0.0315"/>
             <site name="f3_tip_touch" type="box" size="0.013 0.009 0.03" pos="0 -0.008 0.02" group="5"/>
           </body>
         </body>
