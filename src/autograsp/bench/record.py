@@ -53,6 +53,7 @@ RECORD = (
     Run("clear", "clear", 50),
     # Seed 004's skills (issue 19), parallel gripper: 40 cases each of those built so far.
     Run("skills", "skills", 200),
+    Run("skills-three_finger", "skills", 200, ("--hand", "three_finger")),
     # Public arms of other makers (benchmarks/arms/get_robosuite_arms.sh fetches them).
     Run("pick-ur5e", "pick", 100, ("--robot", "benchmarks/arms/ur5e.yaml")),
     Run("pick-iiwa", "pick", 100, ("--robot", "benchmarks/arms/iiwa.yaml")),
@@ -109,7 +110,7 @@ TABLES = {
         "cleared_fraction_objects", "cleared_fraction_mean", "scenes_fully_cleared", "scenes_fully_cleared_wall",
         "scenes_fully_cleared_by_count", "objects_total", "attempts_per_object", "sim_s_per_object",
         "wall_s_per_object", "setup_failure_rate", "failure_reasons", "objects_left")),
-    "skills": Table((("Panda, parallel gripper", "skills"),), (
+    "skills": Table((("Panda, parallel gripper", "skills"), ("Panda, three-finger", "skills-three_finger")), (
         "success_slide_to_edge", "failures_slide_to_edge", "success_simple_pick", "failures_simple_pick",
         "success_wall", "failures_wall", "success_small_flat", "failures_small_flat", "skills_small_flat",
         "slid_fraction", "attempts_slide_to_edge", "false_success_rate", "wall_s_per_trial"),
