@@ -355,6 +355,7 @@ def test_a_coin_is_crept_on_by_its_rim_with_the_fingertips_level_over_the_table(
 
 def test_the_fingertip_pads_are_where_the_encoders_and_the_hands_kinematics_put_them():
     from autograsp.robots.hands import tip_pad_corners
+    from autograsp.spatial import box_corners
 
     sim, robot = _one_box("three_finger")
     try:
@@ -367,9 +368,7 @@ def test_the_fingertip_pads_are_where_the_encoders_and_the_hands_kinematics_put_
         m, d = sim.model, sim.data
         for k, f in enumerate(("f1", "f2", "f3")):
             g = m.geom(f"hand/{f}_tip_pad").id
-            R, size = d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
-            true = np.array([d.geom_xpos[g] + R @ (np.array([sx, sy, sz]) * size)
-                             for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+            true = box_corners(d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), m.geom_size[g])
             # Within what the encoders' and the arm's calibration errors allow.
             assert np.max(np.linalg.norm(W[k] - true, axis=1)) < 0.003, f
         # The pads wrap the fingertips: a straight finger reaches furthest along the
@@ -382,9 +381,7 @@ def test_the_fingertip_pads_are_where_the_encoders_and_the_hands_kinematics_put_
             tip = d.geom_xpos[cap] + d.geom_xmat[cap].reshape(3, 3)[:, 2] * m.geom_size[cap][1]
             cap_reach = float(tip @ z) + m.geom_size[cap][0]
             g = m.geom(f"hand/{f}_tip_pad").id
-            R, size = d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
-            pad_reach = max(float((d.geom_xpos[g] + R @ (np.array([sx, sy, sz]) * size)) @ z)
-                            for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1))
+            pad_reach = float(np.max(box_corners(d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]) @ z))
             assert pad_reach > cap_reach + 0.0005, f
     finally:
         sim.close()

@@ -104,6 +104,14 @@ class Pose:
         return Pose.from_pos_mat(-R_inv @ self.pos, R_inv)
 
 
+BOX_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+
+
+def box_corners(pos: np.ndarray, R: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """The 8 corners (8, 3) of a box at ``pos`` turned by ``R`` with half-sizes ``half``."""
+    return np.asarray(pos, dtype=float) + (BOX_SIGNS * np.asarray(half, dtype=float)) @ np.asarray(R, dtype=float).T
+
+
 def as_slice(idx: np.ndarray) -> slice | np.ndarray:
     """A contiguous index array as a slice: views instead of copies in the control loop."""
     if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):

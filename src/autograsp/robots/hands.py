@@ -17,7 +17,7 @@ import numpy as np
 
 from autograsp.errors import ConfigError
 from autograsp.robots.config import HAND_FILES, HandConfig
-from autograsp.spatial import solid_spheres
+from autograsp.spatial import box_corners, solid_spheres
 
 PRESHAPES = ("open", "span", "pinch", "pinch_narrow")
 
@@ -74,6 +74,14 @@ def _local(name: str) -> str:
     return name.split("/", 1)[1] if "/" in name else name
 
 
+def _posture_adr(m: mujoco.MjModel, hand: HandConfig) -> np.ndarray:
+    """qpos addresses of the hand's posture in its own model: ``HandConfig.joints``, then
+    its other joints (the spread), as ``RobotInterface.hand_posture`` orders them."""
+    fingers = [m.joint(_local(j)).qposadr[0] for j in hand.joints]
+    others = [m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_qposadr[j] not in fingers]
+    return np.array(fingers + others, dtype=int)
+
+
 @functools.lru_cache(maxsize=32)
 def hand_spheres(hand: HandConfig, preshape: str = "open", settle_s: float = 3.0) -> HandShape:
     """The hand alone settled into ``preshape`` (at most ``settle_s``: the spread takes
@@ -90,9 +98,7 @@ def hand_spheres(hand: HandConfig, preshape: str = "open", settle_s: float = 3.0
     d.ctrl[acts] = cmd.ctrl
     if cmd.spread is not None and hand.spread_actuator:
         d.ctrl[m.actuator(_local(hand.spread_actuator)).id] = cmd.spread
-    fingers = [m.joint(_local(j)).qposadr[0] for j in hand.joints]
-    others = [m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_qposadr[j] not in fingers]
-    adr = np.array(fingers + others, dtype=int)
+    adr = _posture_adr(m, hand)
     last = d.qpos[adr].copy()
     block = max(1, int(round(0.05 / m.opt.timestep)))
     for _ in range(int(settle_s / (block * m.opt.timestep))):
@@ -134,14 +140,12 @@ def _hand_alone(hand: HandConfig) -> tuple[mujoco.MjModel, mujoco.MjData, np.nda
     ``hand_spheres``'s); per finger, the box geoms on the body of its distal tactile site
     (its fingertip pads); the tcp site."""
     m = mujoco.MjSpec.from_file(str(HAND_FILES[hand.kind])).compile()
-    fingers = [m.joint(_local(j)).qposadr[0] for j in hand.joints]
-    others = [m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_qposadr[j] not in fingers]
     pads = []
     for _, tip in hand.touch_sensors:
         body = int(m.site(_local(tip)).bodyid[0])
         pads.append(tuple(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == body
                           and int(m.geom_type[g]) == mujoco.mjtGeom.mjGEOM_BOX and m.geom_contype[g]))
-    return m, mujoco.MjData(m), np.array(fingers + others, dtype=int), tuple(pads), m.site(_local(hand.tcp_site)).id
+    return m, mujoco.MjData(m), _posture_adr(m, hand), tuple(pads), m.site(_local(hand.tcp_site)).id
 
 
 def tip_pad_corners(hand: HandConfig, posture: np.ndarray) -> np.ndarray:
@@ -156,9 +160,8 @@ def tip_pad_corners(hand: HandConfig, posture: np.ndarray) -> np.ndarray:
     d.qpos[adr[:len(posture)]] = posture
     mujoco.mj_kinematics(m, d)
     R_WT, p_WT = d.site_xmat[tcp].reshape(3, 3), d.site_xpos[tcp]
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
     out = []
     for geoms in pads:
-        pts = [d.geom_xpos[g] + (signs * m.geom_size[g]) @ d.geom_xmat[g].reshape(3, 3).T for g in geoms]
+        pts = [box_corners(d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]) for g in geoms]
         out.append((np.vstack(pts) - p_WT) @ R_WT)
     return np.array(out)

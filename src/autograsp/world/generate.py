@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from autograsp.errors import ConfigError, UnknownNameError
+from autograsp.spatial import BOX_SIGNS
 
 SERIES = {"known": 15, "unknown": 45, "misc": 40}
 _SERIES_ID = {"known": 1, "unknown": 2, "misc": 3}
@@ -104,7 +105,7 @@ def _rounded_box(extents, radius: float):
     """The convex hull of spheres at the corners of a box shrunk by ``radius``."""
     half = np.maximum(np.asarray(extents, dtype=float) / 2 - radius, 1e-4)
     ball = _tm().creation.icosphere(subdivisions=1, radius=radius).vertices
-    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+    corners = BOX_SIGNS * half
     return _hull((corners[:, None, :] + ball[None]).reshape(-1, 3))
 
 
