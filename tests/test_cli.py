@@ -44,6 +44,8 @@ def test_oracle_baseline_stays_available(tmp_path):
         (["scene", "check", "missing.yaml"], "no such file"),
         (["bench", "nonsense"], "unknown benchmark 'nonsense'"),
         (["render", "--camera", "side", "--out", "x.png"], "camera 'side' is not in the scene"),
+        (["train", "skills", "--epochs", "0"], "--epochs: got 0; expected >= 1"),
+        (["data", "skills", "--scenes", "0"], "--scenes: got 0; expected >= 1"),
     ],
 )
 def test_bad_input_one_line_nonzero_exit(args, needle, tmp_path):
@@ -63,7 +65,8 @@ def test_bad_scene_leaves_out_dir_untouched(tmp_path):
 
 
 def test_every_subcommand_has_help():
-    for args in (["--help"], ["demo", "--help"], ["bench", "--help"], ["render", "--help"], ["scene", "check", "--help"]):
+    for args in (["--help"], ["demo", "--help"], ["bench", "--help"], ["render", "--help"], ["scene", "check", "--help"],
+                 ["data", "skills", "--help"], ["train", "skills", "--help"]):
         r = run_cli(*args)
         assert r.returncode == 0 and "usage" in r.stdout
 

@@ -17,7 +17,7 @@ from pathlib import Path
 from autograsp.errors import AutograspError
 
 BENCHMARKS = ("sim", "control", "ik", "plan", "perception", "grasps", "reach", "pick", "clear", "skills", "protocol",
-              "protocol-error", "calibration")
+              "protocol-error", "calibration", "skill-models")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -254,6 +254,55 @@ def _cmd_objects_check(args: argparse.Namespace) -> int:
     return check(args.file, args.trials)
 
 
+def _skill_scenes(args: argparse.Namespace) -> str:
+    """Label ``--scenes`` clearing scenes of ``--data-seed`` into ``--data`` (resumes)."""
+    from autograsp.bench.clear import scene
+    from autograsp.bench.pick import bench_robot
+    from autograsp.learning.skill_data import generate
+    from autograsp.world.scene import SensorSpec
+
+    for name in ("scenes", "workers"):
+        if getattr(args, name) < 1:
+            raise AutograspError(f"--{name}: got {getattr(args, name)}; expected >= 1")
+    robot, sensors = bench_robot(None, None), SensorSpec.named("realistic")
+    generate([scene(i, args.data_seed, robot, sensors) for i in range(args.scenes)], args.data, workers=args.workers)
+    return args.data
+
+
+def _cmd_data_skills(args: argparse.Namespace) -> int:
+    from autograsp.learning.skill_data import load
+
+    out = _skill_scenes(args)
+    scenes = load(out)
+    n = sum(len(sc["meta"]["samples"]) for sc in scenes)
+    print(f"{len(scenes)} scenes labelled in {out} ({n} attempts)")
+    return 0
+
+
+def _cmd_train_skills(args: argparse.Namespace) -> int:
+    import torch
+
+    from autograsp.learning import skill_data, skills
+    from autograsp.perception.skill_net import WEIGHTS
+
+    if args.epochs < 1:
+        raise AutograspError(f"--epochs: got {args.epochs}; expected >= 1")
+    _skill_scenes(args)
+    scenes = [sc for sc in skill_data.load(args.data) if sc["meta"]["scene_seed"] in
+              {args.data_seed * 100_003 + i for i in range(args.scenes)}]
+    torch.set_num_threads(max(1, args.workers))
+    blob, _ = skills.train(skills.stack(scenes), epochs=args.epochs, seed=args.seed)
+    blob["meta"].update(data_seed=args.data_seed, scenes=len(scenes), command=" ".join(sys.argv[1:]) or "train skills")
+    out = Path(args.out) if args.out else WEIGHTS
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}")
+    torch.save(blob, tmp)
+    tmp.replace(out)
+    print(f"wrote {out} ({blob['meta']['samples']} attempts, {blob['meta']['labelled']} labelled, "
+          f"{blob['meta']['train_s']:.0f} s)")
+    return 0
+
+
 def _cmd_robot_check(args: argparse.Namespace) -> int:
     from autograsp.bench.robot_check import main as check
 
@@ -389,6 +438,29 @@ def build_parser() -> argparse.ArgumentParser:
     oc.add_argument("file", help="YAML list of object specs (e.g. a generated objects.yaml)")
     oc.add_argument("--trials", type=int, default=1, help="resting poses settled per object (default 1)")
     oc.set_defaults(func=_cmd_objects_check)
+
+    def skill_data_args(q: argparse.ArgumentParser) -> None:
+        q.add_argument("--data", default="runs/data/skills", help="folder of labelled scenes (default "
+                       "runs/data/skills; a run resumes there)")
+        q.add_argument("--scenes", type=int, default=300, help="clearing scenes to label (default 300)")
+        q.add_argument("--data-seed", type=int, default=1, help="the scenes' seed (default 1; the benches use 0)")
+        q.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+
+    da = sub.add_parser("data", help="datasets labelled in simulation")
+    dsub = da.add_subparsers(dest="data_command", required=True)
+    dsk = dsub.add_parser("skills", help="clear generated tables and label each attempted object with the skill "
+                          "that worked on it (learning.skill_data)")
+    skill_data_args(dsk)
+    dsk.set_defaults(func=_cmd_data_skills)
+    tr = sub.add_parser("train", help="train the learned parts on data autograsp labels itself")
+    tsub = tr.add_subparsers(dest="train_command", required=True)
+    tsk = tsub.add_parser("skills", help="the skill network: label the scenes (as data skills), train, write weights")
+    skill_data_args(tsk)
+    tsk.add_argument("--epochs", type=int, default=20, help="epochs (default 20)")
+    tsk.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    tsk.add_argument("--out", default=None, help="weights file (default: the package's, perception/weights/"
+                     "skill_net.pt)")
+    tsk.set_defaults(func=_cmd_train_skills)
 
     s = sub.add_parser("scene", help="scene files")
     ssub = s.add_subparsers(dest="scene_command", required=True)

@@ -13,6 +13,8 @@ from autograsp.grasping.parametric import Grasp
 from autograsp.perception.scene import ObjectEstimate
 from autograsp.spatial import Pose
 
+SELECTORS = ("rules", "learned")
+
 
 @dataclass(frozen=True)
 class PickConfig:
@@ -51,6 +53,11 @@ class PickConfig:
         slide_to_edge: slide a flat object wider than the hand opens over the table's
             edge and grasp the overhang (``skills.slide_to_edge``); off by default until it
             meets its goal (``bench skills``, which turns it on).
+        selector: which skill an attempt runs: ``rules`` (``skill_select.choose``, from the
+            perceived geometry and the grasp plan) or ``learned`` (the skill network on the
+            top-down height map, ``perception.skill_net``; the rules where it is unsure).
+        skill_confidence: the learned selector's skill is taken at this probability or
+            more (``learned`` only).
     """
 
     grip_force: float | None = None
@@ -73,8 +80,14 @@ class PickConfig:
     side_grasp_height: float = 0.12
     ik_checks: int = 40
     slide_to_edge: bool = False
+    selector: str = "rules"
+    skill_confidence: float = 0.6
 
     def __post_init__(self) -> None:
+        if self.selector not in SELECTORS:
+            raise ConfigError(f"pick.selector: got {self.selector!r}; expected one of {', '.join(SELECTORS)}")
+        if not 0 <= self.skill_confidence <= 1:
+            raise ConfigError(f"pick.skill_confidence: got {self.skill_confidence!r}; expected a probability in [0, 1]")
         for name in ("approach_speed", "poke_speed", "lift_height", "lift_speed", "lower_speed", "contact_threshold",
                      "flat_height", "pinch_back_off", "span_back_off", "pinch_narrow_force", "centre_scale", "speed",
                      "max_tilt", "side_grasp_height"):

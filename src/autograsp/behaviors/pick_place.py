@@ -140,6 +140,7 @@ class PickPlace:
         self.slid: list[slide_to_edge.Slid] = []  # what was slid to an edge (``skills.slide_to_edge``)
         self.slide_failed: list[tuple[np.ndarray, str]] = []  # and where a slide to which edge did not go
         self.dropped: list[np.ndarray] = []  # where in the bin objects were carried to (``placing.drop_spot``)
+        self.skill_view: tuple | None = None  # (view, the skill network's prediction on it), ``skill_select.learned``
 
     # --- perception ----------------------------------------------------------------------
     def _in_bin(self, obj: ObjectEstimate) -> bool:
@@ -157,7 +158,8 @@ class PickPlace:
 
     def perceive(self, scan: bool = False) -> tuple[list[ObjectEstimate], ParseResult, float]:
         """Objects on the table (the bin's contents and unexplained fragments left out),
-        in the order to pick them (``pick_order``). ``scan``: the head turned to either
+        in the order to pick them (``pick_order``; with the learned selector, the objects
+        it is surest of first: ``skill_select.by_confidence``). ``scan``: the head turned to either
         side too, the views fused (what the arm or another object hides from one view)."""
         t0 = time.perf_counter()
         if scan and self.io.cell.robot.head_joints:
@@ -170,7 +172,10 @@ class PickPlace:
         self.last_view = result
         objs = [o for o in result.objects if not self._in_bin(o)
                 and (o.shape != "unknown" or o.source == "low" or float(np.max(o.extents)) > 0.02)]
-        return pick_order(objs, result, self.planner.chain.base_p), result, ms
+        objs = pick_order(objs, result, self.planner.chain.base_p)
+        if self.cfg.selector == "learned" and result.plane is not None and objs:
+            objs = skill_select.by_confidence(self, objs, result)
+        return objs, result, ms
 
     def view(self) -> ParseResult:
         """The last view parsed (an attempt always starts with one)."""
@@ -379,9 +384,9 @@ class PickPlace:
         self.attempts.append(rec)
         gp, why, ms = self.plan_grasp(obj, view, skip)
         rec.timings["grasp_planning_ms"] = ms
-        skill = skill_select.choose(self, obj, view, gp)
-        if skill == skill_select.SLIDE_TO_EDGE:  # wider than the hand opens every way: to grasp the overhang
-            skill_select.run_slide_to_edge(self, rec, obj, view, why)
+        skill = skill_select.choose(self, obj, view, gp, rec)
+        if skill == skill_select.SLIDE_TO_EDGE and skill_select.run_slide_to_edge(  # to grasp the overhang
+                self, rec, obj, view, why or "the skill network chose a slide to the edge", fallback=gp is not None):
             return rec
         if skill == skill_select.SLIDE_AWAY and skill_select.run_slide_away(
                 self, rec, obj, view, why or "every grasp collides with what is round it", fallback=gp is not None):

@@ -54,6 +54,9 @@ RECORD = (
     # Seed 004's skills (issue 19), parallel gripper: 40 cases each of those built so far.
     Run("skills", "skills", 200),
     Run("skills-three_finger", "skills", 200, ("--hand", "three_finger")),
+    # The learned skill selector (issue 19): offline on held-out scenes, then clearing with it.
+    Run("skill-models", "skill-models", 60, ("--workers", "2")),
+    Run("clear-learned", "clear", 50, ("--config", "benchmarks/configs/learned_selector.yaml")),
     # Public arms of other makers (benchmarks/arms/get_robosuite_arms.sh fetches them).
     Run("pick-ur5e", "pick", 100, ("--robot", "benchmarks/arms/ur5e.yaml")),
     Run("pick-iiwa", "pick", 100, ("--robot", "benchmarks/arms/iiwa.yaml")),
@@ -106,7 +109,7 @@ TABLES = {
     "pick_objects": Table((("three-finger", "pick"), ("parallel", "pick-parallel"), ("three-finger, exact sensors", "pick-exact")),
                           ("per_object_success",)),
     "clear": Table((("Panda, three-finger", "clear"), ("UR5e, three-finger", "clear-ur5e"),
-                    ("iiwa 14, three-finger", "clear-iiwa")), (
+                    ("iiwa 14, three-finger", "clear-iiwa"), ("Panda, learned skill selector", "clear-learned")), (
         "cleared_fraction_objects", "cleared_fraction_mean", "scenes_fully_cleared", "scenes_fully_cleared_wall",
         "scenes_fully_cleared_by_count", "objects_total", "attempts_per_object", "sim_s_per_object",
         "wall_s_per_object", "setup_failure_rate", "failure_reasons", "objects_left")),
@@ -117,6 +120,12 @@ TABLES = {
         {"success_slide_to_edge": ">= 0.95 (seed 004: 0.667)", "success_simple_pick": ">= 0.95 (seed 004: 0.925)",
          "success_wall": ">= 0.95 (seed 004's push-to-vertical: 0.92)",
          "success_small_flat": ">= 0.95 (seed 004's flip: 0.719)"}),
+    "skill_models": Table((("held-out scenes", "skill-models"),), (
+        "skill_accuracy", "skill_accuracy_balanced", "rules_skill_accuracy", "rules_skill_accuracy_balanced",
+        "confusion", "label_counts", "unlabelled_attempts", "labelled_objects", "mask_map", "mask_ap50", "mask_ap75",
+        "location_mae", "location_error_cm", "inference_ms", "height_map_ms"),
+        {"skill_accuracy": ">= 0.95", "mask_map": "reported (seed 004, real data: 76)",
+         "location_mae": "<= 0.027 (seed 004's U2-Net: 0.027)", "inference_ms": "<= 50"}),
     "reach": Table((("Panda (built in)", "reach"), ("UR5e", "reach-ur5e"), ("iiwa 14", "reach-iiwa"))),
     "arms": Table((("Panda (built in)", "pick"), ("UR5e", "pick-ur5e"), ("iiwa 14", "pick-iiwa")), (
         "success_rate", "first_attempt_success_rate", "mean_cycle_s", "wall_s_per_trial", "false_success_rate",

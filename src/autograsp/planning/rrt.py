@@ -51,7 +51,9 @@ class RRTConnect:
         return not self.checker.in_collision(q)
 
     def plan(self, start: np.ndarray, goal: np.ndarray, timeout: float = 1.0, simplify: float = 0.03) -> PlanResult:
-        """Plan, then shortcut and smooth for ``simplify`` seconds (0: not at all)."""
+        """Plan, then shortcut and smooth the path until that gains nothing (``simplify`` > 0;
+        OMPL's ``simplifyMax``: a time budget, as ``simplifySolution`` takes, would make the
+        path depend on the machine's load)."""
         from ompl import geometric as og
 
         t0 = time.perf_counter()
@@ -87,7 +89,7 @@ class RRTConnect:
         solved = ss.solve(float(timeout))
         if not solved or not ss.haveExactSolutionPath():
             return None
-        if simplify > 0:
-            ss.simplifySolution(float(simplify))
         p = ss.getSolutionPath()
+        if simplify > 0:  # to the end, not for a time: the same seed gives the same path on any machine load
+            ss.getPathSimplifier().simplifyMax(p)
         return np.array([[p.getState(k)[i] for i in range(self.n)] for k in range(p.getStateCount())])
