@@ -46,6 +46,7 @@ def test_oracle_baseline_stays_available(tmp_path):
         (["render", "--camera", "side", "--out", "x.png"], "camera 'side' is not in the scene"),
         (["train", "skills", "--epochs", "0"], "--epochs: got 0; expected >= 1"),
         (["data", "skills", "--scenes", "0"], "--scenes: got 0; expected >= 1"),
+        (["data", "skills", "--skill-scenes", "-1"], "--skill-scenes: got -1; expected >= 0"),
     ],
 )
 def test_bad_input_one_line_nonzero_exit(args, needle, tmp_path):

@@ -254,28 +254,35 @@ def _cmd_objects_check(args: argparse.Namespace) -> int:
     return check(args.file, args.trials)
 
 
-def _skill_scenes(args: argparse.Namespace) -> str:
-    """Label ``--scenes`` clearing scenes of ``--data-seed`` into ``--data`` (resumes)."""
-    from autograsp.bench.clear import scene
+def _skill_scenes(args: argparse.Namespace) -> set[tuple[str, int]]:
+    """Label ``--scenes`` clearing scenes and ``--skill-scenes`` skills-bench scenes of
+    ``--data-seed`` into ``--data`` (resumes); the (source, scene seed) of each."""
+    from autograsp.bench import clear, skills
     from autograsp.bench.pick import bench_robot
     from autograsp.learning.skill_data import generate
     from autograsp.world.scene import SensorSpec
 
     for name in ("scenes", "workers"):
         if getattr(args, name) < 1:
-            raise AutograspError(f"--{name}: got {getattr(args, name)}; expected >= 1")
+            raise AutograspError(f"--{name.replace('_', '-')}: got {getattr(args, name)}; expected >= 1")
+    if args.skill_scenes < 0:
+        raise AutograspError(f"--skill-scenes: got {args.skill_scenes}; expected >= 0")
     robot, sensors = bench_robot(None, None), SensorSpec.named("realistic")
-    generate([scene(i, args.data_seed, robot, sensors) for i in range(args.scenes)], args.data, workers=args.workers)
-    return args.data
+    want = set()
+    for source, bench, n in (("clear", clear, args.scenes), ("skills", skills, args.skill_scenes)):
+        specs = [bench.scene(i, args.data_seed, robot, sensors) for i in range(n)]
+        generate(specs, args.data, workers=args.workers, source=source)
+        want |= {(source, s.seed) for s in specs}
+    return want
 
 
 def _cmd_data_skills(args: argparse.Namespace) -> int:
     from autograsp.learning.skill_data import load
 
-    out = _skill_scenes(args)
-    scenes = load(out)
+    want = _skill_scenes(args)
+    scenes = [sc for sc in load(args.data) if (sc["source"], sc["meta"]["scene_seed"]) in want]
     n = sum(len(sc["meta"]["samples"]) for sc in scenes)
-    print(f"{len(scenes)} scenes labelled in {out} ({n} attempts)")
+    print(f"{len(scenes)} scenes labelled in {args.data} ({n} attempts)")
     return 0
 
 
@@ -287,9 +294,8 @@ def _cmd_train_skills(args: argparse.Namespace) -> int:
 
     if args.epochs < 1:
         raise AutograspError(f"--epochs: got {args.epochs}; expected >= 1")
-    _skill_scenes(args)
-    scenes = [sc for sc in skill_data.load(args.data) if sc["meta"]["scene_seed"] in
-              {args.data_seed * 100_003 + i for i in range(args.scenes)}]
+    want = _skill_scenes(args)
+    scenes = [sc for sc in skill_data.load(args.data) if (sc["source"], sc["meta"]["scene_seed"]) in want]
     torch.set_num_threads(max(1, args.workers))
     blob, _ = skills.train(skills.stack(scenes), epochs=args.epochs, seed=args.seed)
     blob["meta"].update(data_seed=args.data_seed, scenes=len(scenes), command=" ".join(sys.argv[1:]) or "train skills")
@@ -442,7 +448,9 @@ def build_parser() -> argparse.ArgumentParser:
     def skill_data_args(q: argparse.ArgumentParser) -> None:
         q.add_argument("--data", default="runs/data/skills", help="folder of labelled scenes (default "
                        "runs/data/skills; a run resumes there)")
-        q.add_argument("--scenes", type=int, default=300, help="clearing scenes to label (default 300)")
+        q.add_argument("--scenes", type=int, default=200, help="clearing scenes to label (default 200)")
+        q.add_argument("--skill-scenes", type=int, default=200, help="and scenes of the skills bench (one object in "
+                       "each skill's context: plates, walls, coins; default 200)")
         q.add_argument("--data-seed", type=int, default=1, help="the scenes' seed (default 1; the benches use 0)")
         q.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
 

@@ -242,12 +242,13 @@ def _write(args) -> str:
     return "ok"
 
 
-def generate(specs: list, out: str | Path, workers: int = 1, progress: bool = True) -> Path:
-    """Label ``specs``' scenes into ``out`` (one ``scene_<seed>.npz`` each); scenes
-    already there are kept (a run resumes)."""
+def generate(specs: list, out: str | Path, workers: int = 1, progress: bool = True, source: str = "clear") -> Path:
+    """Label ``specs``' scenes into ``out`` (one ``<source>_<seed>.npz`` each: ``source``
+    names the generator, the clearing bench's or the skills bench's); scenes already there
+    are kept (a run resumes)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    todo = [(s, out / f"scene_{s.seed}.npz") for s in specs]
+    todo = [(s, out / f"{source}_{s.seed}.npz") for s in specs]
     todo = [(s, p) for s, p in todo if not p.exists() and not p.with_suffix(".failed").exists()]
     from tqdm import tqdm
 
@@ -264,10 +265,14 @@ def generate(specs: list, out: str | Path, workers: int = 1, progress: bool = Tr
     return out
 
 
-def load(path: str | Path) -> list[dict]:
-    """The scenes labelled in ``path`` (``generate``): maps, instances and meta of each."""
+def load(path: str | Path, source: str | None = None) -> list[dict]:
+    """The scenes labelled in ``path`` (``generate``), of one ``source`` or all: maps,
+    instances, meta and source of each."""
     scenes = []
-    for f in sorted(Path(path).glob("scene_*.npz")):
+    for f in sorted(Path(path).glob(f"{source or '*'}_*.npz")):
+        if f.name.startswith("."):
+            continue
         with np.load(f) as z:
-            scenes.append({"maps": z["maps"], "instances": z["instances"], "meta": json.loads(str(z["meta"]))})
+            scenes.append({"maps": z["maps"], "instances": z["instances"], "meta": json.loads(str(z["meta"])),
+                           "source": f.name.rsplit("_", 1)[0]})
     return scenes

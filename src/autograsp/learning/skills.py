@@ -4,9 +4,10 @@ offline half of ``autograsp bench skill-models``.
 
 Losses per height map: foreground and boundary (binary cross-entropy over every cell,
 every object: the instance map is ground truth for all of them), the skill (cross-entropy
-over the attempted object's cells, where its attempt got a label, classes weighted by
-their inverse square-root frequency; where it got none, -log(1 - p) of the skill it ran
-and failed with) and the location (binary cross-entropy against a
+over the attempted object's cells, where its attempt got a label; a rarer skill's samples
+drawn more often, by the inverse square root of its frequency. The skill an unlabelled
+attempt failed with is kept, not learned from: as -log(1 - p) it pushed coins and
+cylinders, whose picks fail now and then, to a slide to the edge) and the location (binary cross-entropy against a
 Gaussian of ``LOCATION_SIGMA`` round where the hand first touched it). Augmentation: the
 map mirrored across the world's x axis, height noise of the sensor's order, colour gain.
 """
@@ -26,7 +27,6 @@ from autograsp.perception.skill_net import ARCH, Prediction, SkillModel, SkillUN
 LOCATION_SIGMA = 0.015  # [m]
 CROP = 80  # [cells] training squares (48 cm at 6 mm: the walls and edges round an object in view)
 IGNORE = -100
-NEGATIVE_WEIGHT = 0.5  # the loss on a skill that failed, against one that worked
 
 
 @dataclass
@@ -39,7 +39,7 @@ class Samples:
     instances: np.ndarray
     target: np.ndarray
     label: np.ndarray
-    failed: np.ndarray  # the skill its attempt ran and failed with (-1 none): a negative
+    failed: np.ndarray  # the skill its unlabelled attempt ran and failed with (-1 none), not learned from
     touch: np.ndarray
     scene: np.ndarray
     chosen: np.ndarray  # the rule-based selector's skill for each attempt (-1: none ran)
@@ -83,18 +83,15 @@ def targets(s: Samples, k: int) -> dict[str, np.ndarray]:
     """Sample ``k``'s per-cell targets."""
     inst = s.instances[k]
     skill = np.full(inst.shape, IGNORE, dtype=np.int64)
-    neg = np.full(inst.shape, IGNORE, dtype=np.int64)
     if s.label[k] >= 0:
         skill[inst == s.target[k]] = s.label[k]
-    elif s.failed[k] >= 0:
-        neg[inst == s.target[k]] = s.failed[k]
     loc = np.zeros(inst.shape, dtype=np.float32)
     has_loc = bool(s.label[k] >= 0 and np.all(np.isfinite(s.touch[k])))
     if has_loc:
         c = s.grid.centres()
         loc = np.exp(-np.sum((c - s.touch[k]) ** 2, axis=-1) / (2 * LOCATION_SIGMA**2)).astype(np.float32)
     return {"fg": (inst > 0).astype(np.float32), "boundary": boundaries(inst).astype(np.float32),
-            "skill": skill, "negative": neg, "location": loc, "has_location": np.float32(has_loc)}
+            "skill": skill, "location": loc, "has_location": np.float32(has_loc)}
 
 
 def _batch(s: Samples, idx: np.ndarray, rng: np.random.Generator | None, crop: int | None = None
@@ -123,20 +120,14 @@ def _batch(s: Samples, idx: np.ndarray, rng: np.random.Generator | None, crop: i
     return torch.from_numpy(np.stack(xs)), out
 
 
-def loss(y: torch.Tensor, t: dict, class_w: torch.Tensor) -> torch.Tensor:
+def loss(y: torch.Tensor, t: dict, n: int) -> torch.Tensor:
+    """The training loss of outputs ``y`` (``n`` skills) against targets ``t``."""
     bce = torch.nn.functional.binary_cross_entropy_with_logits
-    n = class_w.numel()
     fg = bce(y[:, 0], t["fg"], pos_weight=torch.tensor(4.0))
     bd = bce(y[:, 1], t["boundary"], pos_weight=torch.tensor(4.0))
     sk_t = t["skill"]
-    sk = torch.nn.functional.cross_entropy(y[:, 2:2 + n], sk_t, weight=class_w, ignore_index=IGNORE) \
+    sk = torch.nn.functional.cross_entropy(y[:, 2:2 + n], sk_t, ignore_index=IGNORE) \
         if (sk_t != IGNORE).any() else y.sum() * 0.0
-    neg_t = t["negative"]
-    if (neg_t != IGNORE).any():  # the skill that failed there: its probability pushed down
-        p = torch.softmax(y[:, 2:2 + n], dim=1)
-        m = neg_t != IGNORE
-        p_neg = torch.gather(p, 1, neg_t.clamp(min=0)[:, None])[:, 0][m]
-        sk = sk - NEGATIVE_WEIGHT * torch.log1p(-p_neg.clamp(max=1 - 1e-4)).mean()
     has = t["has_location"] > 0
     lc = bce(y[has, -1], t["location"][has]) if has.any() else y.sum() * 0.0
     return fg + bd + sk + lc
@@ -146,14 +137,13 @@ def train(s: Samples, epochs: int = 20, batch: int = 16, width: int = 16, lr: fl
           crop: int = CROP, progress: bool = True, log=print) -> tuple[dict, dict]:
     """Train on ``s`` (``crop``-cell squares round each labelled object; an epoch draws
     as many samples as there are, the labelled ones of a rarer skill more often: by the
-    inverse square root of its frequency, as the loss weights it); returns the weights
+    inverse square root of its frequency); returns the weights
     blob (``SkillModel`` reads it) and a history."""
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     net = SkillUNet(len(s.skills), width)
     counts = np.bincount(s.label[s.label >= 0], minlength=len(s.skills)).astype(float)
     w = 1.0 / np.sqrt(np.maximum(counts, 1.0))
-    class_w = torch.tensor(w / w.mean(), dtype=torch.float32)
     draw = np.where(s.label >= 0, w[np.clip(s.label, 0, None)], w.min())
     draw = draw / draw.sum()
     opt = torch.optim.Adam(net.parameters(), lr=lr)
@@ -167,7 +157,7 @@ def train(s: Samples, epochs: int = 20, batch: int = 16, width: int = 16, lr: fl
         for b in range(0, len(perm), batch):
             x, t = _batch(s, perm[b:b + batch], rng, crop)
             opt.zero_grad()
-            lo = loss(net(x), t, class_w)
+            lo = loss(net(x), t, len(s.skills))
             lo.backward()
             opt.step()
             total += lo.item() * len(x)
