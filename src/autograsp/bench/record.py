@@ -121,8 +121,7 @@ TABLES = {
          "success_wall": ">= 0.95 (seed 004's push-to-vertical: 0.92)",
          "success_small_flat": ">= 0.95 (seed 004's flip: 0.719)"}),
     "skill_models": Table((("held-out scenes", "skill-models"),), (
-        "skill_accuracy", "skill_accuracy_balanced", "rules_skill_accuracy", "rules_skill_accuracy_balanced",
-        "confusion", "label_counts", "unlabelled_attempts", "labelled_objects", "mask_map", "mask_ap50", "mask_ap75",
+        "skill_accuracy", "skill_accuracy_balanced", "rules_skill_accuracy", "confusion", "label_counts", "unlabelled_attempts", "labelled_objects", "mask_map", "mask_ap50", "mask_ap75",
         "location_mae", "location_error_cm", "inference_ms", "height_map_ms"),
         {"skill_accuracy": ">= 0.95", "mask_map": "reported (seed 004, real data: 76)",
          "location_mae": "<= 0.027 (seed 004's U2-Net: 0.027)", "inference_ms": "<= 50"}),

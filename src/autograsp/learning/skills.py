@@ -222,6 +222,7 @@ def evaluate(model: SkillModel, s: Samples) -> dict:
     correct, rules_correct, n = 0, 0, 0
     confusion = np.zeros((len(s.skills), len(s.skills)), dtype=int)
     rules = np.zeros_like(confusion)
+    rules_seen = np.zeros(len(s.skills), dtype=int)
     mae, loc_err, ms = [], [], []
     thresholds = np.linspace(0.5, 0.95, 10)
     matches: dict[float, list] = {float(t): [] for t in thresholds}
@@ -254,6 +255,7 @@ def evaluate(model: SkillModel, s: Samples) -> dict:
         confusion[s.label[k], guess] += 1
         correct += int(guess == s.label[k])
         rules_correct += int(s.chosen[k] == s.label[k])
+        rules_seen[s.label[k]] += 1  # (a column per chosen skill; none chosen is a miss too)
         if s.chosen[k] >= 0:
             rules[s.label[k], s.chosen[k]] += 1
         t = targets(s, k)
@@ -262,8 +264,8 @@ def evaluate(model: SkillModel, s: Samples) -> dict:
             if verdict.location is not None:
                 loc_err.append(float(np.linalg.norm(verdict.location - s.touch[k])))
     ap = [_ap(matches[float(t)], n_true) for t in thresholds]
-    def balanced(c: np.ndarray) -> float | None:
-        rows = c.sum(axis=1)
+    def balanced(c: np.ndarray, rows: np.ndarray | None = None) -> float | None:
+        rows = c.sum(axis=1) if rows is None else rows
         return float(np.mean(np.diag(c)[rows > 0] / rows[rows > 0])) if rows.any() else None
 
     return {"skill_accuracy": correct / max(n, 1), "skill_accuracy_balanced": balanced(confusion),
@@ -274,4 +276,4 @@ def evaluate(model: SkillModel, s: Samples) -> dict:
             "location_mae": float(np.mean(mae)) if mae else None,
             "location_error_cm": float(np.median(loc_err)) * 100 if loc_err else None,
             "inference_ms": float(np.median(ms)), "images": len(seen_maps),
-            "rules_skill_accuracy": rules_correct / max(n, 1), "rules_skill_accuracy_balanced": balanced(rules)}
+            "rules_skill_accuracy": rules_correct / max(n, 1), "rules_skill_accuracy_balanced": balanced(rules, rules_seen)}
