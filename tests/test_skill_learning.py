@@ -121,8 +121,7 @@ def _samples(n=6, seed=0):
         inst.append(m)
         labels.append(0 if tall else 1)
         touch.append([(i + 4) * 0.01, (j + 4) * 0.01])
-    return Samples(np.stack(xs), np.stack(inst), np.ones(n, int), np.array(labels), np.full(n, -1),
-                   np.array(touch), np.zeros(n, int), np.array(labels), grid, ("simple_pick", "slide_to_edge", "slide_away"))
+    return Samples(np.stack(xs), np.stack(inst), np.ones(n, int), np.array(labels), np.array(touch), np.zeros(n, int), np.array(labels), grid, ("simple_pick", "slide_to_edge", "slide_away"))
 
 
 def test_trained_weights_load_back_and_predict_a_skill_per_object(tmp_path):

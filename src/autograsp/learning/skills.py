@@ -6,7 +6,7 @@ Losses per height map: foreground and boundary (binary cross-entropy over every 
 every object: the instance map is ground truth for all of them), the skill (cross-entropy
 over the attempted object's cells, where its attempt got a label; a rarer skill's samples
 drawn more often, by the inverse square root of its frequency. The skill an unlabelled
-attempt failed with is kept, not learned from: as -log(1 - p) it pushed coins and
+attempt failed with is kept in the data (``skill_data.failed``), not learned from: as -log(1 - p) it pushed coins and
 cylinders, whose picks fail now and then, to a slide to the edge) and the location (binary cross-entropy against a
 Gaussian of ``LOCATION_SIGMA`` round where the hand first touched it). Augmentation: the
 map mirrored across the world's x axis, height noise of the sensor's order, colour gain.
@@ -22,7 +22,7 @@ import torch
 from scipy import ndimage
 
 from autograsp.perception.heightmap import Grid
-from autograsp.perception.skill_net import ARCH, Prediction, SkillModel, SkillUNet, to_input
+from autograsp.perception.skill_net import ARCH, SkillModel, SkillUNet, to_input
 
 LOCATION_SIGMA = 0.015  # [m]
 CROP = 80  # [cells] training squares (48 cm at 6 mm: the walls and edges round an object in view)
@@ -39,7 +39,6 @@ class Samples:
     instances: np.ndarray
     target: np.ndarray
     label: np.ndarray
-    failed: np.ndarray  # the skill its unlabelled attempt ran and failed with (-1 none), not learned from
     touch: np.ndarray
     scene: np.ndarray
     chosen: np.ndarray  # the rule-based selector's skill for each attempt (-1: none ran)
@@ -49,7 +48,7 @@ class Samples:
 
 def stack(scenes: list[dict]) -> Samples:
     """One sample per attempt of the scenes ``learning.skill_data.load`` read."""
-    xs, inst, tgt, lab, neg, touch, seeds, chosen = [], [], [], [], [], [], [], []
+    xs, inst, tgt, lab, touch, seeds, chosen = [], [], [], [], [], [], []
     grid, skills = None, None
     for sc in scenes:
         meta = sc["meta"]
@@ -61,13 +60,12 @@ def stack(scenes: list[dict]) -> Samples:
             inst.append(sc["instances"][s["capture"]])
             tgt.append(s["target"])
             lab.append(s["label"])
-            neg.append(s["failed"] if s["label"] < 0 else -1)
             touch.append(s["touch"][:2] if s["touch"] else [np.nan, np.nan])
             seeds.append(meta["scene_seed"])
             chosen.append(meta["skills"].index(s["skill"]) if s["skill"] else -1)
     if grid is None or skills is None:
         raise ValueError("no labelled scenes")
-    return Samples(np.stack(xs), np.stack(inst), np.array(tgt), np.array(lab), np.array(neg), np.array(touch, dtype=float),
+    return Samples(np.stack(xs), np.stack(inst), np.array(tgt), np.array(lab), np.array(touch, dtype=float),
                    np.array(seeds), np.array(chosen), grid, skills)
 
 
@@ -230,13 +228,8 @@ def evaluate(model: SkillModel, s: Samples) -> dict:
     seen_maps: set[tuple] = set()
     for k in range(len(s.x)):
         t0 = time.perf_counter()
-        with torch.no_grad():
-            y = model.net(torch.from_numpy(s.x[k])[None])[0].numpy()
+        p = model.predict_input(s.grid, s.x[k])
         ms.append(1000 * (time.perf_counter() - t0))
-        sig = 1.0 / (1.0 + np.exp(-y[[0, 1, -1]]))
-        logit = y[2:-1]
-        e = np.exp(logit - logit.max(axis=0, keepdims=True))
-        p = Prediction(s.grid, s.skills, sig[0], sig[1], e / e.sum(axis=0, keepdims=True), sig[2])
         key = (int(s.scene[k]), s.x[k].tobytes().__hash__())
         if key not in seen_maps:  # each map's instances once
             seen_maps.add(key)

@@ -180,12 +180,16 @@ class SkillModel:
         return Grid.over(lo, hi, res=self.res)
 
     def predict_map(self, hm: HeightMap) -> Prediction:
+        return self.predict_input(hm.grid, to_input(hm.image))
+
+    def predict_input(self, grid: Grid, x: np.ndarray) -> Prediction:
+        """The maps over ``grid`` from a network input ``x`` (``to_input``)."""
         with torch.no_grad():
-            y = self.net(torch.from_numpy(to_input(hm.image))[None])[0].numpy()
+            y = self.net(torch.from_numpy(x)[None])[0].numpy()
         sig = 1.0 / (1.0 + np.exp(-y[[0, 1, -1]]))
         logits = y[2:-1]
         e = np.exp(logits - logits.max(axis=0, keepdims=True))
-        return Prediction(hm.grid, self.skills, sig[0], sig[1], e / e.sum(axis=0, keepdims=True), sig[2])
+        return Prediction(grid, self.skills, sig[0], sig[1], e / e.sum(axis=0, keepdims=True), sig[2])
 
     def predict(self, views, scene, table_z: float) -> Prediction:
         """The maps over ``scene``'s table from ``views`` (``ParseResult.views``)."""
