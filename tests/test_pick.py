@@ -692,3 +692,49 @@ def test_an_object_is_dropped_over_the_lowest_surface_seen_in_the_bin():
     then = drop_spot(centre, size, 0.05, room, [centre - room], seen)
     assert not (then[0] > centre[0] and then[1] > centre[1])
     assert np.linalg.norm(then - (centre - room)) > 0.05
+
+
+def _bench_case(i: int, hand: str):
+    """Clear ``bench skills``'s case ``i`` (realistic sensors, the push skills on) with every
+    ground-truth door raising; the attempts, the object's start and whether it is in the bin."""
+    from autograsp.behaviors.oracle_pick import object_in_bin
+    from autograsp.behaviors.pick_place import PickConfig, PickPlace
+    from autograsp.bench.pick import bench_robot
+    from autograsp.bench.skills import scene
+
+    spec = scene(i, 0, bench_robot(hand, None), SensorSpec())
+    sim = Simulator(build_world(spec))
+    try:
+        name = sim.object_names[0]
+        pp = PickPlace(SimRobot(sim), PickConfig(slide_to_edge=True, push_skills=True), rng=np.random.default_rng(spec.seed))
+        settle(sim, pp.robot.joint)
+        start = sim.object_pose(name).pos.copy()
+        with no_ground_truth(sim):
+            attempts = pp.clear(max_objects=1)
+        return attempts, start, object_in_bin(sim, name)
+    finally:
+        sim.close()
+
+
+def test_a_can_against_a_wall_is_pushed_to_it_and_grasped_there():
+    # The skills bench's can flush against the far wall (case 1): the hand comes from the
+    # open side straight at the wall, pushes, closes along the wall, and carries it off.
+    attempts, start, in_bin = _bench_case(1, "three_finger")
+    log = [a.to_json() for a in attempts]
+    assert in_bin and attempts[0].success, log
+    g = attempts[0].grasp
+    assert g["recipe"] == "push_to_vertical" and g["provenance"].startswith("skill/push_to_vertical"), log
+    R = Pose(np.zeros(3), np.array(g["quat"])).rotation
+    assert R[0, 2] > 0.7 and abs(R[2, 1]) < 0.05  # towards the +x wall, closing level along it
+    assert start[0] > 0.65  # (the wall's face at 0.735)
+
+
+def test_a_ball_is_swept_up_from_the_table_by_the_fingertips():
+    # The skills bench's ball (case 2): the fingertips poked down to the table beside it
+    # and swept shut along it, pressing down, under its widest part.
+    attempts, start, in_bin = _bench_case(2, "three_finger")
+    log = [a.to_json() for a in attempts]
+    assert in_bin and attempts[0].success, log
+    assert attempts[0].grasp["recipe"] == "push_to_horizontal" and attempts[0].grasp["press"], log
+    closed = np.array(attempts[0].detector["closed_at"])
+    assert closed[2] - 0.75 < 0.03 and np.linalg.norm(closed[:2] - start[:2]) < 0.02, log  # at the table, over it

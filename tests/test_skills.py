@@ -157,12 +157,17 @@ def test_the_skills_bench_alternates_its_contexts_and_grades_each_apart():
     from autograsp.bench.skills import SKILLS, WALL_EDGES, case, scene, summarise
     from autograsp.world.scene import RobotSpec, SensorSpec
 
-    cases = [case(i, 0) for i in range(16)]
-    assert [c[0] for c in cases[:8]] == ["slide_to_edge", "simple_pick", "wall", "small_flat"] * 2
+    names = ["slide_to_edge", "push_to_vertical", "push_to_horizontal", "flip", "simple_pick"]
+    cases = [case(i, 0) for i in range(20)]
+    assert list(SKILLS) == names and [c[0] for c in cases[:10]] == names * 2
     assert [c[1] for c in cases if c[0] == "slide_to_edge"] == ["plate", "book"] * 2
-    assert [c[1] for c in cases if c[0] == "small_flat"] == ["coin", "lego_brick", "flat_brick", "coin"]
-    assert "book" not in SKILLS["simple_pick"] and len({c[2] for c in cases}) == 16  # a scene seed each
-    walls = [scene(i, 0, RobotSpec(hand="parallel"), SensorSpec()) for i in (2, 6, 3)]
+    assert [c[1] for c in cases if c[0] == "flip"] == ["coin", "lego_brick", "flat_brick", "coin"]
+    assert [c[1] for c in cases if c[0] == "push_to_horizontal"] == ["ball", "plum", "orange", "sphere"]
+    # Each kind in one context only, but the wall's (the same can is pushed at a wall and
+    # picked in the open).
+    assert not set(SKILLS["simple_pick"]) & set(SKILLS["slide_to_edge"] + SKILLS["push_to_horizontal"] + SKILLS["flip"])
+    assert len({c[2] for c in cases}) == 20  # a scene seed each
+    walls = [scene(i, 0, RobotSpec(hand="parallel"), SensorSpec()) for i in (1, 6, 2)]
     assert [w.edge for sc in walls[:2] for w in sc.walls] == list(WALL_EDGES) and not walls[2].walls
     assert walls[0].random_objects.near_wall == 1.0  # flush against it
     slid = "blocked: no_grasp: too big; slid it 12.0 cm over the table's +y edge"
@@ -170,12 +175,12 @@ def test_the_skills_bench_alternates_its_contexts_and_grades_each_apart():
                  wall_s=3.0, ran="slide_to_edge+regular"),
             dict(skill="slide_to_edge", object="book", success=False, attempts=1, reasons=["unreachable: no IK"], detector=[],
                  wall_s=1.0, ran=None),
-            dict(skill="simple_pick", object="can", success=True, attempts=1, reasons=[], detector=[(True, False)], wall_s=2.0,
-                 ran="regular")]
+            dict(skill="push_to_vertical", object="can", success=True, attempts=1, reasons=[], detector=[(True, False)],
+                 wall_s=2.0, ran="push_to_vertical")]
     m = summarise(rows)
-    assert m["success_slide_to_edge"] == 0.5 and m["success_simple_pick"] == 1.0 and m["success_wall"] is None
+    assert m["success_slide_to_edge"] == 0.5 and m["success_push_to_vertical"] == 1.0 and m["success_flip"] is None
     assert m["failures_slide_to_edge"] == {"unreachable": 1} and m["slid_fraction"] == 0.5
-    assert m["skills_slide_to_edge"] == {"slide_to_edge+regular": 1} and m["skills_simple_pick"] == {"regular": 1}
+    assert m["skills_slide_to_edge"] == {"slide_to_edge+regular": 1} and m["skills_push_to_vertical"] == {"push_to_vertical": 1}
     assert m["false_success_rate"] == 0.5 and m["attempts_slide_to_edge"] == 1.5 and m["wall_s_per_trial"] == 2.0
 
 
@@ -256,3 +261,80 @@ def replace_ns(ns, **kw):
     from types import SimpleNamespace
 
     return SimpleNamespace(**{**vars(ns), **kw})
+
+
+def _can(xy=(0.40, 0.0), d=0.066, h=0.12, shape="cylinder", n=400):
+    """An upright can's estimate with points on its side."""
+    rng = np.random.default_rng(0)
+    a, z = rng.uniform(0, 2 * np.pi, n), rng.uniform(0, h, n)
+    P = np.column_stack([xy[0] + d / 2 * np.cos(a), xy[1] + d / 2 * np.sin(a), TABLE + z])
+    return ObjectEstimate(shape, {"radius": d / 2, "height": h}, Pose(np.array([*xy, TABLE + h / 2]), np.array([1.0, 0, 0, 0])),
+                          np.array([d, d, h]), P, np.zeros(n, dtype=int), 0.001, {})
+
+
+def test_push_to_vertical_finds_the_wall_beside_a_can_and_pushes_straight_at_it():
+    from autograsp.grasping.parametric import GraspKind, HandSpec
+    from autograsp.skills import push_to_vertical as ptv
+
+    _, _, sdf = _scene(wall_x=0.45)  # the wall's face ~1 cm past the can's side
+    can = _can((0.40, 0.0))
+    s = ptv.surface(can, TABLE, sdf)
+    assert s is not None and np.allclose(s.normal, [1.0, 0.0, 0.0], atol=0.05) and 0.0 <= s.gap < 0.03
+    three = HandSpec("three_finger", 0.12, tip_clearance=0.022, span_opening=0.2)
+    assert ptv.applies(can, TABLE, three, 0.01, s)
+    gs = ptv.grasps(can, TABLE, three, s, 0.01)
+    assert gs and all(g.kind is GraspKind.PUSH for g in gs)
+    # Towards the wall (level or tilted down), closing along it, the push level, ending
+    # with the open fingertips off the wall.
+    assert all(g.approach[0] > 0.7 and g.approach[2] <= 1e-9 and abs(g.X_WG.rotation[0, 1]) < 1e-9 for g in gs)
+    assert all(np.allclose(g.info["push_dir"], s.normal) and 0 < g.info["push_m"] <= s.gap + ptv.OVERPUSH + 1e-9
+               for g in gs)
+    assert any(abs(g.approach[2]) < 1e-9 for g in gs)  # a level one (seed 004: fingers parallel to the table)
+    assert ptv.surface(can, TABLE, _scene(wall_x=None)[2]) is None  # nothing near: no skill
+    assert ptv.surface(_can((0.30, 0.0)), TABLE, sdf) is None  # 11 cm from the wall: too far
+    # A brick 1 cm high is not closed on from the side; a 17 cm wide box only by a hand
+    # with a span that takes it.
+    low = _can((0.40, 0.0), h=0.03)
+    assert not ptv.applies(low, TABLE, three, 0.01, ptv.surface(low, TABLE, sdf))
+    wide = _can((0.40, 0.0), d=0.17, h=0.2)
+    ws = ptv.surface(_can((0.35, 0.0), d=0.17, h=0.2), TABLE, sdf)
+    assert ws is not None and ptv.applies(_can((0.35, 0.0), d=0.17, h=0.2), TABLE, three, 0.01, ws)
+    assert not ptv.applies(_can((0.35, 0.0), d=0.17, h=0.2), TABLE, HandSpec("parallel", 0.08), 0.004, ws)
+    assert all(g.info["span"] for g in ptv.grasps(wide, TABLE, three, ws, 0.01))
+
+
+def test_push_to_horizontal_is_for_round_objects_under_the_palm_swept_from_the_table():
+    from autograsp.grasping.parametric import GraspKind, HandSpec
+    from autograsp.skills import push_to_horizontal as pth
+
+    three = HandSpec("three_finger", 0.12, tip_clearance=0.022, palm_depth=0.07)
+    gripper = HandSpec("parallel", 0.08, tip_clearance=0.026, palm_depth=0.036)
+    ball = replace(_can(d=0.07, h=0.07), shape="sphere")
+    plum = replace(_can(d=0.05, h=0.05), shape="sphere")
+    assert pth.applies(ball, TABLE, three, 0.01) and not pth.applies(ball, TABLE, gripper, 0.004)  # its palm on the ball
+    assert pth.applies(plum, TABLE, gripper, 0.004)
+    tape = _can(d=0.09, h=0.05)  # an upright cylinder no taller than wide: a tape roll
+    assert pth.applies(tape, TABLE, three, 0.01)
+    assert not pth.applies(_can(d=0.066, h=0.12), TABLE, three, 0.01)  # a standing can
+    assert not pth.applies(replace(ball, shape="box"), TABLE, three, 0.01)
+    assert not pth.applies(replace(_can(d=0.13, h=0.07), shape="sphere"), TABLE, three, 0.01)  # wider than the opening
+    gs = pth.grasps(ball, TABLE, three)
+    assert len(gs) == pth.YAWS and all(g.kind is GraspKind.SWEEP for g in gs)
+    # Straight down over the centre, the tcp at the hand's height over the table.
+    assert all(np.allclose(g.approach, [0, 0, -1]) and np.allclose(g.X_WG.pos, [0.40, 0.0, TABLE + 0.022]) for g in gs)
+    assert all(g.pregrasp().pos[2] > TABLE + 0.07 for g in gs)  # from over its top
+
+
+def test_a_side_approach_swept_over_a_wall_is_caught_where_its_ends_are_clear():
+    from autograsp.grasping.collision import HandSpheres, swept_clearance
+    from autograsp.grasping.parametric import Grasp
+
+    _, _, sdf = _scene(wall_x=0.40)  # a wall 8 cm high across the path
+    hand = HandSpheres(np.zeros((1, 3)), np.array([0.01]), np.zeros(0))
+    R = np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]])  # the tcp's z along +x, level
+    g = Grasp(Pose.from_pos_mat(np.zeros(3), R), Pose.from_pos_mat(np.array([0.45, 0.0, TABLE + 0.04]), R),
+              np.array([1.0, 0, 0]), 0.05, "parallel", pregrasp_offset=0.10)
+    assert hand.clearance(g.X_WG, sdf) > 0 and hand.clearance(g.pregrasp(), sdf) > 0  # both ends clear
+    assert swept_clearance(g, hand, sdf) < 0  # the path through the wall
+    over = replace(g, X_WG=Pose.from_pos_mat(np.array([0.45, 0.0, TABLE + 0.12]), R))
+    assert swept_clearance(over, hand, sdf) > 0

@@ -53,6 +53,11 @@ class PickConfig:
         slide_to_edge: slide a flat object wider than the hand opens over the table's
             edge and grasp the overhang (``skills.slide_to_edge``); off by default until it
             meets its goal (``bench skills``, which turns it on).
+        push_skills: where the rules find them for the object, grasp it with seed 004's
+            push to vertical (against the wall beside it, ``skills.push_to_vertical``) or
+            push to horizontal (a round object, the fingertips swept along the table,
+            ``skills.push_to_horizontal``) before the other grasps; off by default, on in
+            ``bench skills`` and ``bench clear``.
         selector: which skill an attempt runs: ``rules`` (``skill_select.choose``, from the
             perceived geometry and the grasp plan) or ``learned`` (the skill network on the
             top-down height map, ``perception.skill_net``; the rules where it is unsure).
@@ -80,6 +85,7 @@ class PickConfig:
     side_grasp_height: float = 0.12
     ik_checks: int = 40
     slide_to_edge: bool = False
+    push_skills: bool = False
     selector: str = "rules"
     skill_confidence: float = 0.6
 

@@ -250,6 +250,12 @@ class PickPlace:
         k = next(i for i, o in enumerate(view.objects) if o is obj)
         sdf = self.transfer.field(view, exclude=(k,), table=False, around=obj.pose.pos)
         facing = obstacle_facing(obj, view.table_z, sdf)
+        pushed = skill_select.push_grasps(self, obj, view)
+        if pushed is not None:  # a skill's grasps first (``skill_select.push_grasps``)
+            found, _, n_free, checked = self._first_executable(obj, sdf, pushed[1], skip, ranked=False)
+            if found is not None:
+                return GraspPlan(obj, found.grasp, flat, found.q_pre, found.q_grasp, found.X_pre, len(pushed[1]),
+                                 n_free, found.checked), "", 1000 * (time.perf_counter() - t0)
         if self.grasp_method is None:
             grasps, flat = self.candidates(obj, view, facing=facing)
         else:
@@ -290,10 +296,11 @@ class PickPlace:
                          found.checked), "", ms
 
     def _first_executable(self, obj: ObjectEstimate, sdf, grasps: list[Grasp], skip: list[Pose],
-                          restarts: int = 6) -> tuple[Executable | None, dict[str, int], int, int]:
+                          restarts: int = 6, ranked: bool = True) -> tuple[Executable | None, dict[str, int], int, int]:
         """The best of ``grasps`` that is collision-free in ``sdf`` (the obstacles round the
         target) and executable (or None), the grasps lost to each check, how many were
-        collision-free and how many were checked."""
+        collision-free and how many were checked. ``ranked`` False: best by their own
+        ``score`` (a skill's), not by the pick's ranking."""
         c = self.cfg
         free: list[Grasp] = []
         for key in sorted({preshape(g, self.hand) for g in grasps}):
@@ -306,8 +313,11 @@ class PickPlace:
             far = [g for g in free if all(np.linalg.norm(g.X_WG.pos - s.pos) > 0.01
                                           or abs(g.X_WG.rotation[:, 1] @ s.rotation[:, 1]) < 0.9 for s in skip)]
             free = far or free
-        free = order(free, self.strategy, lambda gs: rank(gs, obj, self.planner.chain.base_p,
-                                                          self.hand_spec.max_opening, c.centre_scale), self.rng)
+        if ranked:
+            free = order(free, self.strategy, lambda gs: rank(gs, obj, self.planner.chain.base_p,
+                                                              self.hand_spec.max_opening, c.centre_scale), self.rng)
+        else:
+            free = sorted(free, key=lambda g: -g.score)
 
         def hand_at(g: Grasp) -> None:  # pre-grasps are checked with the hand open as it will be there
             self.transfer.hand_at(self.spheres(g).open_q)

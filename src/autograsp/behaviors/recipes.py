@@ -17,6 +17,12 @@ recipe registered in ``RECIPES``; the pick loop does not change.
     from the table, held level over it (``primitives.creep_pinch``).
   span (low objects wider than the opening: books): the fingers bent back as far as they
     go; poke to the table, back off 1 cm, close on the object's sides from the table up.
+  push_to_vertical (seed 004's skill: an object against a wall): approach from the open
+    side towards the wall, push on until the object is pinned or the hand is as far as the
+    wall allows, close (``skills.push_to_vertical``).
+  push_to_horizontal (seed 004's skill: a round object): poke down until the fingertips
+    are on the table, close pressing down, the fingertips swept along the table under it
+    (``skills.push_to_horizontal``).
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ from autograsp.primitives.cartesian_motion import move_straight
 from autograsp.primitives.creep_pinch import creep_pinch
 from autograsp.primitives.robot import ContactDetector
 from autograsp.robots.config import HandConfig
+from autograsp.skills import push_to_vertical
 from autograsp.spatial import Pose
 
 if TYPE_CHECKING:
@@ -43,7 +50,7 @@ if TYPE_CHECKING:
 
 def preshape(g: Grasp, hand: HandConfig) -> str:
     """The hand's preshape for a grasp (``robots.hands.PRESHAPES``)."""
-    if g.kind is GraspKind.SPAN:
+    if g.kind is GraspKind.SPAN or g.info.get("span"):
         return "span"
     if g.kind is GraspKind.PINCH:
         return "pinch_narrow" if g.width <= hand.pinch_narrow_width else "pinch"
@@ -218,7 +225,35 @@ class Span(Recipe):
         return cfg.span_back_off
 
 
-RECIPES: dict[GraspKind, Recipe] = {r.kind: r for r in (Recipe(), Flat(), Pinch(), Span())}
+class PushToVertical(Recipe):
+    """Push to vertical: touch, push on against the wall, close (``skills.push_to_vertical``)."""
+
+    kind = GraspKind.PUSH
+
+    def approach(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> Outcome:
+        return push_to_vertical.push(robot, gp.grasp, cfg.approach_speed, cfg.contact_threshold)
+
+
+class PushToHorizontal(Flat):
+    """Push to horizontal: poke to the table, close pressing down (``skills.push_to_horizontal``)."""
+
+    kind = GraspKind.SWEEP
+
+    def pokes(self, gp: GraspPlan) -> bool:
+        return True
+
+    def presses(self, gp: GraspPlan, hand: HandConfig) -> bool:
+        return True
+
+    def back_off_m(self, gp: GraspPlan, cfg: PickConfig, hand: HandConfig) -> float:
+        return 0.0
+
+    def force(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> float:
+        return Recipe.force(self, robot, gp, cfg)
+
+
+RECIPES: dict[GraspKind, Recipe] = {r.kind: r for r in (Recipe(), Flat(), Pinch(), Span(), PushToVertical(),
+                                                        PushToHorizontal())}
 
 
 def recipe_for(g: Grasp) -> Recipe:

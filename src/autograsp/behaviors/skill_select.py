@@ -10,6 +10,10 @@ The rules, in order:
   a flat one collides with what is round it (a brick beside the bin's wall): ``slide_away``
   from the nearest obstacle, when there is room (``skills.slide_away.plan_slide``);
 - otherwise ``simple_pick``: the grasp's own recipe (regular, flat, pinch, span).
+Before the grasp plan, with ``PickConfig.push_skills`` on (``push_grasps``): an object
+beside a wall or the bin that stands tall enough to be closed on from the side gets
+``push_to_vertical``'s grasps, a mid-size round one ``push_to_horizontal``'s, tried
+before the others (``skills.push_to_vertical``, ``skills.push_to_horizontal``).
 A grasp method plugged in (``grasping.methods``) and the protocol's conveyor get the simple
 pick only: the skills slide on a table.
 
@@ -28,18 +32,22 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from autograsp.grasping.collision import swept_clearance
 from autograsp.outcome import Failure, Outcome
-from autograsp.skills import slide_to_edge
+from autograsp.skills import push_to_horizontal, push_to_vertical, slide_to_edge
 from autograsp.skills.slide_away import plan_slide, slide_away
 
 if TYPE_CHECKING:
     from autograsp.behaviors.pick_config import Attempt, GraspPlan
     from autograsp.behaviors.pick_place import PickPlace
+    from autograsp.grasping.parametric import Grasp
     from autograsp.perception.scene import ObjectEstimate, ParseResult
     from autograsp.perception.skill_net import Prediction, SkillModel
 
 SIMPLE_PICK, SLIDE_TO_EDGE, SLIDE_AWAY = "simple_pick", "slide_to_edge", "slide_away"
-SKILLS = (SIMPLE_PICK, SLIDE_TO_EDGE, SLIDE_AWAY)
+PUSH_TO_VERTICAL, PUSH_TO_HORIZONTAL = "push_to_vertical", "push_to_horizontal"
+SKILLS = (SIMPLE_PICK, SLIDE_TO_EDGE, SLIDE_AWAY)  # the skill network's classes
+GRASP_SKILLS = (PUSH_TO_VERTICAL, PUSH_TO_HORIZONTAL)  # skills that end in a grasp (their recipes')
 AWAY_MAX_HEIGHT = 0.05  # [m] an object this low with no executable grasp is slid away from what blocks it
 CONFIDENCE_STEP = 0.1  # the learned selector's clearing order: surest first, in steps of this
 RETRY_MIN = 0.2  # the learned selector's next skill after its first failed is taken at this probability or more
@@ -117,6 +125,27 @@ def learned(pp: PickPlace, view: ParseResult) -> Prediction:
 
 
 _MODEL: SkillModel | None = None
+
+
+def push_grasps(pp: PickPlace, obj: ObjectEstimate, view: ParseResult) -> tuple[str, list[Grasp]] | None:
+    """The rules' grasp skill for ``obj`` and its candidates (the module's doc), or None."""
+    if not pp.cfg.push_skills or pp.grasp_method is not None or pp.scene.conveyor is not None:
+        return None
+    hand, clearance = pp.hand_spec, pp.grasp_planner.clearance
+    s = push_to_vertical.surface(obj, view.table_z, pp.transfer.field(view, table=False, seen=False,
+                                                                      around=obj.pose.pos))
+    if push_to_vertical.applies(obj, view.table_z, hand, clearance, s):
+        assert s is not None
+        k = next(i for i, o in enumerate(view.objects) if o is obj)
+        sdf = pp.transfer.field(view, exclude=(k,), table=False, around=obj.pose.pos)
+        # The open hand swept from the pre-grasp to the push's end clear of everything
+        # beside its path (the bin's wall, under a finger that spans a can beside it).
+        free = [g for g in push_to_vertical.grasps(obj, view.table_z, hand, s, clearance)
+                if swept_clearance(g, pp.spheres(g), sdf, g.info["push_m"], g.info["push_dir"]) >= 0.0]
+        return (PUSH_TO_VERTICAL, free) if free else None
+    if push_to_horizontal.applies(obj, view.table_z, hand, clearance):
+        return PUSH_TO_HORIZONTAL, push_to_horizontal.grasps(obj, view.table_z, hand)
+    return None
 
 
 def choose_by_rules(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, gp: GraspPlan | None) -> str:

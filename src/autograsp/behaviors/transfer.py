@@ -61,12 +61,14 @@ class Transfer:
         self.planner.world_checker.data.qpos[self.posture_qadr] = posture
 
     def field(self, view: ParseResult, exclude: tuple[int, ...] = (), table: bool = True,
-              around: np.ndarray | None = None) -> SignedDistanceField:
+              around: np.ndarray | None = None, seen: bool = True) -> SignedDistanceField:
         """The obstacle field of a view: bounded to the arm's reach over the table at 2 cm,
-        or, ``around`` a point, 25 cm round it at 1 cm (the hand's reach from a grasp)."""
+        or, ``around`` a point, 25 cm round it at 1 cm (the hand's reach from a grasp);
+        ``seen`` False: the fixed furniture alone (walls, the bin), nothing the camera saw."""
         base = self.planner.chain.base_p
         z = view.table_z if view.plane is not None else base[2]
-        v = ParseResult(view.plane if table else None, view.objects, view.obstacles)
+        v = ParseResult(view.plane if table else None, view.objects if seen else [],
+                        view.obstacles if seen else np.zeros((0, 3)))
         fixed = self.furniture_points
         if around is not None:
             lo = (around[0] - 0.25, around[1] - 0.25, z - 0.06)

@@ -56,7 +56,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
     rspec = bench_robot(hand, robot)
     hand = rspec.hand
     sens = SensorSpec.named(sensors)
-    cfg = replace(config or PickConfig(), slide_to_edge=True)
+    cfg = replace(config or PickConfig(), slide_to_edge=True, push_skills=True)
     from tqdm import tqdm
 
     rows = []

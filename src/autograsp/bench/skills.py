@@ -1,30 +1,33 @@
 """``autograsp bench skills``: seed 004's skills, each on the objects and contexts it is for.
 
-The contexts (seed 004 ch. 3), and what autograsp does in each today:
+The contexts (seed 004 ch. 3), and what autograsp runs in each:
 - ``slide_to_edge``: the library's plate and book, one alone in the open, anywhere on the
   table (``skills.slide_to_edge``: slid over the nearest free edge the arm can work at,
   grasped by the overhang);
-- ``simple_pick``: one ordinary library object in the open (the kinds ``bench pick``
-  uses but the book), picked by the regular, flat, pinch and span recipes;
-- ``wall``: a can, bottle, box, cracker box, cylinder or banana flush against a wall
-  on the table's far (+x) or left (+y) edge (the -y edge holds the bin): the context of
-  seed 004's push-to-vertical, which is not built; the simple pick with the wall left out
-  of what is seen (the cell's model has it) and kept in the grasp collision field;
-- ``small_flat``: a coin (2 mm), a lego brick or a flat brick in the open: the context of
-  seed 004's flip, which is not built; found by colour where depth cannot see them, and
-  pinched from the table (a coin by its rim, from half its height).
+- ``push_to_vertical``: a can, bottle, box, cracker box, cylinder or banana flush against
+  a wall on the table's far (+x) or left (+y) edge (the -y edge holds the bin):
+  ``skills.push_to_vertical`` where it stands tall enough to be closed on from the side
+  (pushed against the wall, then grasped), else the simple pick or a slide away from the
+  wall; the wall is left out of what is seen (the cell's model has it);
+- ``push_to_horizontal``: a ball, plum, orange, sphere or tape roll in the open
+  (``skills.push_to_horizontal``: the fingertips poked to the table and swept shut along
+  it, where the hand's palm clears the object's top; else the simple pick);
+- ``flip``: a coin (2 mm), a lego brick or a flat brick in the open: the context of seed
+  004's flip, which is not built; found by colour where depth cannot see them, and
+  pinched from the table (a coin by its rim, from half its height);
+- ``simple_pick``: one of the other library objects in the open, picked by the regular,
+  flat, pinch and span recipes.
 
-Case ``i`` is context ``i mod 4``, its object drawn from that context's kinds in turn, the
-scene seeded from ``seed`` and ``i``. Each runs ``PickPlace.clear`` with slide-to-edge
-on, and ground truth grades it: success is the object in the bin. Metrics:
-``success_slide_to_edge``, ``success_simple_pick``, ``success_wall``,
-``success_small_flat`` (seed 004, real three-finger gripper: slide-to-edge 0.667,
-simple-pick 0.925, push-to-vertical 0.92, flip 0.719; goal 0.95 each),
-``failures_<context>`` (by reason), ``skills_<context>`` (what the successful attempts
-ran: a recipe or a skill), ``slid_fraction`` (of the slide-to-edge cases, those where a
-slide ran), ``attempts_slide_to_edge``, ``per_object_success``, ``false_success_rate`` and
-``wall_s_per_trial``. Realistic sensors unless ``sensors="exact"``; the parallel gripper
-unless ``hand``.
+Case ``i`` is context ``i mod 5``, its object drawn from that context's kinds in turn, the
+scene seeded from ``seed`` and ``i``. Each runs ``PickPlace.clear`` with the slide to the
+edge and the push skills on, and ground truth grades it: success is the object in the bin.
+Metrics: ``success_<context>`` (seed 004, real three-finger gripper: slide-to-edge 0.667,
+push-to-vertical 0.92, push-to-horizontal 0.853, flip 0.719, simple-pick 0.925; goal 0.95
+each), ``failures_<context>`` (by reason), ``skills_<context>`` (what the successful
+attempts ran: a recipe or a skill), ``slid_fraction`` (of the slide-to-edge cases, those
+where a slide ran), ``attempts_slide_to_edge``, ``per_object_success``,
+``false_success_rate`` and ``wall_s_per_trial``. Realistic sensors unless
+``sensors="exact"``; the parallel gripper unless ``hand``.
 """
 
 from __future__ import annotations
@@ -41,9 +44,12 @@ from autograsp.world.scene import Edge, RandomObjects, SceneSpec, SensorSpec, Wa
 
 DEFAULT_N = 40
 SLIDE_KINDS = ("plate", "book")
-SKILLS = {"slide_to_edge": SLIDE_KINDS, "simple_pick": tuple(k for k in BENCH_KINDS if k not in SLIDE_KINDS),
-          "wall": ("can", "bottle", "box", "cracker_box", "cylinder", "banana"),
-          "small_flat": ("coin", "lego_brick", "flat_brick")}
+WALL_KINDS = ("can", "bottle", "box", "cracker_box", "cylinder", "banana")
+ROUND_KINDS = ("ball", "plum", "orange", "sphere", "tape_roll")
+FLIP_KINDS = ("coin", "lego_brick", "flat_brick")
+SKILLS = {"slide_to_edge": SLIDE_KINDS, "push_to_vertical": WALL_KINDS, "push_to_horizontal": ROUND_KINDS,
+          "flip": FLIP_KINDS,
+          "simple_pick": tuple(k for k in BENCH_KINDS if k not in SLIDE_KINDS + ROUND_KINDS + FLIP_KINDS)}
 GOALS = {f"success_{k}": ">= 0.95" for k in SKILLS}
 WALL_EDGES: tuple[Edge, ...] = ("+x", "+y")  # (the -y edge holds the bin)
 
@@ -57,9 +63,10 @@ def case(i: int, seed: int) -> tuple[str, str, int]:
 
 
 def scene(i: int, seed: int, robot, sensors: SensorSpec) -> SceneSpec:
-    """Case ``i``'s scene: one object of its kind, against a wall in the ``wall`` context."""
+    """Case ``i``'s scene: one object of its kind, against a wall in the ``push_to_vertical``
+    context."""
     skill, kind, s = case(i, seed)
-    walls = [WallSpec(WALL_EDGES[(i // len(SKILLS)) % len(WALL_EDGES)])] if skill == "wall" else []
+    walls = [WallSpec(WALL_EDGES[(i // len(SKILLS)) % len(WALL_EDGES)])] if skill == "push_to_vertical" else []
     return SceneSpec(random_objects=RandomObjects(count=(1, 1), kinds=(kind,), near_wall=1.0 if walls else 0.0),
                      walls=walls, bin=BENCH_BIN, robot=robot, seed=s, sensors=sensors)
 
@@ -69,7 +76,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
         robot: str | None = None) -> tuple[dict, dict, list[dict]]:
     rspec = bench_robot(hand or "parallel", robot)
     sens = SensorSpec.named(sensors)
-    cfg = replace(config or PickConfig(), slide_to_edge=True)
+    cfg = replace(config or PickConfig(), slide_to_edge=True, push_skills=True)
     from tqdm import tqdm
 
     rows = []

@@ -36,6 +36,17 @@ class HandSpheres:
         return float(np.min(d - self.radii))
 
 
+def swept_clearance(g, hand: HandSpheres, sdf: SignedDistanceField, beyond: float = 0.0, along=None,
+                    n: int = 6) -> float:
+    """The hand's least clearance [m] at ``n`` poses on the line from the pre-grasp of
+    ``g`` to its grasp pose and on ``beyond`` past it along ``along`` (default the
+    approach): a side approach sweeps the open hand over what stands beside its path (a
+    bin's wall under a finger), which the two ends alone miss."""
+    a = np.asarray(g.approach if along is None else along, dtype=float)
+    start, end = g.pregrasp().pos, g.X_WG.pos + beyond * a
+    return min(hand.clearance(Pose(start + s * (end - start), g.X_WG.quat), sdf) for s in np.linspace(0.0, 1.0, n))
+
+
 def collision_free(grasps: list, hand: HandSpheres, sdf: SignedDistanceField, margin: float = 0.003) -> list:
     """The grasps whose hand, at the grasp and at the pre-grasp, stays ``margin`` clear."""
     out = []

@@ -76,12 +76,16 @@ class GraspKind(StrEnum):
     """How a grasp is executed (``behaviors.recipes``): ``regular`` approach and close;
     ``flat``: poke to the table, close pressing down; ``pinch``: two fingers facing, across
     a small flat object's narrow side; ``span``: fingers bent back, closing on a low object
-    wider than the opening from the table up."""
+    wider than the opening from the table up; the grasps of seed 004's skills (``skills``):
+    ``push_to_vertical``: pushed against a wall, then closed; ``push_to_horizontal``: the
+    fingertips poked to the table, swept shut along it under a round object."""
 
     REGULAR = "regular"
     FLAT = "flat"
     PINCH = "pinch"
     SPAN = "span"
+    PUSH = "push_to_vertical"
+    SWEEP = "push_to_horizontal"
 
 
 @dataclass(frozen=True)
