@@ -1,0 +1,5 @@
+"""``python -m autograsp.cli``."""
+
+from autograsp.cli import entry
+
+entry()
