@@ -75,3 +75,12 @@ def test_readme_figure_tables_match_the_recorded_results():
     assert "<!-- figures: pick -->" in text
     assert render_readme(text, load_results(ROOT / "benchmarks" / "results")) == text, \
         "README figures differ from benchmarks/results/: run `autograsp bench readme`"
+
+
+def test_cases_run_over_workers_come_back_in_case_order():
+    from autograsp.bench.parallel import map_cases
+
+    cases = [(f"k{i}", i) for i in range(5)]
+    want = [dict.fromkeys(*c) for c in cases]
+    assert map_cases(dict.fromkeys, cases, workers=2, progress=False) == want
+    assert map_cases(dict.fromkeys, cases, workers=1, progress=False) == want

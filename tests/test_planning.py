@@ -78,6 +78,16 @@ def test_stomp_is_reproducible(blocked):
     np.testing.assert_array_equal(p1, p2)
 
 
+def test_an_rrt_query_gives_the_same_path_whatever_was_planned_before(blocked):
+    # OMPL has one seed generator per process: seeded once, a query's path depended on
+    # how many queries came before it (a clearing scene's outcome on the scenes run first).
+    planner, a, b = blocked
+    first = planner.plan(a, b, method="rrt", timeout=5.0).path
+    planner.plan(b, a, method="rrt", timeout=5.0)
+    planner.plan(a, 0.5 * (a + b), method="rrt", timeout=5.0)
+    np.testing.assert_array_equal(planner.plan(a, b, method="rrt", timeout=5.0).path, first)
+
+
 def test_rrt_connect_finds_a_collision_free_path(blocked):
     planner, a, b = blocked
     r = planner.plan(a, b, method="rrt", timeout=5.0)

@@ -66,6 +66,23 @@ def test_the_free_edges_are_the_table_sides_without_a_wall():
     assert abs(edges["-y"].offset - 0.45) < 1e-9 and edges["-y"].axis == 0
 
 
+def test_the_edge_nearest_the_object_goes_first_unless_its_overhang_lies_by_the_arms_base():
+    from autograsp.skills.slide_to_edge import edge_order, free_edges
+    from autograsp.world.scene import SceneSpec
+
+    edges = free_edges(SceneSpec(objects=[]))
+    base = np.zeros(3)  # the Panda's, 14.5 cm behind the table's near (-x) edge
+    # 5 cm from the near edge: its overhang would lie 15 cm from the base, tried last.
+    order = [e.name for e in edge_order(edges, np.array([0.2, 0.1, TABLE]), base)]
+    assert order == ["+y", "-y", "+x", "-x"]
+    # 35 cm to the side, the near edge's overhang is 38 cm from the base: nearest, first.
+    assert edge_order(edges, np.array([0.2, 0.35, TABLE]), base)[0].name == "-x"
+    # The far edge is nearest and far from the base: first.
+    assert edge_order(edges, np.array([0.7, 0.0, TABLE]), base)[0].name == "+x"
+    # With the base elsewhere the near edge is just the nearest.
+    assert edge_order(edges, np.array([0.2, 0.1, TABLE]), np.array([-1.0, 0.0, 0.0]))[0].name == "-x"
+
+
 def test_overhang_grasps_take_only_an_overhanging_rim_from_outside_the_table():
     from autograsp.grasping.parametric import HandSpec
     from autograsp.skills.slide_to_edge import MIN_OVERHANG, TIP_GAP, overhang_grasps

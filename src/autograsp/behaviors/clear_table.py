@@ -1,6 +1,9 @@
 """Clearing the table: pick every object seen into the bin, one by one, looking again after
 each; retry an object with its next grasp (``attempts_per_object``), defer one no grasp
-could be planned on until the scene changes, give up on one that defeated every grasp."""
+could be planned on until the scene changes, give up on one that defeated every grasp
+where it lies (not on one that moved away: a slide to the edge moves it on purpose, and
+the place given up on was where it had been: a plate dropped back 4 cm from where it was
+slid from was never tried again)."""
 
 from __future__ import annotations
 
@@ -91,6 +94,10 @@ def clear(pp: PickPlace, max_objects: int | None = None) -> list[Attempt]:
             deferred.clear()  # the scene changed: worth planning on those again
         elif not out.telemetry.get("planned", True):
             deferred.append(order[0].pose.pos.copy())
+        elif out.is_(Failure.GONE):
+            # Moved away from where it was tried (slid on purpose, knocked or dropped):
+            # nothing to give up on there; the attempt limit bounds the chase.
+            pass
         else:
             given_up.append(out.telemetry.get("last_seen", order[0].pose.pos).copy())
             if out.is_(Failure.NO_BIN, Failure.NO_PLACE):

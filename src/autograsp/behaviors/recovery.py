@@ -27,9 +27,20 @@ def go_home(pp: PickPlace) -> Outcome:
 
 
 def recover(pp: PickPlace) -> None:
-    """After a failure: open wide, back up if low over the table, go home."""
+    """After a failure: open wide (let go of what the hand may hold), back up if low over
+    the table, go home. A hand closed on nothing (after a slide, which presses through
+    the closed fingers) stays closed until home: opened wide low over the table near the
+    arm's base, where the straight line up is out of reach, its fingertips rested on the
+    table and the way home dragged them over it (61 N)."""
     r = pp.robot
-    open_fingers(r, timeout=0.8, wide=True)
+    empty = r.hand.closure(least=True) >= EMPTY_CLOSURE
+    if not empty:
+        open_fingers(r, timeout=0.8, wide=True)
     if r.tcp().pos[2] < pp.scene.table.top_z + 0.25:
         retreat(r, 0.08, direction=np.array([0.0, 0.0, 1.0]))
     go_home(pp)
+    if empty:
+        open_fingers(r, timeout=0.8, wide=True)
+
+
+EMPTY_CLOSURE = 0.95  # every finger this far shut: the hand holds nothing

@@ -26,6 +26,7 @@ import numpy as np
 
 from autograsp.behaviors.oracle_pick import object_in_bin
 from autograsp.behaviors.pick_place import PickConfig, PickPlace
+from autograsp.bench.parallel import map_cases
 from autograsp.bench.pick import BENCH_BIN, bench_robot, robot_settings
 from autograsp.errors import AutograspError
 from autograsp.sim.robot import SimRobot
@@ -50,6 +51,39 @@ def scene(i: int, seed: int, robot: RobotSpec, sensors: SensorSpec) -> SceneSpec
                      walls=walls, bin=BENCH_BIN, robot=robot, seed=s, sensors=sensors)
 
 
+def _case(i: int, seed: int, rspec, sens: SensorSpec, cfg: PickConfig) -> dict:
+    """Clear case ``i``'s scene; its row."""
+    spec = scene(i, seed, rspec, sens)
+    s = spec.seed
+    setup = {"case": i, "scene_seed": s, "in_bin": 0, "attempts": 0, "sim_s": 0.0, "wall_s": 0.0,
+             "setup_failed": True, "kinds": {}}
+    try:
+        world = build_world(spec)
+    except AutograspError as err:
+        return dict(setup, objects=0, reasons=[f"setup: {err}"])
+    sim = Simulator(world)
+    try:
+        pp = PickPlace(SimRobot(sim), cfg, np.random.default_rng(s))
+        settle(sim, pp.robot.joint)
+        t0, w0 = sim.t, time.perf_counter()
+        attempts = pp.clear()
+        names = sim.object_names
+        kinds: dict[str, list[int]] = {}
+        for o in world.objects:
+            kinds.setdefault(o.spec.kind, [0, 0])
+            kinds[o.spec.kind][0] += 1
+            kinds[o.spec.kind][1] += int(object_in_bin(sim, o.name))
+        left = {k: where(sim, k) for k in names if not object_in_bin(sim, k)}
+        return {"case": i, "scene_seed": s, "objects": len(names), "kinds": kinds, "wall": bool(spec.walls),
+                "in_bin": int(sum(object_in_bin(sim, k) for k in names)), "left": left,
+                "attempts": len(attempts), "reasons": [a.reason for a in attempts if not a.success],
+                "sim_s": sim.t - t0, "wall_s": time.perf_counter() - w0}
+    except AutograspError as err:
+        return dict(setup, objects=len(world.objects), reasons=[f"setup: {err}"])
+    finally:
+        sim.close()
+
+
 def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = None,
         progress: bool = True, sensors: str = "realistic",
         config: PickConfig | None = None, robot: str | None = None) -> tuple[dict, dict, list[dict]]:
@@ -57,41 +91,7 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
     hand = rspec.hand
     sens = SensorSpec.named(sensors)
     cfg = replace(config or PickConfig(), slide_to_edge=True, push_skills=True)
-    from tqdm import tqdm
-
-    rows = []
-    for i in tqdm(range(n), desc=f"clear ({hand})", disable=not progress):
-        spec = scene(i, seed, rspec, sens)
-        s = spec.seed
-        try:
-            world = build_world(spec)
-        except AutograspError as err:
-            rows.append({"case": i, "scene_seed": s, "objects": 0, "in_bin": 0, "reasons": [f"setup: {err}"],
-                         "attempts": 0, "sim_s": 0.0, "wall_s": 0.0, "setup_failed": True, "kinds": {}})
-            continue
-        sim = Simulator(world)
-        try:
-            pp = PickPlace(SimRobot(sim), cfg, np.random.default_rng(s))
-            settle(sim, pp.robot.joint)
-            t0, w0 = sim.t, time.perf_counter()
-            attempts = pp.clear()
-            names = sim.object_names
-            kinds: dict[str, list[int]] = {}
-            for o in world.objects:
-                kinds.setdefault(o.spec.kind, [0, 0])
-                kinds[o.spec.kind][0] += 1
-                kinds[o.spec.kind][1] += int(object_in_bin(sim, o.name))
-            left = {k: where(sim, k) for k in names if not object_in_bin(sim, k)}
-            rows.append({"case": i, "scene_seed": s, "objects": len(names), "kinds": kinds, "wall": bool(spec.walls),
-                         "in_bin": int(sum(object_in_bin(sim, k) for k in names)), "left": left,
-                         "attempts": len(attempts), "reasons": [a.reason for a in attempts if not a.success],
-                         "sim_s": sim.t - t0, "wall_s": time.perf_counter() - w0})
-        except AutograspError as err:
-            rows.append({"case": i, "scene_seed": s, "objects": len(world.objects), "in_bin": 0,
-                         "reasons": [f"setup: {err}"], "attempts": 0, "sim_s": 0.0, "wall_s": 0.0,
-                         "setup_failed": True, "kinds": {}})
-        finally:
-            sim.close()
+    rows = map_cases(_case, [(i, seed, rspec, sens, cfg) for i in range(n)], workers, f"clear ({hand})", progress)
     ran = [r for r in rows if not r.get("setup_failed")]
     total = sum(r["objects"] for r in ran)
     per_kind: dict[str, list[int]] = {}

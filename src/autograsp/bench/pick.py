@@ -37,6 +37,7 @@ import numpy as np
 
 from autograsp.behaviors.oracle_pick import object_in_bin
 from autograsp.behaviors.pick_place import PickConfig, PickPlace
+from autograsp.bench.parallel import map_cases
 from autograsp.errors import AutograspError, ConfigError
 from autograsp.grasping.parametric import GraspKind
 from autograsp.sim.robot import SimRobot
@@ -209,6 +210,18 @@ def in_stroke(world) -> bool:
     return bool(2 * float(np.min(o.half_extents[:2])) <= world.robot.hand.max_opening - 0.008)
 
 
+def _case(i: int, seed: int, rspec, specs, sensors: str, cfg: PickConfig) -> dict:
+    """Run case ``i``; its row."""
+    scene, label = _scene(i, seed, rspec, specs, sensors)
+    try:
+        row = trial(scene, cfg)
+    except AutograspError as err:  # a scene that cannot be built or settled is a setup failure
+        row = {"success": False, "attempts": 0, "first_attempt": False, "cycle_s": None, "wall_s": None,
+               "reasons": [f"setup: {err}"], "detector": [], "mass_kg": None, "setup_failed": True,
+               "category": specs[i % len(specs)].category if specs else None}
+    return dict(row, case=i, object=label, scene_seed=scene.seed)
+
+
 def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = None,
         objects: str | None = None, progress: bool = True, sensors: str = "realistic",
         config: PickConfig | None = None, robot: str | None = None,
@@ -222,18 +235,8 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = 
     specs = load_objects(objects) if objects else None
     if series:
         specs, _ = series_objects(series, seed)
-    from tqdm import tqdm
-
-    rows = []
-    for i in tqdm(range(n), desc=f"pick ({hand})", disable=not progress):
-        scene, label = _scene(i, seed, rspec, specs, sensors)
-        try:
-            row = trial(scene, cfg)
-        except AutograspError as err:  # a scene that cannot be built or settled is a setup failure
-            row = {"success": False, "attempts": 0, "first_attempt": False, "cycle_s": None, "wall_s": None,
-                   "reasons": [f"setup: {err}"], "detector": [], "mass_kg": None, "setup_failed": True,
-                   "category": specs[i % len(specs)].category if specs else None}
-        rows.append(dict(row, case=i, object=label, scene_seed=scene.seed))
+    rows = map_cases(_case, [(i, seed, rspec, specs, sensors, cfg) for i in range(n)], workers, f"pick ({hand})",
+                     progress)
     metrics = summarise(rows, hand)
     settings = {**robot_settings(rspec, robot), "objects": objects or (f"series {series}" if series else "library"), "kinds": list(BENCH_KINDS) if specs is None else None,
                 "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)}, "sensors": sensors,

@@ -38,6 +38,7 @@ from dataclasses import replace
 import numpy as np
 
 from autograsp.behaviors.pick_place import PickConfig
+from autograsp.bench.parallel import map_cases
 from autograsp.bench.pick import BENCH_BIN, BENCH_KINDS, bench_robot, rates_by, robot_settings, trial
 from autograsp.errors import AutograspError
 from autograsp.world.scene import Edge, RandomObjects, SceneSpec, SensorSpec, WallSpec
@@ -71,23 +72,25 @@ def scene(i: int, seed: int, robot, sensors: SensorSpec) -> SceneSpec:
                      walls=walls, bin=BENCH_BIN, robot=robot, seed=s, sensors=sensors)
 
 
+def _case(i: int, seed: int, rspec, sens: SensorSpec, cfg: PickConfig) -> dict:
+    """Run case ``i``; its row."""
+    skill, kind, s = case(i, seed)
+    try:
+        row = trial(scene(i, seed, rspec, sens), cfg)
+    except AutograspError as err:
+        row = {"success": False, "attempts": 0, "reasons": [f"setup: {err}"], "detector": [], "wall_s": None,
+               "setup_failed": True}
+    return dict(row, case=i, skill=skill, object=kind, scene_seed=s)
+
+
 def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, hand: str | None = None, progress: bool = True,
         sensors: str = "realistic", config: PickConfig | None = None,
         robot: str | None = None) -> tuple[dict, dict, list[dict]]:
     rspec = bench_robot(hand or "parallel", robot)
     sens = SensorSpec.named(sensors)
     cfg = replace(config or PickConfig(), slide_to_edge=True, push_skills=True)
-    from tqdm import tqdm
-
-    rows = []
-    for i in tqdm(range(n), desc=f"skills ({rspec.hand})", disable=not progress):
-        skill, kind, s = case(i, seed)
-        try:
-            row = trial(scene(i, seed, rspec, sens), cfg)
-        except AutograspError as err:
-            row = {"success": False, "attempts": 0, "reasons": [f"setup: {err}"], "detector": [], "wall_s": None,
-                   "setup_failed": True}
-        rows.append(dict(row, case=i, skill=skill, object=kind, scene_seed=s))
+    rows = map_cases(_case, [(i, seed, rspec, sens, cfg) for i in range(n)], workers, f"skills ({rspec.hand})",
+                     progress)
     return summarise(rows), {**robot_settings(rspec, robot), "skills": {k: list(v) for k, v in SKILLS.items()},
                              "bin": {"center": list(BENCH_BIN.center), "size": list(BENCH_BIN.size)},
                              "wall_edges": list(WALL_EDGES),

@@ -3,6 +3,8 @@ sampling baseline and a fallback for STOMP."""
 
 from __future__ import annotations
 
+import hashlib
+import itertools
 import math
 import time
 
@@ -11,7 +13,26 @@ import numpy as np
 from autograsp.planning.collision import CollisionChecker
 from autograsp.planning.stomp import PlanResult, endpoint_failure
 
-_SEEDED = False
+
+def _reseed(seed: int) -> None:
+    """Seed OMPL's generator of the seeds its samplers take (one per process). Seeded anew
+    for each query, a query's path depends on the query alone, not on how many queries the
+    process planned before (seeded once, a clearing scene's outcome changed with the scenes
+    run before it in the same process). OMPL reports re-seeding as an error, and does it."""
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(seed)
+    finally:
+        ou.setLogLevel(ou.LOG_WARN)
+
+
+def query_seed(seed: int, start: np.ndarray, goal: np.ndarray) -> int:
+    """A seed (1 .. 2^31 - 1, OMPL takes no 0) from ``seed`` and the query's two ends."""
+    h = hashlib.blake2b(np.ascontiguousarray(np.round(np.concatenate([start, goal]), 9)).tobytes(),
+                        digest_size=4, key=int(seed).to_bytes(8, "little", signed=True))
+    return int.from_bytes(h.digest(), "little") % (2**31 - 1) + 1
 
 
 class RRTConnect:
@@ -21,7 +42,8 @@ class RRTConnect:
         resolution: joint-space step [rad] of OMPL's motion checks (default 1 degree); the
             returned path is then checked densely (1 degree per joint, 1 cm of link motion)
             and planned again while time is left if that check fails.
-        seed: OMPL's random seed (set once per process: OMPL has one generator).
+        seed: the seed each query's sampling is seeded from, with the query's ends
+            (``query_seed``); None: OMPL's own, as it runs on.
     """
 
     def __init__(self, checker: CollisionChecker, limits: np.ndarray, resolution: float = math.radians(1.0),
@@ -29,11 +51,8 @@ class RRTConnect:
         from ompl import base as ob
         from ompl import util as ou
 
-        global _SEEDED
         ou.setLogLevel(ou.LOG_WARN)
-        if seed is not None and not _SEEDED:
-            ou.RNG.setSeed(int(seed) + 1)  # OMPL takes one seed per process, and not 0
-            _SEEDED = True
+        self.seed = seed
         self.checker, self.limits, self.chain = checker, np.asarray(limits, dtype=float), chain
         n = len(self.limits)
         self.n = n
@@ -62,11 +81,11 @@ class RRTConnect:
         if bad is not None:
             return bad
         reason = ""
-        while True:
+        for k in itertools.count():
             left = timeout - (time.perf_counter() - t0)
             if left <= 0:
                 break
-            path = self._solve(og, start, goal, left, simplify)
+            path = self._solve(og, start, goal, left, simplify, k)
             if path is None:
                 reason = f"no path found in {timeout:.1f} s"
                 break
@@ -77,7 +96,10 @@ class RRTConnect:
         return PlanResult(False, np.stack([start, goal]), reason or f"timed out after {timeout:.1f} s",
                           1000 * (time.perf_counter() - t0))
 
-    def _solve(self, og, start: np.ndarray, goal: np.ndarray, timeout: float, simplify: float) -> np.ndarray | None:
+    def _solve(self, og, start: np.ndarray, goal: np.ndarray, timeout: float, simplify: float,
+               k: int = 0) -> np.ndarray | None:
+        if self.seed is not None:
+            _reseed(query_seed(self.seed + 7919 * k, start, goal))  # (the k-th try at the query)
         ss = og.SimpleSetup(self.space)
         ss.setStateValidityChecker(self._valid)
         ss.getSpaceInformation().setStateValidityCheckingResolution(self.resolution)

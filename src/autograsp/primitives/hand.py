@@ -153,11 +153,12 @@ class Hand:
             return np.array([qd.sum()])
         return qd
 
-    def closure(self) -> float:
-        """0 = open, 1 = closed on nothing (the most closed finger)."""
+    def closure(self, least: bool = False) -> float:
+        """0 = open, 1 = closed on nothing (the most closed finger; ``least``: the least)."""
         if self.gripper is not None:
             return float(1.0 - self.gripper.width() / self.gripper.max_width)
-        return float(np.max((self._tendons().position() - TF_OPEN) / (TF_CLOSED - TF_OPEN)))
+        c = (self._tendons().position() - TF_OPEN) / (TF_CLOSED - TF_OPEN)
+        return float(np.min(c) if least else np.max(c))
 
     def touching(self, share: float = 0.5) -> bool:
         """Every finger's tactile pads sense at least ``share`` of the commanded force (False

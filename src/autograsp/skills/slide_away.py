@@ -5,7 +5,7 @@ slide, pressing through a finger pad, to free space instead of an edge).
 
 The steps: close the hand; transfer to above the object's top, the hand turned so that
 it is narrow towards the obstacle; poke down onto the top; slide with a downward force servoed
-through the wrist and the other directions held in position; lift off; open. Fails
+through the wrist and the other directions held in position; lift off (the hand left closed). Fails
 ``no_path`` (nowhere to slide to, or no way there), ``no_contact`` (nothing under the
 hand) or ``blocked`` (the hand did not move along). The caller looks again: only
 the camera tells whether the object followed.
@@ -135,7 +135,7 @@ def press_down_and_slide(pp: PickPlace, view: ParseResult, q: np.ndarray, direct
     """The steps both slides share: transfer (around everything ``view`` saw) to ``q``
     over the object, the hand already closed; poke down onto it (at most ``poke_m``, and
 as much more as the closed hand ends higher than the open one, down to the table);
-    ``press_and_slide``; lift off 5 cm; open. Fails ``blocked`` when the hand went less
+    ``press_and_slide``; lift off 5 cm, the hand still closed. Fails ``blocked`` when the hand went less
     than ``least`` of ``distance``; telemetry ``slid_m``, ``drag_n``, ``planned_m`` and
     ``tel``."""
     r = pp.robot
@@ -155,8 +155,7 @@ as much more as the closed hand ends higher than the open one, down to the table
     X0, drag, stop = press_and_slide(r, direction, distance, press, speed, arrive=arrive)
     moved = float((r.tcp().pos - X0.pos)[:2] @ direction[:2])
     r.hold()
-    retreat(r, 0.05, direction=np.array([0.0, 0.0, 1.0]))
-    r.hand.open()
+    retreat(r, 0.05, direction=np.array([0.0, 0.0, 1.0]))  # (the hand left closed: ``recovery.recover`` opens it)
     tel = dict(slid_m=moved, drag_n=float(np.mean(drag)) if drag else 0.0, planned_m=distance, stopped=stop, **tel)
     if moved < least * distance:
         why = f" ({stop})" if stop else ""

@@ -3,14 +3,15 @@ book, a tray) is pressed onto the table through the closed hand and slid until i
 overhangs the table's nearest free edge that the arm can work at; the next look finds the
 overhang and grasps it from the side, one finger under it (``overhang_grasps``).
 
-Which edge: each side of the cell's table that no wall stands on, nearest first, where
+Which edge: each side of the cell's table that no wall stands on, nearest first (one
+whose overhang would lie within ``NEAR_BASE`` of the arm's base after the others), where
 the object's swept footprint meets nothing seen or fixed on the way, and where the arm
 reaches both the press over the object's end position and the grasp on its overhang
 (``plan_edge_slide``). Not the seed's fixed edge: its future work asks for the nearest.
 
 The steps (``slide_to_edge``): close the hand; transfer to above the object's centre;
 poke down onto its top; slide with ``PRESS_N`` servoed down through the wrist and the
-other directions held in position; lift off; open. Fails ``no_path`` (no free edge the
+other directions held in position; lift off (the hand left closed). Fails ``no_path`` (no free edge the
 arm can work at, or no way to the start), ``unreachable``, ``no_contact`` (nothing under
 the hand) or ``blocked`` (the hand did not move along). Works with any hand whose
 closed fingertips press on the object's top; the grasp after it needs fingers that close
@@ -44,6 +45,11 @@ TIP_GAP = 0.01  # [m] the fingertips stop this far outside the table's edge
 # back is out of the arm's reach (at the table's sides)
 PREGRASPS = (0.08, 0.04)
 SPEED = 0.06  # [m/s] slide speed
+# [m] an edge whose overhang would lie this close to the arm's base (horizontally) is tried last: 8
+# of the 9 plates the three-finger hand did not clear at seed 0 had been slid over the table's near
+# edge, 10-15 cm from the Panda's base, where the arm folded meets itself (link0 and the hand) and
+# its joint limits on the lift and the carry (each of 16 and 40 was cleared from the +y edge)
+NEAR_BASE = 0.30
 EDGES = {"+x": np.array([1.0, 0.0]), "-x": np.array([-1.0, 0.0]), "+y": np.array([0.0, 1.0]), "-y": np.array([0.0, -1.0])}
 
 
@@ -229,6 +235,17 @@ def overhang_grasps(hand: HandSpec, obj: ObjectEstimate, table_z: float, scene: 
     return out
 
 
+def edge_order(edges: list[Edge], c: np.ndarray, base: np.ndarray) -> list[Edge]:
+    """``edges`` nearest the object's centre ``c`` first, those where it would overhang
+    within ``NEAR_BASE`` of the arm's ``base`` (horizontally: the edge line in front of
+    the object) after the others."""
+    def near_base(e: Edge) -> bool:
+        p = c[:2] + (e.offset - float(c[:2] @ e.normal)) * e.normal
+        return float(np.linalg.norm(p - base[:2])) < NEAR_BASE
+
+    return sorted(edges, key=lambda e: (near_base(e), e.offset - float(c[:2] @ e.normal)))
+
+
 def plan_edge_slide(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, sdf: SignedDistanceField,
                     overhang: float = OVERHANG, slid: list[Slid] | None = None,
                     failed: list[tuple[np.ndarray, str]] | None = None) -> tuple[EdgePlan | None, str]:
@@ -238,7 +255,7 @@ def plan_edge_slide(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, sdf: 
     c = np.asarray(obj.pose.pos, dtype=float)
     P = footprint(obj, view.beyond, slid)
     tried: list[str] = []
-    edges = sorted(free_edges(pp.scene), key=lambda e: e.offset - float(c[:2] @ e.normal))
+    edges = edge_order(free_edges(pp.scene), c, np.asarray(pp.planner.chain.base_p, dtype=float))
     for e in edges:
         if any(name == e.name and np.linalg.norm(np.asarray(at)[:2] - c[:2]) < 0.05 for at, name in failed or []):
             tried.append(f"{e.name}: a slide there did not go")
