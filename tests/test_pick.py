@@ -470,7 +470,7 @@ def test_a_brick_whose_every_grasp_hits_the_bin_wall_is_slid_away_first():
 
 
 def test_parts_of_a_cluster_are_picked_uncovered_and_largest_first():
-    from autograsp.behaviors.pick_place import pick_order
+    from autograsp.behaviors.clear_table import pick_order
     from autograsp.perception.scene import ObjectEstimate, ParseResult
 
     def part(size, pos, group=0):

@@ -22,6 +22,29 @@ if TYPE_CHECKING:
     from autograsp.behaviors.pick_place import PickPlace
 
 
+COVERED_BY = 0.03  # [m] a part another rises this much over is picked after the others of its cluster
+
+
+def pick_order(objs: list[ObjectEstimate], result: ParseResult, base: np.ndarray) -> list[ObjectEstimate]:
+    """``objs`` (of ``result``) in the order to pick them: the cluster of touching parts
+    nearest the arm's ``base`` first; in a cluster, the parts no other part rises
+    ``COVERED_BY`` over (a drill standing on its handle: the hand's palm stays over the
+    body and its fingers close over the handle, on nothing), then the largest footprint
+    first (a hammer seen as head and handle: the handle, across the hammer's middle; the
+    head alone is held 15 cm off its centre of mass and turns out of the grip)."""
+    index = {id(o): i for i, o in enumerate(result.objects)}
+    dist: dict[int, float] = {}
+    for o in objs:
+        d = float(np.linalg.norm(o.pose.pos[:2] - base[:2]))
+        dist[o.group] = min(dist.get(o.group, d), d)
+
+    def covered(o: ObjectEstimate) -> bool:
+        return result.crown(index[id(o)]) > float(o.pose.pos[2] + o.extents[2] / 2) + COVERED_BY
+
+    return sorted(objs, key=lambda o: (float(np.linalg.norm(o.pose.pos[:2] - base[:2])) if o.group < 0 else dist[o.group],
+                                       o.group, covered(o), -float(o.extents[0] * o.extents[1])))
+
+
 def pick_one(pp: PickPlace, objs: list[ObjectEstimate], view: ParseResult, perception_ms: float) -> Outcome:
     """Pick the first object (retrying with the next grasp, looking again between)."""
     state: dict[str, Any] = {"objs": objs, "view": view, "ms": perception_ms, "target": objs[0].pose.pos.copy()}

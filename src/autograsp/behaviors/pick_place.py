@@ -57,7 +57,6 @@ def _describe(obj: ObjectEstimate) -> dict:
 
 
 IK_RETRY_RESTARTS = 40  # random IK restarts per grasp where none was executable with the first pass's few
-COVERED_BY = 0.03  # [m] a part another rises this much over is picked after the others of its cluster
 SCAN_PAN = 0.3  # [rad] the head turns to either side to look again before the table is called clear
 
 
@@ -68,26 +67,6 @@ def _key(g: Grasp) -> tuple:
 
 
 SQUEEZE_SETTLE_S = 0.2  # [s] a squeeze after the lift settles this long before the grip is held
-
-
-def pick_order(objs: list[ObjectEstimate], result: ParseResult, base: np.ndarray) -> list[ObjectEstimate]:
-    """``objs`` (of ``result``) in the order to pick them: the cluster of touching parts
-    nearest the arm's ``base`` first; in a cluster, the parts no other part rises
-    ``COVERED_BY`` over (a drill standing on its handle: the hand's palm stays over the
-    body and its fingers close over the handle, on nothing), then the largest footprint
-    first (a hammer seen as head and handle: the handle, across the hammer's middle; the
-    head alone is held 15 cm off its centre of mass and turns out of the grip)."""
-    index = {id(o): i for i, o in enumerate(result.objects)}
-    dist: dict[int, float] = {}
-    for o in objs:
-        d = float(np.linalg.norm(o.pose.pos[:2] - base[:2]))
-        dist[o.group] = min(dist.get(o.group, d), d)
-
-    def covered(o: ObjectEstimate) -> bool:
-        return result.crown(index[id(o)]) > float(o.pose.pos[2] + o.extents[2] / 2) + COVERED_BY
-
-    return sorted(objs, key=lambda o: (float(np.linalg.norm(o.pose.pos[:2] - base[:2])) if o.group < 0 else dist[o.group],
-                                       o.group, covered(o), -float(o.extents[0] * o.extents[1])))
 
 
 class PickPlace:
@@ -158,7 +137,7 @@ class PickPlace:
 
     def perceive(self, scan: bool = False) -> tuple[list[ObjectEstimate], ParseResult, float]:
         """Objects on the table (the bin's contents and unexplained fragments left out),
-        in the order to pick them (``pick_order``; with the learned selector, the objects
+        in the order to pick them (``clear_table.pick_order``; with the learned selector, the objects
         it is surest of first: ``skill_select.by_confidence``). ``scan``: the head turned to either
         side too, the views fused (what the arm or another object hides from one view)."""
         t0 = time.perf_counter()
@@ -172,7 +151,7 @@ class PickPlace:
         self.last_view = result
         objs = [o for o in result.objects if not self._in_bin(o)
                 and (o.shape != "unknown" or o.source == "low" or float(np.max(o.extents)) > 0.02)]
-        objs = pick_order(objs, result, self.planner.chain.base_p)
+        objs = clear_table.pick_order(objs, result, self.planner.chain.base_p)
         if self.cfg.selector == "learned" and result.plane is not None and objs:
             objs = skill_select.by_confidence(self, objs, result)
         return objs, result, ms

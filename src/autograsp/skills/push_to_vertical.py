@@ -10,11 +10,11 @@ side (the furniture alone: another object is no wall, it would be pushed along),
 such a surface, the object at least ``MIN_HEIGHT`` tall (the hand, coming from the side,
 closes above the table) and no wider along the surface than the hand opens, or than its
 span preshape opens (``spanned``: a box's broad face against the wall, closed on at its
-free ends). ``grasps``
-gives its candidates: from the open side straight towards the surface (the tcp's z along
-its normal, level or tilted down ``PITCHES``), closing along it, at the side grasps' height over the table, both
-finger sides, ``GraspKind.PUSH`` with ``info["push_m"]``: how far past the object's
-centre the hand pushes (the gap to the surface and ``OVERPUSH``).
+free ends). ``grasps`` gives its candidates: from the open side straight towards the
+surface (the tcp's z along its normal, level or tilted down ``PITCHES``), closing along
+it, at the side grasps' height over the table, both finger sides, ``GraspKind.PUSH`` with
+``info["push_m"]``: how far past the object's centre the hand pushes (the gap to the
+surface and ``OVERPUSH``, the open fingertips kept off it).
 
 The steps (``push``, run by ``behaviors.recipes``): approach until the hand touches the
 object; push on along the same line, guarded by the wrist at ``PUSH_N``, until the
