@@ -229,11 +229,11 @@ class PickPlace:
         k = next(i for i, o in enumerate(view.objects) if o is obj)
         sdf = self.transfer.field(view, exclude=(k,), table=False, around=obj.pose.pos)
         facing = obstacle_facing(obj, view.table_z, sdf)
-        pushed = skill_select.push_grasps(self, obj, view)
-        if pushed is not None:  # a skill's grasps first (``skill_select.push_grasps``)
-            found, _, n_free, checked = self._first_executable(obj, sdf, pushed[1], skip, ranked=False)
+        pushed = skill_select.push_grasps(self, obj, view, sdf)
+        if pushed:  # a push skill's grasps first, in their own order
+            found, _, n_free, _ = self._first_executable(obj, sdf, pushed, skip, ranked=False)
             if found is not None:
-                return GraspPlan(obj, found.grasp, flat, found.q_pre, found.q_grasp, found.X_pre, len(pushed[1]),
+                return GraspPlan(obj, found.grasp, flat, found.q_pre, found.q_grasp, found.X_pre, len(pushed),
                                  n_free, found.checked), "", 1000 * (time.perf_counter() - t0)
         if self.grasp_method is None:
             grasps, flat = self.candidates(obj, view, facing=facing)

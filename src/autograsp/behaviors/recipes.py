@@ -243,13 +243,7 @@ class PushToHorizontal(Flat):
         return True
 
     def presses(self, gp: GraspPlan, hand: HandConfig) -> bool:
-        return True
-
-    def back_off_m(self, gp: GraspPlan, cfg: PickConfig, hand: HandConfig) -> float:
-        return 0.0
-
-    def force(self, robot: Robot, gp: GraspPlan, cfg: PickConfig) -> float:
-        return Recipe.force(self, robot, gp, cfg)
+        return True  # (not a sheet: ``push_to_horizontal.MIN_HEIGHT``; the flat recipe's force, no back-off)
 
 
 RECIPES: dict[GraspKind, Recipe] = {r.kind: r for r in (Recipe(), Flat(), Pinch(), Span(), PushToVertical(),

@@ -45,9 +45,7 @@ if TYPE_CHECKING:
     from autograsp.perception.skill_net import Prediction, SkillModel
 
 SIMPLE_PICK, SLIDE_TO_EDGE, SLIDE_AWAY = "simple_pick", "slide_to_edge", "slide_away"
-PUSH_TO_VERTICAL, PUSH_TO_HORIZONTAL = "push_to_vertical", "push_to_horizontal"
 SKILLS = (SIMPLE_PICK, SLIDE_TO_EDGE, SLIDE_AWAY)  # the skill network's classes
-GRASP_SKILLS = (PUSH_TO_VERTICAL, PUSH_TO_HORIZONTAL)  # skills that end in a grasp (their recipes')
 AWAY_MAX_HEIGHT = 0.05  # [m] an object this low with no executable grasp is slid away from what blocks it
 CONFIDENCE_STEP = 0.1  # the learned selector's clearing order: surest first, in steps of this
 RETRY_MIN = 0.2  # the learned selector's next skill after its first failed is taken at this probability or more
@@ -127,25 +125,23 @@ def learned(pp: PickPlace, view: ParseResult) -> Prediction:
 _MODEL: SkillModel | None = None
 
 
-def push_grasps(pp: PickPlace, obj: ObjectEstimate, view: ParseResult) -> tuple[str, list[Grasp]] | None:
-    """The rules' grasp skill for ``obj`` and its candidates (the module's doc), or None."""
+def push_grasps(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, sdf) -> list[Grasp]:
+    """The rules' push skill's candidates on ``obj`` (the module's doc; their ``kind`` says
+    which), none where neither applies. ``sdf``: the obstacles round it, itself left out."""
     if not pp.cfg.push_skills or pp.grasp_method is not None or pp.scene.conveyor is not None:
-        return None
+        return []
     hand, clearance = pp.hand_spec, pp.grasp_planner.clearance
     s = push_to_vertical.surface(obj, view.table_z, pp.transfer.field(view, table=False, seen=False,
                                                                       around=obj.pose.pos))
     if push_to_vertical.applies(obj, view.table_z, hand, clearance, s):
         assert s is not None
-        k = next(i for i, o in enumerate(view.objects) if o is obj)
-        sdf = pp.transfer.field(view, exclude=(k,), table=False, around=obj.pose.pos)
         # The open hand swept from the pre-grasp to the push's end clear of everything
         # beside its path (the bin's wall, under a finger that spans a can beside it).
-        free = [g for g in push_to_vertical.grasps(obj, view.table_z, hand, s, clearance)
+        return [g for g in push_to_vertical.grasps(obj, view.table_z, hand, s, clearance)
                 if swept_clearance(g, pp.spheres(g), sdf, g.info["push_m"], g.info["push_dir"]) >= 0.0]
-        return (PUSH_TO_VERTICAL, free) if free else None
     if push_to_horizontal.applies(obj, view.table_z, hand, clearance):
-        return PUSH_TO_HORIZONTAL, push_to_horizontal.grasps(obj, view.table_z, hand)
-    return None
+        return push_to_horizontal.grasps(obj, view.table_z, hand)
+    return []
 
 
 def choose_by_rules(pp: PickPlace, obj: ObjectEstimate, view: ParseResult, gp: GraspPlan | None) -> str:

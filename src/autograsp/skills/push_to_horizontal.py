@@ -1,15 +1,14 @@
 """Push to horizontal (seed 004 §3.4, §7.3): a mid-size round object (a ball, a plum, an
-orange, a tape roll) is taken with the table's help. Closed on at its middle, the finger
-that touches first rolls it away (a plum 1 cm off the estimate is pushed out of the
-grasp); instead the hand comes down over it until the fingertips are on the table, then
-closes while pressing down, so that the fingertips sweep along the table together and
+orange, a tape roll) is taken with the table's help. Closed on at its middle, a finger
+that touches first may roll it away (seed 004's reason for the skill); instead the hand
+comes down over it until the fingertips are on the table, then closes while pressing down, so that the fingertips sweep along the table together and
 meet under the object's widest part, lifting it slightly onto all of them.
 
 ``applies`` says whether the skill is for an estimate: a round footprint (a sphere, or an
 upright cylinder no taller than it is wide) that fits in the opening, taller than the
 flat objects, and low enough that the palm stays over its top with the fingertips on the
-table (``HandSpec.tip_clearance`` + ``palm_depth``: 8.7 cm for the three-finger hand,
-6.2 cm for the parallel gripper, whose short fingers take only a plum or a small ball).
+table (``max_height``: 8.4 cm for the three-finger hand, 5.4 cm for the parallel
+gripper, whose short fingers take only a plum or a small ball).
 ``grasps`` gives its candidates: straight down over the centre at the rolls a round
 footprint allows, the tcp at the hand's grasp height over the table, ``GraspKind.SWEEP``
 (executed by ``behaviors.recipes``: poke down to the table, close servoing
