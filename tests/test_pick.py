@@ -574,17 +574,20 @@ def test_transfers_keep_a_clearance_from_the_furniture_that_grasps_do_not_need()
     assert np.max(np.abs(robot.q() - res.q)) < 0.02 and np.max(np.abs(q0 - res.q)) > 0.1
 
 
-def test_a_plate_wider_than_the_gripper_is_slid_over_the_table_edge_and_grasped_there():
+@pytest.mark.parametrize("hand", ["parallel", "three_finger"])
+def test_a_plate_wider_than_the_gripper_is_slid_over_the_table_edge_and_grasped_there(hand):
     # A 22 cm plate: no grasp fits across it, so it is pressed onto the table and slid over
     # its nearest free edge the arm can work at (skills.slide_to_edge), then grasped on
-    # the overhang from the side and carried to the bin.
+    # the overhang from the side and carried to the bin. The gripper holds it tilted with
+    # the hand; in the three-finger hand's pads it turns to hang below them, and is stood
+    # at one end of the bin and tipped along it.
     from autograsp.behaviors.oracle_pick import object_in_bin
     from autograsp.behaviors.pick_place import PickConfig, PickPlace
     from autograsp.bench.pick import BENCH_BIN
     from autograsp.world.scene import RandomObjects
 
     scene = SceneSpec(random_objects=RandomObjects(count=(1, 1), kinds=("plate",)), bin=BENCH_BIN,
-                      robot=RobotSpec(hand="parallel"), seed=5)
+                      robot=RobotSpec(hand=hand), seed=5)
     sim = Simulator(build_world(scene))
     try:
         name = sim.object_names[0]
@@ -599,6 +602,16 @@ def test_a_plate_wider_than_the_gripper_is_slid_over_the_table_edge_and_grasped_
         assert attempts[-1].success and attempts[-1].grasp["provenance"].startswith("skill/slide_to_edge/overhang"), log
         assert object_in_bin(sim, name), log
         assert start[0] > 0.5  # placed mid-table, 37 cm from the edge it went to
+        det = attempts[-1].detector
+        X = sim.object_pose(name)
+        if hand == "parallel":
+            # Held tilted with the hand, turned with its fall along the bin's length: inside
+            # its walls, not resting on one (before, 35 degrees over the wall's top).
+            assert X.pos[2] < scene.table.top_z + BENCH_BIN.size[2] and "stood" not in det, (X.pos, log)
+        else:
+            # Turned in the pads to hang below them (as the wrist's moment tells): stood on
+            # the bin's floor and tipped over before it was let go.
+            assert det["stood"] and det["tipped_m"] > 0.05, log
     finally:
         sim.close()
 

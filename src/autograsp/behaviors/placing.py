@@ -33,10 +33,12 @@ def _rz(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
-def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
+def drop_q(pp: PickPlace, gp: GraspPlan, offset: np.ndarray | None = None) -> np.ndarray | None:
     """A configuration above the bin that puts the held object's centre over a drop spot,
     its long axis along the bin's longer side, high enough that what hangs below the hand
-    clears the rim; None without a bin or an IK solution clear of the furniture."""
+    clears the rim; None without a bin or an IK solution clear of the furniture.
+    ``offset``: where the held object's weight acts from the tcp, horizontally (world)
+    [m], as measured (``held_offset``), rather than where the estimate and the grasp put it."""
     b = pp.scene.bin
     if b is None:
         return None
@@ -47,6 +49,11 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
     centre, ext = held_box(obj, gp.grasp.info)
     c_G = X_WG.rotation.T @ (centre - X_WG.pos)
     a_G = X_WG.rotation.T @ obj.pose.rotation[:, int(np.argmax(ext[:2]))]
+    if offset is not None:
+        c_G = R_now.T @ np.append(offset, 0.0)
+        # Held by its rim and tilted with the hand, it falls flat along the approach when
+        # let go: the approach along the bin's longer side.
+        a_G = R_now.T @ np.append(R_now[:2, 2], 0.0)
     size = np.array(b.size[:2]) - 2 * b.wall
     long_side = np.eye(3)[int(np.argmax(size))]
     # The open hand, lowered in, stays off the walls (a gripper opened against one wedged
@@ -54,19 +61,39 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
     room = np.maximum(size / 2 - (pp.hand.max_opening / 2 + 0.035), 0.0)
     view = pp.view()
     seen = seen_in_bin(view, b, view.table_z, exclude=obj)
-    spot = drop_spot(np.array(b.center[:2], dtype=float), size, float(np.max(ext[:2])), room, pp.dropped, seen)
-    pp.dropped.append(spot)
-    z = top + max(0.12, hang(pp, gp) + 0.05)
-    yaws = np.radians(np.arange(0, 360, 45))
-    yaws = np.where(yaws > np.pi, yaws - 2 * np.pi, yaws)
-    # Long axis along the bin's longer side first, then the least wrist turn.
-    order = sorted(yaws, key=lambda y: (-round(abs((_rz(y) @ R_now @ a_G) @ long_side), 1), abs(y)))
+    centre_b = np.array(b.center[:2], dtype=float)
+    across = float(np.max(ext[:2]))
     q0 = pp.robot.q()
     targets = []
-    for yaw in order:
-        R = _rz(yaw) @ R_now
-        xy = spot - (R @ c_G)[:2]
-        targets.append(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), R))
+    if offset is not None and hangs(gp, offset):
+        # Hung from the grip in the plane of the approach, it falls across it (along the
+        # tcp's x) when let go: the hand stands it at one end of the bin's longer side,
+        # to be tipped towards the other (``lay_down``; stood in the middle, a 22 cm plate
+        # fell onto the wall and rested on it, over the rim).
+        z = top + max(0.12, across + 0.05)
+        f = R_now[:2, 0] / max(float(np.linalg.norm(R_now[:2, 0])), 1e-9)
+        for sign in (1.0, -1.0):
+            d = sign * long_side[:2]
+            yaw = float(np.arctan2(d[1], d[0]) - np.arctan2(f[1], f[0]))
+            xy = centre_b - d * max(float(np.max(size)) / 2 - RIM_MARGIN, 0.0)
+            targets.append(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), _rz(yaw) @ R_now))
+        pp.dropped.append(centre_b)
+    else:
+        spot = drop_spot(centre_b, size, across, room, pp.dropped, seen)
+        pp.dropped.append(spot)
+        z = top + max(0.12, hang(pp, gp) + 0.05)
+        yaws = np.radians(np.arange(0, 360, 45))
+        if offset is not None:  # (and those that turn it exactly along)
+            a_W = R_now @ a_G
+            turn = float(np.arctan2(long_side[1], long_side[0]) - np.arctan2(a_W[1], a_W[0]))
+            yaws = np.concatenate([np.mod([turn, turn + np.pi], 2 * np.pi), yaws])
+        yaws = np.where(yaws > np.pi, yaws - 2 * np.pi, yaws)
+        # Long axis along the bin's longer side first, then the least wrist turn.
+        order = sorted(yaws, key=lambda y: (-round(abs((_rz(y) @ R_now @ a_G) @ long_side), 1), abs(y)))
+        for yaw in order:
+            R = _rz(yaw) @ R_now
+            xy = spot - (R @ c_G)[:2]
+            targets.append(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), R))
     first = None
     for X in targets:
         r = pp.robot.ik.solve(X, q0, pp.rng, restarts=6)
@@ -83,6 +110,86 @@ def drop_q(pp: PickPlace, gp: GraspPlan) -> np.ndarray | None:
         if r.success and branch_jump(r.q, q0) <= BRANCH_JUMP and not pp.transfer.furniture.in_collision(r.q):
             return r.q
     return first
+
+
+HANGS = 0.3  # of its width: a rim-held object's weight acting this close to the tcp, it hangs below the hand
+
+
+def hangs(gp: GraspPlan, offset: np.ndarray) -> bool:
+    """Whether a rim-held object hangs below the hand (its weight acting within ``HANGS``
+    of its width of the tcp, ``offset`` from ``held_offset``) rather than held out level
+    or tilted with the hand."""
+    return float(np.linalg.norm(offset)) < HANGS * float(np.max(held_box(gp.target, gp.grasp.info)[1][:2]))
+
+
+def held_offset(r, average: float = 0.2) -> np.ndarray | None:
+    """Where the held object's weight acts from the tcp, horizontally (world x, y) [m]:
+    the wrist's moment about its sensor over the vertical force, averaged over
+    ``average`` [s] held still; None where the wrist carries less than ``MIN_WEIGHED``
+    (nothing to tell by)."""
+    readings: list[np.ndarray] = []
+
+    def read(io) -> bool:
+        readings.append(r.wrench())
+        return False
+
+    r.run(average, until=read)
+    w = np.mean(readings, axis=0)
+    if w[2] < MIN_WEIGHED * 9.81:
+        return None
+    m = r.model
+    m.set_state(r.io.sensed_qpos())
+    m.kinematics()
+    p_S = m.data.site_xpos[m.ft_site]
+    # The hand holds the weight up (0, 0, F) at the centre: the moment about the sensor
+    # is r x F = (r_y F, -r_x F, 0).
+    return np.array([p_S[0] - w[4] / w[2], p_S[1] + w[3] / w[2]]) - r.tcp().pos[:2]
+
+
+MIN_WEIGHED = 0.05  # [kg]
+RIM_MARGIN = 0.04  # [m] from the bin's inner wall to where a flat object held by its rim is stood
+
+
+def rim_held(gp: GraspPlan) -> bool:
+    """Whether the grasp holds a flat object by its rim (a slid plate's or book's overhang,
+    ``Grasp.info["hang_m"]``): it turns in the pads about the rim's tangent and hangs below
+    the hand, as far as it is wide (a 0.77 kg plate did, at the hand's firmest grip)."""
+    return "hang_m" in gp.grasp.info
+
+
+TIP_M = 0.3  # of its width, the top of a rim-held object stood on the bin's floor is moved to tip it
+UNLOAD_M = 0.004  # [m] the hand rises before tipping what it set down
+STANDS = 0.5  # set down with the hand this many of its widths over the floor, it stands on its rim
+
+
+def lay_down(pp: PickPlace, gp: GraspPlan, floor_z: float) -> Outcome:
+    """Tip a rim-held object that was set down standing on the bin's floor (``rim_held``,
+    the hand more than ``STANDS`` of its width over ``floor_z``) across the approach
+    towards the bin's middle, so that it falls flat along the bin's length when let go
+    rather than back onto a wall. Nothing where it lies lower (held level)."""
+    r = pp.robot
+    X = r.tcp()
+    across = float(np.max(held_box(gp.target, gp.grasp.info)[1][:2]))
+    if X.pos[2] - floor_z < STANDS * across:
+        return Outcome.ok(stood=False)
+    # Across the approach, towards the bin's middle.
+    h = X.rotation[:, 0].copy()
+    h[2] = 0.0
+    h /= max(float(np.linalg.norm(h)), 1e-9)
+    if pp.scene.bin is not None and float((np.asarray(pp.scene.bin.center[:2]) - X.pos[:2]) @ h[:2]) < 0:
+        h = -h
+    # Off the floor it was set down on to just resting on it (pressed, its rim dragged
+    # on the floor and the push stopped at once), then its top pushed over.
+    move_straight(r, Pose(X.pos + np.array([0.0, 0.0, UNLOAD_M]), X.quat), speed=pp.cfg.lower_speed)
+    X = r.tcp()
+    w0 = r.wrench()[:3].copy()
+
+    def pushed(io) -> str:
+        f = float(np.linalg.norm(r.wrench()[:3] - w0))
+        return f"contact: {f:.1f} N" if f > 3 * pp.cfg.contact_threshold else ""
+
+    out = move_straight(r, Pose(X.pos + TIP_M * across * h, X.quat), speed=pp.cfg.lower_speed, guard=pushed)
+    return Outcome.ok(stood=True, tipped_m=round(float(np.linalg.norm(r.tcp().pos - X.pos)), 3), tip=str(out.failure or ""))
 
 
 def seen_in_bin(view: ParseResult, b: BinSpec, table_z: float, exclude: ObjectEstimate | None = None) -> np.ndarray:
@@ -182,7 +289,8 @@ def carry_and_place(pp: PickPlace, gp: GraspPlan, held: dict) -> Outcome:
     """Carry the held object over the bin, check it is still held, set it down, let go,
     back off and check it let go (``held`` gains ``released`` and ``release_weighed``)."""
     r = pp.robot
-    q = drop_q(pp, gp)
+    offset = held_offset(r) if rim_held(gp) else None
+    q = drop_q(pp, gp, offset)
     if q is None:
         if pp.scene.bin is None:
             return Outcome.fail(Failure.NO_BIN, "the scene has no bin to place into", final=True)
@@ -215,6 +323,8 @@ def carry_and_place(pp: PickPlace, gp: GraspPlan, held: dict) -> Outcome:
     # (Lowered, the object may rest on the bin's floor: the reading before lowering is the
     # loaded one.)
     lower(pp, gp)
+    if offset is not None and hangs(gp, offset):
+        held.update(lay_down(pp, gp, pp.view().table_z + pp.scene.bin.wall).telemetry)
     place(r, on_open=lambda: pp.observer("opened", {}))
     # Judged with the hand free in the air again: an object caught on a finger comes up
     # with it. Straight up out of the bin, brushing its wall if a finger opened against it
