@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from autograsp.control.joint import JointPD
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
 
 

@@ -12,7 +12,8 @@ import pytest
 from arms import ARM6, scene_arm
 from autograsp.errors import ConfigError, UnknownNameError
 from autograsp.sim.robot import SimRobot
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
 from autograsp.world.scene import ExternalArm, RobotSpec, SceneSpec

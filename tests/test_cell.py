@@ -9,7 +9,8 @@ import pytest
 
 from autograsp.errors import ConfigError, PlacementError
 from autograsp.sim.conveyor import Conveyor
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
 from autograsp.world.conveyor import ConveyorSpec
 from autograsp.world.objects import ObjectSpec, PlacementHint

@@ -93,7 +93,7 @@ def test_near_wall_without_wall_is_error():
 
 
 def test_settle_reports_object_that_falls_off():
-    from autograsp.sim.simulator import settle
+    from autograsp.sim.settle import settle
 
     sim, ctl = settled(one_object_scene(ObjectSpec(kind="ball", place=PlacementHint(x=0.45, y=0.0))))
     name = sim.object_names[0]

@@ -9,7 +9,8 @@ from autograsp.errors import ConfigError
 from autograsp.perception.pipeline import Perceiver
 from autograsp.perception.scene import SceneDescription, ShapeSpec, load_description, parse
 from autograsp.sim.robot import SimRobot
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
 from autograsp.world.scene import CameraSpec, RobotSpec, SceneSpec, SensorSpec

@@ -16,7 +16,8 @@ from autograsp.control.trajectory import JointTrajectory
 from autograsp.outcome import Failure, Outcome
 from autograsp.primitives import Robot, follow, force_grasp, lift, poke
 from autograsp.sim.robot import SimRobot
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.spatial import Pose
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
@@ -612,6 +613,32 @@ def test_a_plate_wider_than_the_gripper_is_slid_over_the_table_edge_and_grasped_
             # Turned in the pads to hang below them (as the wrist's moment tells): stood on
             # the bin's floor and tipped over before it was let go.
             assert det["stood"] and det["tipped_m"] > 0.05, log
+    finally:
+        sim.close()
+
+
+def test_a_tall_box_is_laid_down_in_the_bin_rather_than_left_standing():
+    # A 21 cm cracker box taken from above: stood by one end wall of the bin and turned
+    # about its lower edge before it is let go, it lies on its broad face inside the bin
+    # (left standing, the next object put in knocked it over the wall: clear case 33).
+    from autograsp.behaviors.oracle_pick import object_in_bin
+    from autograsp.behaviors.pick_place import PickPlace
+    from autograsp.bench.pick import BENCH_BIN
+
+    box = ObjectSpec("cracker_box", name="cb", place=PlacementHint(x=0.55, y=0.1, yaw=0.4))
+    scene = SceneSpec(objects=[box], bin=BENCH_BIN, robot=RobotSpec(hand="three_finger"), seed=2)
+    sim = Simulator(build_world(scene))
+    try:
+        pp = PickPlace(SimRobot(sim), rng=np.random.default_rng(2))
+        settle(sim, pp.robot.joint)
+        with no_ground_truth(sim):
+            attempts = pp.clear(max_objects=1)
+        log = [a.to_json() for a in attempts]
+        assert attempts[-1].success and attempts[-1].detector.get("stood"), log
+        assert attempts[-1].detector["tipped_m"] > 0.05 and attempts[-1].detector["tip"] == "", log
+        X = sim.object_pose("cb")
+        assert object_in_bin(sim, "cb"), (X.pos, log)
+        assert abs(X.rotation[2, 2]) < 0.5, (X.rotation, log)  # its long (21 cm) axis no longer upright
     finally:
         sim.close()
 

@@ -14,7 +14,8 @@ from autograsp.perception.pipeline import Perceiver
 from autograsp.reach.base import table_stances
 from autograsp.reach.maps import build
 from autograsp.sim.robot import SimRobot
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
 from autograsp.world.objects import ObjectSpec, PlacementHint
 from autograsp.world.scene import CameraSpec, RobotSpec, SceneSpec, TableSpec

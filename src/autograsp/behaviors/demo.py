@@ -22,7 +22,8 @@ import numpy as np
 
 from autograsp.behaviors.oracle_pick import OraclePicker, object_in_bin
 from autograsp.errors import ConfigError
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.sim.video import VideoRecorder
 from autograsp.world.build import build_world
 from autograsp.world.scene import SceneSpec, default_scene

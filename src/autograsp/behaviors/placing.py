@@ -4,6 +4,7 @@ rest, a guarded descent, the release and its check."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -12,7 +13,7 @@ from autograsp.behaviors.detectors import DRIFT_MASS, SlipMonitor, place_success
 from autograsp.outcome import Failure, Outcome
 from autograsp.primitives import place, retreat
 from autograsp.primitives.cartesian_motion import move_straight
-from autograsp.spatial import Pose, solid_spheres
+from autograsp.spatial import Pose, quat_from_axis_angle, quat_to_mat, solid_spheres
 
 if TYPE_CHECKING:
     from autograsp.behaviors.pick_config import GraspPlan
@@ -33,12 +34,15 @@ def _rz(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
-def drop_q(pp: PickPlace, gp: GraspPlan, offset: np.ndarray | None = None) -> np.ndarray | None:
+def drop_q(pp: PickPlace, gp: GraspPlan, offset: np.ndarray | None = None,
+           stand: Stand | None = None) -> np.ndarray | None:
     """A configuration above the bin that puts the held object's centre over a drop spot,
     its long axis along the bin's longer side, high enough that what hangs below the hand
     clears the rim; None without a bin or an IK solution clear of the furniture.
     ``offset``: where the held object's weight acts from the tcp, horizontally (world)
-    [m], as measured (``held_offset``), rather than where the estimate and the grasp put it."""
+    [m], as measured (``held_offset``), rather than where the estimate and the grasp put
+    it; ``stand``: the object is to be stood at one end of the bin's longer side and
+    tipped along it (``standing``)."""
     b = pp.scene.bin
     if b is None:
         return None
@@ -65,18 +69,18 @@ def drop_q(pp: PickPlace, gp: GraspPlan, offset: np.ndarray | None = None) -> np
     across = float(np.max(ext[:2]))
     q0 = pp.robot.q()
     targets = []
-    if offset is not None and hangs(gp, offset):
-        # Hung from the grip in the plane of the approach, it falls across it (along the
-        # tcp's x) when let go: the hand stands it at one end of the bin's longer side,
-        # to be tipped towards the other (``lay_down``; stood in the middle, a 22 cm plate
-        # fell onto the wall and rested on it, over the rim).
-        z = top + max(0.12, across + 0.05)
-        f = R_now[:2, 0] / max(float(np.linalg.norm(R_now[:2, 0])), 1e-9)
+    if stand is not None:
+        # Stood at one end of the bin's longer side, to fall along it to the other when
+        # tipped (``lay_down``; stood in the middle, a 22 cm plate fell onto the wall and
+        # rested on it, over the rim; a cracker box left standing was knocked out of the
+        # bin by the next object put in).
+        z = top + max(0.12, stand.height, hang(pp, gp)) + 0.05
+        f = R_now @ stand.fall_T
         for sign in (1.0, -1.0):
             d = sign * long_side[:2]
-            yaw = float(np.arctan2(d[1], d[0]) - np.arctan2(f[1], f[0]))
-            xy = centre_b - d * max(float(np.max(size)) / 2 - RIM_MARGIN, 0.0)
-            targets.append(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), _rz(yaw) @ R_now))
+            R = _rz(float(np.arctan2(d[1], d[0]) - np.arctan2(f[1], f[0]))) @ R_now
+            xy = centre_b - d * max(float(np.max(size)) / 2 - STAND_MARGIN - stand.narrow / 2, 0.0) - (R @ c_G)[:2]
+            targets.append(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), R))
         pp.dropped.append(centre_b)
     else:
         spot = drop_spot(centre_b, size, across, room, pp.dropped, seen)
@@ -147,9 +151,6 @@ def held_offset(r, average: float = 0.2) -> np.ndarray | None:
 
 
 MIN_WEIGHED = 0.05  # [kg]
-RIM_MARGIN = 0.04  # [m] from the bin's inner wall to where a flat object held by its rim is stood
-
-
 def rim_held(gp: GraspPlan) -> bool:
     """Whether the grasp holds a flat object by its rim (a slid plate's or book's overhang,
     ``Grasp.info["hang_m"]``): it turns in the pads about the rim's tangent and hangs below
@@ -157,29 +158,73 @@ def rim_held(gp: GraspPlan) -> bool:
     return "hang_m" in gp.grasp.info
 
 
-TIP_M = 0.3  # of its width, the top of a rim-held object stood on the bin's floor is moved to tip it
+@dataclass(frozen=True)
+class Stand:
+    """How a held object is stood on the bin's floor to be tipped over (``standing``)."""
+
+    height: float  # [m] it stands this tall
+    narrow: float  # [m] its extent along its fall
+    fall_T: np.ndarray  # the way it falls, in the tcp frame (horizontal)
+
+
+TALL = 2.0  # of the bin's depth: an object taken from above standing taller than this is laid down
+STAND_MARGIN = 0.025  # [m] from the bin's inner wall to where an object is stood
+FAR_MARGIN = 0.01  # [m] and from where it lies once fallen to the far wall
+
+
+def standing(pp: PickPlace, gp: GraspPlan, offset: np.ndarray | None) -> Stand | None:
+    """Whether the held object is stood in the bin and tipped over rather than set down
+    as it hangs: a rim-held one that hangs below the hand (``hangs``, from the measured
+    ``offset``), which falls across the approach; or one taken from above that stands
+    taller than ``TALL`` of the bin's depth (a cracker box: left standing, the next
+    object put in knocked it over the wall), which falls across its narrower side. Either
+    where it fits lying along the bin's longer side; else None."""
+    b = pp.scene.bin
+    if b is None:
+        return None
+    R = pp.robot.tcp().rotation
+    obj, g = gp.target, gp.grasp
+    ext = held_box(obj, g.info)[1]
+    # Stood by one wall, it falls about its far edge: its extent along the fall and its
+    # height lie between the walls.
+    length = float(np.max(np.array(b.size[:2]) - 2 * b.wall)) - STAND_MARGIN - FAR_MARGIN
+    if offset is not None:
+        across = float(np.max(ext[:2]))
+        if not hangs(gp, offset) or across > length:
+            return None
+        return Stand(across, 0.0, R.T @ np.append(R[:2, 0], 0.0))
+    height = float(np.abs(obj.pose.rotation[2]) @ ext)
+    k = int(np.argmin(ext[:2]))
+    narrow = float(ext[k])
+    if float(g.approach[2]) > -0.7 or height < TALL * b.size[2] or height + narrow > length:
+        return None
+    return Stand(height, narrow, g.X_WG.rotation.T @ obj.pose.rotation[:, k])
+
+
+TIP_DEG = 25.0  # [deg] the hand turns what it stood on the bin's floor about its far lower edge
 UNLOAD_M = 0.004  # [m] the hand rises before tipping what it set down
-STANDS = 0.5  # set down with the hand this many of its widths over the floor, it stands on its rim
+STANDS = 0.5  # set down with the hand less than this many of its heights over the floor, it did not stand
 
 
-def lay_down(pp: PickPlace, gp: GraspPlan, floor_z: float) -> Outcome:
-    """Tip a rim-held object that was set down standing on the bin's floor (``rim_held``,
-    the hand more than ``STANDS`` of its width over ``floor_z``) across the approach
-    towards the bin's middle, so that it falls flat along the bin's length when let go
-    rather than back onto a wall. Nothing where it lies lower (held level)."""
+def lay_down(pp: PickPlace, stand: Stand, floor_z: float) -> Outcome:
+    """Tip an object set down standing on the bin's floor (``standing``; the hand more
+    than ``STANDS`` of its height over ``floor_z``) along the bin's longer side towards
+    its middle, so that it falls flat when let go rather than back onto a wall or stays
+    standing to be knocked out: the hand turns ``TIP_DEG`` about the object's lower edge
+    on that side (a box held firmly, pushed over by the hand moving along, was held
+    upright and dragged on the floor, 2.6 cm and 12 N). Nothing where it was set down
+    lower (held level)."""
     r = pp.robot
+    b = pp.scene.bin
     X = r.tcp()
-    across = float(np.max(held_box(gp.target, gp.grasp.info)[1][:2]))
-    if X.pos[2] - floor_z < STANDS * across:
+    if b is None or X.pos[2] - floor_z < STANDS * stand.height:
         return Outcome.ok(stood=False)
-    # Across the approach, towards the bin's middle.
-    h = X.rotation[:, 0].copy()
-    h[2] = 0.0
-    h /= max(float(np.linalg.norm(h)), 1e-9)
-    if pp.scene.bin is not None and float((np.asarray(pp.scene.bin.center[:2]) - X.pos[:2]) @ h[:2]) < 0:
+    size = np.array(b.size[:2]) - 2 * b.wall
+    h = np.append(np.eye(2)[int(np.argmax(size))], 0.0)
+    if float((np.asarray(b.center[:2]) - X.pos[:2]) @ h[:2]) < 0:
         h = -h
     # Off the floor it was set down on to just resting on it (pressed, its rim dragged
-    # on the floor and the push stopped at once), then its top pushed over.
+    # on the floor and the push stopped at once), then turned over its edge.
     move_straight(r, Pose(X.pos + np.array([0.0, 0.0, UNLOAD_M]), X.quat), speed=pp.cfg.lower_speed)
     X = r.tcp()
     w0 = r.wrench()[:3].copy()
@@ -188,8 +233,20 @@ def lay_down(pp: PickPlace, gp: GraspPlan, floor_z: float) -> Outcome:
         f = float(np.linalg.norm(r.wrench()[:3] - w0))
         return f"contact: {f:.1f} N" if f > 3 * pp.cfg.contact_threshold else ""
 
-    out = move_straight(r, Pose(X.pos + TIP_M * across * h, X.quat), speed=pp.cfg.lower_speed, guard=pushed)
-    return Outcome.ok(stood=True, tipped_m=round(float(np.linalg.norm(r.tcp().pos - X.pos)), 3), tip=str(out.failure or ""))
+    pivot = np.append(X.pos[:2] + 0.5 * stand.narrow * h[:2], floor_z)
+    axis = np.cross(np.array([0.0, 0.0, 1.0]), h)  # turning about it takes the top along h
+    out = Outcome.ok()
+    for k in range(1, TIP_STEPS + 1):
+        Rk = quat_to_mat(quat_from_axis_angle(axis, np.radians(TIP_DEG) * k / TIP_STEPS))
+        out = move_straight(r, Pose.from_pos_mat(pivot + Rk @ (X.pos - pivot), Rk @ X.rotation),
+                            speed=pp.cfg.lower_speed, guard=pushed)
+        if not out.success:
+            break
+    return Outcome.ok(stood=True, tipped_m=round(float(np.linalg.norm(r.tcp().pos - X.pos)), 3),
+                      tip=str(out.failure or ""))
+
+
+TIP_STEPS = 5
 
 
 def seen_in_bin(view: ParseResult, b: BinSpec, table_z: float, exclude: ObjectEstimate | None = None) -> np.ndarray:
@@ -248,13 +305,14 @@ def branch_jump(q: np.ndarray, q0: np.ndarray) -> float:
     return float(np.max(np.abs(np.asarray(q)[1:-1] - np.asarray(q0)[1:-1])))
 
 
-def lower(pp: PickPlace, gp: GraspPlan) -> Outcome:
-    """Lower the object into the bin until it nearly touches the floor (the object hangs
-    as far below the tcp as the grasp was above the table) or touches anything first, so
-    that it is set down rather than dropped and bounces out."""
+def lower(pp: PickPlace, gp: GraspPlan, down_to: float = 0.03) -> Outcome:
+    """Lower the object into the bin until it is ``down_to`` [m] over the table (the
+    object hangs as far below the tcp as the grasp was above the table; the floor is
+    the bin's wall thick: nearly touching it) or touches anything first, so that it is
+    set down rather than dropped and bounces out; ``down_to`` < 0: until it touches."""
     r = pp.robot
     X = r.tcp()
-    z = pp.view().table_z + hang(pp, gp) + 0.03
+    z = pp.view().table_z + hang(pp, gp) + down_to
     if X.pos[2] - z < 0.01:
         return Outcome.ok()
     w0 = r.wrench()[:3].copy()
@@ -290,7 +348,12 @@ def carry_and_place(pp: PickPlace, gp: GraspPlan, held: dict) -> Outcome:
     back off and check it let go (``held`` gains ``released`` and ``release_weighed``)."""
     r = pp.robot
     offset = held_offset(r) if rim_held(gp) else None
-    q = drop_q(pp, gp, offset)
+    stand = standing(pp, gp, offset)
+    q = drop_q(pp, gp, offset, stand)
+    if q is None and stand is not None:  # no way to stand it by a wall: set down as it hangs
+        pp.dropped.pop()
+        stand = None
+        q = drop_q(pp, gp, offset)
     if q is None:
         if pp.scene.bin is None:
             return Outcome.fail(Failure.NO_BIN, "the scene has no bin to place into", final=True)
@@ -322,9 +385,9 @@ def carry_and_place(pp: PickPlace, gp: GraspPlan, held: dict) -> Outcome:
         loaded = None  # lighter than the wrist's drift over the release: not weighed
     # (Lowered, the object may rest on the bin's floor: the reading before lowering is the
     # loaded one.)
-    lower(pp, gp)
-    if offset is not None and hangs(gp, offset):
-        held.update(lay_down(pp, gp, pp.view().table_z + pp.scene.bin.wall).telemetry)
+    lower(pp, gp, 0.03 if stand is None else -0.03)
+    if stand is not None:
+        held.update(lay_down(pp, stand, pp.view().table_z + pp.scene.bin.wall).telemetry)
     place(r, on_open=lambda: pp.observer("opened", {}))
     # Judged with the hand free in the air again: an object caught on a finger comes up
     # with it. Straight up out of the bin, brushing its wall if a finger opened against it

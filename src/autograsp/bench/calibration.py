@@ -110,7 +110,8 @@ def run(n: int = DEFAULT_N, seed: int = 0, workers: int = 1, sensors: str = "rea
     from autograsp.primitives.joint_motion import follow
     from autograsp.primitives.robot import Robot
     from autograsp.sim.robot import SimRobot
-    from autograsp.sim.simulator import Simulator, settle
+    from autograsp.sim.settle import settle
+    from autograsp.sim.simulator import Simulator
     from autograsp.world.build import build_world
     from autograsp.world.scene import SensorSpec, benchmark_cell
 

@@ -30,7 +30,8 @@ from autograsp.bench.parallel import map_cases
 from autograsp.bench.pick import BENCH_BIN, bench_robot, robot_settings
 from autograsp.errors import AutograspError
 from autograsp.sim.robot import SimRobot
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
 from autograsp.world.objects import PRESETS
 from autograsp.world.scene import Edge, RandomObjects, RobotSpec, SceneSpec, SensorSpec, WallSpec

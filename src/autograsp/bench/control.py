@@ -49,7 +49,8 @@ from autograsp.control.model import RobotModel
 from autograsp.control.trajectory import JointTrajectory
 from autograsp.primitives.cartesian_force import force_gains
 from autograsp.sim.robot import SimRobot
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.sim.sliding import SlidingNormal
 from autograsp.spatial import Pose
 from autograsp.world.build import build_world

@@ -183,7 +183,8 @@ def _base_placement(rmap, n: int, seed: int, progress: bool, sensors: str) -> li
     from autograsp.perception.pipeline import Perceiver
     from autograsp.perception.scene import ParseResult, obstacle_field
     from autograsp.sim.robot import SimRobot
-    from autograsp.sim.simulator import Simulator, settle
+    from autograsp.sim.settle import settle
+    from autograsp.sim.simulator import Simulator
     from autograsp.world.objects import ObjectSpec, PlacementHint
     from autograsp.world.scene import CameraSpec, SensorSpec, TableSpec
 

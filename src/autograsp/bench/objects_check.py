@@ -16,7 +16,8 @@ from autograsp.world.objects import ObjectSpec, build_object
 
 def check(spec: ObjectSpec, trials: int = 1) -> dict:
     from autograsp.control.joint import JointPD
-    from autograsp.sim.simulator import Simulator, settle
+    from autograsp.sim.settle import settle
+    from autograsp.sim.simulator import Simulator
     from autograsp.world.build import build_world
     from autograsp.world.scene import RobotSpec, SceneSpec
 

@@ -33,7 +33,8 @@ from autograsp.errors import PlacementError
 from autograsp.perception.models import ObjectCloud, register
 from autograsp.perception.pipeline import Perceiver
 from autograsp.sim.robot import SimRobot
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
 from autograsp.world.objects import PRESETS, ObjectKind, ObjectSpec, PlacementHint
 from autograsp.world.scene import CameraSpec, RandomObjects, RobotSpec, SceneSpec, SensorSpec, WallSpec

@@ -41,7 +41,8 @@ from autograsp.bench.parallel import map_cases
 from autograsp.errors import AutograspError, ConfigError
 from autograsp.grasping.parametric import GraspKind
 from autograsp.sim.robot import SimRobot
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
 from autograsp.world.objects import PRESETS, ObjectSpec
 from autograsp.world.scene import HAND_KINDS, BinSpec, RandomObjects, RobotSpec, SceneSpec, SensorSpec, load_robot

@@ -90,7 +90,8 @@ class Trial:
         from autograsp.behaviors.put_back import hold_and_put_back
         from autograsp.grasping.methods import get_method
         from autograsp.sim.robot import SimRobot
-        from autograsp.sim.simulator import Simulator, settle
+        from autograsp.sim.settle import settle
+        from autograsp.sim.simulator import Simulator
         from autograsp.world.build import build_world
 
         self.scene, self.during_hold = scene, during_hold

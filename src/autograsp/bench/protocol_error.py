@@ -86,7 +86,8 @@ def _measure(k: int, seed: int, hand: str, sensors: str) -> list[dict]:
     from autograsp.bench.scores import object_mask
     from autograsp.primitives.robot import Robot
     from autograsp.sim.robot import SimRobot
-    from autograsp.sim.simulator import Simulator, settle
+    from autograsp.sim.settle import settle
+    from autograsp.sim.simulator import Simulator
     from autograsp.world.build import build_world
     from autograsp.world.objects import ObjectSpec
 

@@ -22,7 +22,8 @@ from autograsp.behaviors.oracle_pick import OraclePicker
 from autograsp.control.joint import JointPD
 from autograsp.control.trajectory import JointTrajectory
 from autograsp.errors import AutograspError
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
 from autograsp.world.objects import PRESETS, ObjectSpec, PlacementHint
 from autograsp.world.scene import RandomObjects, RobotSpec, SceneSpec, WallSpec, default_scene

@@ -54,7 +54,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
     import numpy as np
 
     from autograsp.control.joint import JointPD
-    from autograsp.sim.simulator import Simulator, settle
+    from autograsp.sim.settle import settle
+    from autograsp.sim.simulator import Simulator
     from autograsp.world.build import build_world
     from autograsp.world.scene import default_scene, load_scene
 
@@ -87,7 +88,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def _cmd_scene_check(args: argparse.Namespace) -> int:
     from autograsp.control.joint import JointPD
-    from autograsp.sim.simulator import Simulator, settle
+    from autograsp.sim.settle import settle
+    from autograsp.sim.simulator import Simulator
     from autograsp.world.build import build_world
     from autograsp.world.scene import load_scene
 

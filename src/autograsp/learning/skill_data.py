@@ -37,7 +37,8 @@ from autograsp.behaviors.skill_select import SIMPLE_PICK, SKILLS, SLIDE_AWAY, SL
 from autograsp.errors import AutograspError
 from autograsp.perception.heightmap import Grid, HeightMap, height_map
 from autograsp.sim.robot import SimRobot
-from autograsp.sim.simulator import Simulator, settle
+from autograsp.sim.settle import settle
+from autograsp.sim.simulator import Simulator
 from autograsp.world.build import build_world
 
 SAME_PLACE = 0.02  # [m] an object moved less than this between two attempts lay in the same place

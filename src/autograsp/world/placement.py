@@ -3,7 +3,7 @@
 Footprints are the objects' oriented bounding rectangles in their resting pose; two
 footprints may not overlap (separating-axis test). Placement can put an object touching an
 earlier one (clutter), against a wall, or at a free table edge. Settling and the final
-at-rest check happen in the simulator (``autograsp.sim.simulator.settle``).
+at-rest check happen in the simulator (``autograsp.sim.settle.settle``).
 """
 
 from __future__ import annotations
