@@ -79,7 +79,10 @@ def drop_q(pp: PickPlace, gp: GraspPlan, offset: np.ndarray | None = None,
         for sign in (1.0, -1.0):
             d = sign * long_side[:2]
             R = _rz(float(np.arctan2(d[1], d[0]) - np.arctan2(f[1], f[0]))) @ R_now
-            xy = centre_b - d * max(float(np.max(size)) / 2 - STAND_MARGIN - stand.narrow / 2, 0.0) - (R @ c_G)[:2]
+            # Where it lies once fallen (its extent along the fall, then its height) is
+            # centred along the bin.
+            near = (float(np.max(size)) - stand.narrow - stand.height) / 2
+            xy = centre_b - d * (float(np.max(size)) / 2 - near - stand.narrow / 2) - (R @ c_G)[:2]
             targets.append(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), R))
         pp.dropped.append(centre_b)
     else:
@@ -165,11 +168,11 @@ class Stand:
     height: float  # [m] it stands this tall
     narrow: float  # [m] its extent along its fall
     fall_T: np.ndarray  # the way it falls, in the tcp frame (horizontal)
+    grip: float  # [m] the tcp over its lower end
 
 
 TALL = 2.0  # of the bin's depth: an object taken from above standing taller than this is laid down
-STAND_MARGIN = 0.025  # [m] from the bin's inner wall to where an object is stood
-FAR_MARGIN = 0.01  # [m] and from where it lies once fallen to the far wall
+STAND_MARGIN = 0.015  # [m] at least, each end, between the bin's walls and where a stood object lies once fallen
 
 
 def standing(pp: PickPlace, gp: GraspPlan, offset: np.ndarray | None) -> Stand | None:
@@ -187,28 +190,29 @@ def standing(pp: PickPlace, gp: GraspPlan, offset: np.ndarray | None) -> Stand |
     ext = held_box(obj, g.info)[1]
     # Stood by one wall, it falls about its far edge: its extent along the fall and its
     # height lie between the walls.
-    length = float(np.max(np.array(b.size[:2]) - 2 * b.wall)) - STAND_MARGIN - FAR_MARGIN
+    length = float(np.max(np.array(b.size[:2]) - 2 * b.wall)) - 2 * STAND_MARGIN
     if offset is not None:
         across = float(np.max(ext[:2]))
         if not hangs(gp, offset) or across > length:
             return None
-        return Stand(across, 0.0, R.T @ np.append(R[:2, 0], 0.0))
+        return Stand(across, 0.0, R.T @ np.append(R[:2, 0], 0.0), across)
     height = float(np.abs(obj.pose.rotation[2]) @ ext)
     k = int(np.argmin(ext[:2]))
     narrow = float(ext[k])
     if float(g.approach[2]) > -0.7 or height < TALL * b.size[2] or height + narrow > length:
         return None
-    return Stand(height, narrow, g.X_WG.rotation.T @ obj.pose.rotation[:, k])
+    return Stand(height, narrow, g.X_WG.rotation.T @ obj.pose.rotation[:, k], hang(pp, gp))
 
 
 TIP_DEG = 25.0  # [deg] the hand turns what it stood on the bin's floor about its far lower edge
 UNLOAD_M = 0.004  # [m] the hand rises before tipping what it set down
-STANDS = 0.5  # set down with the hand less than this many of its heights over the floor, it did not stand
+STANDS = 0.5  # set down with the tcp less than this much of its grip height over the floor, it did not stand
 
 
 def lay_down(pp: PickPlace, stand: Stand, floor_z: float) -> Outcome:
-    """Tip an object set down standing on the bin's floor (``standing``; the hand more
-    than ``STANDS`` of its height over ``floor_z``) along the bin's longer side towards
+    """Tip an object set down standing on the bin's floor (``standing``; the tcp more
+    than ``STANDS`` of its grip over ``floor_z``: a box taken at its middle is held 10 cm
+    over its lower end) along the bin's longer side towards
     its middle, so that it falls flat when let go rather than back onto a wall or stays
     standing to be knocked out: the hand turns ``TIP_DEG`` about the object's lower edge
     on that side (a box held firmly, pushed over by the hand moving along, was held
@@ -217,7 +221,7 @@ def lay_down(pp: PickPlace, stand: Stand, floor_z: float) -> Outcome:
     r = pp.robot
     b = pp.scene.bin
     X = r.tcp()
-    if b is None or X.pos[2] - floor_z < STANDS * stand.height:
+    if b is None or X.pos[2] - floor_z < STANDS * stand.grip:
         return Outcome.ok(stood=False)
     size = np.array(b.size[:2]) - 2 * b.wall
     h = np.append(np.eye(2)[int(np.argmax(size))], 0.0)
