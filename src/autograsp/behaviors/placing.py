@@ -13,6 +13,7 @@ from autograsp.behaviors.detectors import DRIFT_MASS, SlipMonitor, place_success
 from autograsp.outcome import Failure, Outcome
 from autograsp.primitives import place, retreat
 from autograsp.primitives.cartesian_motion import move_straight
+from autograsp.primitives.robot import G
 from autograsp.spatial import Pose, quat_from_axis_angle, quat_to_mat, solid_spheres
 
 if TYPE_CHECKING:
@@ -142,7 +143,7 @@ def held_offset(r, average: float = 0.2) -> np.ndarray | None:
 
     r.run(average, until=read)
     w = np.mean(readings, axis=0)
-    if w[2] < MIN_WEIGHED * 9.81:
+    if w[2] < MIN_WEIGHED * G:
         return None
     m = r.model
     m.set_state(r.io.sensed_qpos())
@@ -154,6 +155,8 @@ def held_offset(r, average: float = 0.2) -> np.ndarray | None:
 
 
 MIN_WEIGHED = 0.05  # [kg]
+
+
 def rim_held(gp: GraspPlan) -> bool:
     """Whether the grasp holds a flat object by its rim (a slid plate's or book's overhang,
     ``Grasp.info["hang_m"]``): it turns in the pads about the rim's tangent and hangs below
@@ -212,12 +215,11 @@ STANDS = 0.5  # set down with the tcp less than this much of its grip height ove
 def lay_down(pp: PickPlace, stand: Stand, floor_z: float) -> Outcome:
     """Tip an object set down standing on the bin's floor (``standing``; the tcp more
     than ``STANDS`` of its grip over ``floor_z``: a box taken at its middle is held 10 cm
-    over its lower end) along the bin's longer side towards
-    its middle, so that it falls flat when let go rather than back onto a wall or stays
-    standing to be knocked out: the hand turns ``TIP_DEG`` about the object's lower edge
-    on that side (a box held firmly, pushed over by the hand moving along, was held
-    upright and dragged on the floor, 2.6 cm and 12 N). Nothing where it was set down
-    lower (held level)."""
+    over its lower end) along the bin's longer side towards its middle, so that it falls
+    flat when let go rather than back onto a wall or stays standing to be knocked out:
+    the hand turns ``TIP_DEG`` about the object's lower edge on that side (a box held
+    firmly, pushed over by the hand moving along, was held upright and dragged on the
+    floor, 2.6 cm and 12 N). Nothing where it was set down lower (held level)."""
     r = pp.robot
     b = pp.scene.bin
     X = r.tcp()
