@@ -174,6 +174,7 @@ class Stand:
     grip: float  # [m] the tcp over its lower end
 
 
+ROUND = 1.2  # its footprint no longer one way than this over the other, an object falls any way
 TALL = 2.0  # of the bin's depth: an object taken from above standing taller than this is laid down
 STAND_MARGIN = 0.015  # [m] at least, each end, between the bin's walls and where a stood object lies once fallen
 
@@ -204,7 +205,13 @@ def standing(pp: PickPlace, gp: GraspPlan, offset: np.ndarray | None) -> Stand |
     narrow = float(ext[k])
     if float(g.approach[2]) > -0.7 or height < TALL * b.size[2] or height + narrow > length:
         return None
-    return Stand(height, narrow, g.X_WG.rotation.T @ obj.pose.rotation[:, k], hang(pp, gp))
+    fall = obj.pose.rotation[:, k]
+    if float(ext[1 - k]) < ROUND * narrow:
+        # Round (a bottle): it falls any way; the way the wrist need not turn for (turned
+        # to the estimate's arbitrary axis, a gripper's bottle slipped on the swing).
+        long_side = np.eye(3)[int(np.argmax(np.array(b.size[:2])))]
+        return Stand(height, narrow, R.T @ long_side, hang(pp, gp))
+    return Stand(height, narrow, g.X_WG.rotation.T @ fall, hang(pp, gp))
 
 
 TIP_DEG = 25.0  # [deg] the hand turns what it stood on the bin's floor about its far lower edge
