@@ -81,9 +81,8 @@ def drop_q(pp: PickPlace, gp: GraspPlan, offset: np.ndarray | None = None,
             d = sign * long_side[:2]
             R = _rz(float(np.arctan2(d[1], d[0]) - np.arctan2(f[1], f[0]))) @ R_now
             # Where it lies once fallen (its extent along the fall, then its height) is
-            # centred along the bin.
-            near = (float(np.max(size)) - stand.narrow - stand.height) / 2
-            xy = centre_b - d * (float(np.max(size)) / 2 - near - stand.narrow / 2) - (R @ c_G)[:2]
+            # centred along the bin: stood with its centre half its height before the middle.
+            xy = centre_b - d * stand.height / 2 - (R @ c_G)[:2]
             targets.append(Pose.from_pos_mat(np.array([xy[0], xy[1], z]), R))
         pp.dropped.append(centre_b)
     else:
